@@ -1,0 +1,2 @@
+//! Criterion benchmark of the impact stepper (filled below).
+fn main() {}

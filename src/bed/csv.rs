@@ -1,0 +1,106 @@
+//! Bed files as CSV: one disc a line, `x_m,y_m,radius_m,vx_m_per_s,vy_m_per_s,omega_rad_per_s`.
+//! Numbers are written in Rust's shortest round-trip form, so writing and reading is lossless.
+//! This is also the interop path: a bed from another code loads if it follows this layout.
+
+use std::io::{BufRead, Write};
+
+use glam::DVec2;
+
+use crate::physics::DiscSpec;
+
+/// The header line of a bed CSV.
+pub const HEADER: &str = "x_m,y_m,radius_m,vx_m_per_s,vy_m_per_s,omega_rad_per_s";
+
+/// A bed file that could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum BedCsvError {
+    /// I/O failure.
+    #[error("bed file: {0}")]
+    Io(#[from] std::io::Error),
+    /// A line is malformed.
+    #[error("bed file line {line}, column {column} ({name}): {reason}")]
+    Field {
+        /// 1-based line number.
+        line: usize,
+        /// 1-based column number.
+        column: usize,
+        /// Column name.
+        name: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The file has no discs.
+    #[error("bed file has no discs")]
+    Empty,
+}
+
+/// Writes discs as a bed CSV.
+pub fn write(mut out: impl Write, discs: &[DiscSpec]) -> std::io::Result<()> {
+    writeln!(out, "{HEADER}")?;
+    for d in discs {
+        writeln!(
+            out,
+            "{},{},{},{},{},{}",
+            d.position_m.x, d.position_m.y, d.radius_m, d.velocity_m_per_s.x, d.velocity_m_per_s.y, d.omega_rad_per_s
+        )?;
+    }
+    Ok(())
+}
+
+/// Reads a bed CSV; masses are `density_kg_per_m3 · π r² · thickness_m`. A first line that
+/// does not parse as numbers is taken as a header.
+pub fn read(input: impl BufRead, density_kg_per_m3: f64, thickness_m: f64) -> Result<Vec<DiscSpec>, BedCsvError> {
+    let names: Vec<&'static str> = HEADER.split(',').collect();
+    let mut discs = Vec::new();
+    for (index, line) in input.lines().enumerate() {
+        let line = line?;
+        let line_no = index + 1;
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
+        if index == 0 && fields.first().is_some_and(|f| f.parse::<f64>().is_err()) {
+            continue;
+        }
+        if fields.len() != names.len() {
+            return Err(BedCsvError::Field {
+                line: line_no,
+                column: fields.len().min(names.len()) + 1,
+                name: names[fields.len().min(names.len() - 1)],
+                reason: format!("expected {} comma-separated numbers, found {}", names.len(), fields.len()),
+            });
+        }
+        let mut v = [0.0; 6];
+        for (c, (text, slot)) in fields.iter().zip(v.iter_mut()).enumerate() {
+            let value: f64 = text.parse().map_err(|_| BedCsvError::Field {
+                line: line_no,
+                column: c + 1,
+                name: names[c],
+                reason: format!("{text:?} is not a number"),
+            })?;
+            if !value.is_finite() || (c == 2 && value <= 0.0) {
+                return Err(BedCsvError::Field {
+                    line: line_no,
+                    column: c + 1,
+                    name: names[c],
+                    reason: format!("{value} is not a finite{} number", if c == 2 { " positive" } else { "" }),
+                });
+            }
+            *slot = value;
+        }
+        let radius_m = v[2];
+        discs.push(DiscSpec {
+            position_m: DVec2::new(v[0], v[1]),
+            velocity_m_per_s: DVec2::new(v[3], v[4]),
+            angle_rad: 0.0,
+            omega_rad_per_s: v[5],
+            radius_m,
+            mass_kg: density_kg_per_m3 * std::f64::consts::PI * radius_m * radius_m * thickness_m,
+        });
+    }
+    if discs.is_empty() {
+        return Err(BedCsvError::Empty);
+    }
+    Ok(discs)
+}

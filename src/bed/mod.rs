@@ -1,0 +1,7 @@
+//! Beds: pouring discs into the box, settling them under gravity, and bed files.
+
+pub mod csv;
+pub mod pour;
+pub mod settle;
+
+pub use settle::{prepare, PrepareError, SettledBed};

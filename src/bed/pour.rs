@@ -1,0 +1,70 @@
+//! Seeded random insertion of non-overlapping discs into the box and above it.
+
+use glam::DVec2;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::physics::DiscSpec;
+use crate::scene::Scene;
+
+/// Insertion attempts allowed per disc before the pour gives up.
+const ATTEMPTS_PER_DISC: usize = 10_000;
+
+/// Why a pour failed.
+#[derive(Debug, thiserror::Error)]
+#[error("could not insert disc {placed} of {count} without overlap after {attempts} attempts; lower settle.pour_packing_fraction")]
+pub struct PourError {
+    /// Discs placed before giving up.
+    pub placed: usize,
+    /// Discs wanted.
+    pub count: usize,
+    /// Attempts made.
+    pub attempts: usize,
+}
+
+/// Places `scene.bed.count` discs at rest, uniformly at random without overlap, in a column
+/// over the box floor whose height gives the area fraction `settle.pour_packing_fraction`.
+/// The same scene and seed give the same discs, bit for bit (ChaCha8 is portable).
+pub fn pour(scene: &Scene) -> Result<Vec<DiscSpec>, PourError> {
+    let r = scene.bed.radius_m;
+    let count = scene.bed.count;
+    let width = scene.container.width_m;
+    let area = count as f64 * std::f64::consts::PI * r * r;
+    let height = area / (scene.settle.pour_packing_fraction * (width - 2.0 * r)) + 2.0 * r;
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
+
+    // A grid of cells one diameter wide, each holding at most a few disc indices.
+    let cell = 2.0 * r;
+    let nx = (width / cell).ceil() as usize + 1;
+    let ny = (height / cell).ceil() as usize + 1;
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
+    let mut placed: Vec<DVec2> = Vec::with_capacity(count);
+    let mut attempts = 0;
+    while placed.len() < count {
+        if attempts >= ATTEMPTS_PER_DISC * count {
+            return Err(PourError { placed: placed.len(), count, attempts });
+        }
+        attempts += 1;
+        let p = DVec2::new(rng.random_range(r..width - r), rng.random_range(r..height - r));
+        let (cx, cy) = ((p.x / cell) as usize, (p.y / cell) as usize);
+        let free = (cy.saturating_sub(1)..=(cy + 1).min(ny - 1)).all(|y| {
+            (cx.saturating_sub(1)..=(cx + 1).min(nx - 1))
+                .all(|x| grid[y * nx + x].iter().all(|&j| (placed[j as usize] - p).length_squared() >= 4.0 * r * r))
+        });
+        if free {
+            grid[cy * nx + cx].push(placed.len() as u32);
+            placed.push(p);
+        }
+    }
+    Ok(placed
+        .into_iter()
+        .map(|position_m| DiscSpec {
+            position_m,
+            velocity_m_per_s: DVec2::ZERO,
+            angle_rad: 0.0,
+            omega_rad_per_s: 0.0,
+            radius_m: r,
+            mass_kg: scene.bed.mass_kg,
+        })
+        .collect())
+}

@@ -1,0 +1,47 @@
+//! Command-line interface: clap-derive arguments and one file per subcommand.
+
+mod bench;
+mod prepare;
+mod run;
+mod scene;
+mod scene_args;
+
+use clap::{Parser, Subcommand};
+
+/// plunge: 2D DEM simulations of projectiles penetrating granular beds (SI units throughout).
+#[derive(Parser, Debug)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print the validated scene, its derived quantities and the expected impact overlap.
+    Scene(scene::SceneCmd),
+    /// Pour and settle a bed; write it as a bed CSV.
+    Prepare(prepare::PrepareCmd),
+    /// Run one impact on a bed (prepared on the fly when none is given).
+    Run(run::RunCmd),
+    /// Time the impact stepper on a bed for a fixed number of steps (no recording).
+    Bench(bench::BenchCmd),
+}
+
+/// Runs the command line; errors go to stderr with a non-zero exit status.
+pub fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Scene(c) => c.run(),
+        Command::Prepare(c) => c.run(),
+        Command::Run(c) => c.run(),
+        Command::Bench(c) => c.run(),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

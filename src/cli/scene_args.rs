@@ -1,0 +1,62 @@
+//! Scene selection and overrides shared by every subcommand.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use plunge::scene::file::{ProjectileFile, SceneFile, StopFile};
+use plunge::scene::{Scene, SceneError};
+
+/// Which scene to use, and flags that override its fields.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// Scene TOML file; its fields override its preset's. Default: the `paper` preset.
+    #[arg(long, short = 's')]
+    pub scene: Option<PathBuf>,
+    /// Bed seed (overrides `seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Impact speed in m/s (overrides `projectile.impact_speed_m_per_s`; paper default 35).
+    #[arg(long = "impact-speed-m-per-s", short = 'v')]
+    pub impact_speed_m_per_s: Option<f64>,
+    /// Time cap of an impact run in s (overrides `stop.time_cap_s`; default 0.01).
+    #[arg(long = "time-cap-s")]
+    pub time_cap_s: Option<f64>,
+}
+
+impl SceneArgs {
+    /// The validated scene with the flags applied.
+    pub fn load(&self) -> anyhow::Result<Scene> {
+        let mut file: SceneFile = match &self.scene {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("cannot read scene file {}", path.display()))?;
+                toml::from_str(&text)
+                    .map_err(|e| SceneError::Parse { path: path.display().to_string(), message: e.to_string() })?
+            }
+            None => SceneFile::default(),
+        };
+        if let Some(seed) = self.seed {
+            file.seed = Some(seed);
+        }
+        if let Some(v) = self.impact_speed_m_per_s {
+            file.projectile.get_or_insert_with(ProjectileFile::default).impact_speed_m_per_s = Some(v);
+        }
+        if let Some(t) = self.time_cap_s {
+            file.stop.get_or_insert_with(StopFile::default).time_cap_s = Some(t);
+        }
+        Ok(Scene::try_from(file)?)
+    }
+}
+
+/// Prints the time-step choice and stability check to stderr.
+pub fn report_step(label: &str, step: &plunge::scene::TimeStep) {
+    eprintln!(
+        "{label}: dt = {:.4e} s ({:?}), N = t_c/dt = {:.1}, stability limit {:.4e} s ({:.0}× dt){}",
+        step.dt_s,
+        step.choice,
+        step.steps_per_contact,
+        step.stability_limit_s,
+        step.stability_limit_s / step.dt_s,
+        if step.unstable { " — ABOVE THE LIMIT (forced)" } else { "" }
+    );
+}

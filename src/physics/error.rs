@@ -1,0 +1,38 @@
+//! Why a step can fail.
+
+/// A step that could not complete; the state it names is the state after the failed step.
+#[derive(Debug, thiserror::Error)]
+pub enum StepError<E: std::error::Error + 'static> {
+    /// A position or velocity became NaN or infinite.
+    #[error("non-finite state at step {step} (t = {time_s:e} s): disc {particle} has position {position_m:?} m, velocity {velocity_m_per_s:?} m/s")]
+    NonFinite {
+        /// Step index.
+        step: u64,
+        /// Simulated time (s).
+        time_s: f64,
+        /// Index of the first non-finite disc.
+        particle: usize,
+        /// Its position (m).
+        position_m: [f64; 2],
+        /// Its velocity (m/s).
+        velocity_m_per_s: [f64; 2],
+    },
+    /// The energy ledger gained more than half of the largest active energy seen: the
+    /// integration is unstable (usually dt too large for the stiffness).
+    #[error("blow-up at step {step} (t = {time_s:e} s): the system gained {gain_j:e} J of energy from nowhere; fastest disc {particle} moves at {speed_m_per_s:e} m/s — the time step is too large for the contact stiffness")]
+    BlowUp {
+        /// Step index.
+        step: u64,
+        /// Simulated time (s).
+        time_s: f64,
+        /// Spurious energy gain (J).
+        gain_j: f64,
+        /// The fastest disc.
+        particle: usize,
+        /// Its speed (m/s).
+        speed_m_per_s: f64,
+    },
+    /// The sink failed.
+    #[error("step sink failed: {0}")]
+    Sink(#[source] E),
+}

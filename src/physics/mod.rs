@@ -1,0 +1,23 @@
+//! 2D discrete-element physics: discs, walls, the Cundall–Strack contact law, neighbour
+//! lists and the velocity-Verlet stepper. Knows nothing of scene files or recordings.
+
+pub mod contacts;
+pub mod energy;
+pub mod error;
+pub mod forces;
+pub mod law;
+pub mod neighbours;
+pub mod particles;
+pub mod sink;
+pub mod stepper;
+pub mod walls;
+
+pub use contacts::ContactSet;
+pub use energy::EnergyLedger;
+pub use error::StepError;
+pub use forces::PairLaws;
+pub use law::{ContactLaw, ContactOptions, ContactTally, CoulombLimit};
+pub use particles::{DiscSpec, Particles};
+pub use sink::{StepSink, StepView};
+pub use stepper::{Stepper, StepperConfig, World};
+pub use walls::Wall;

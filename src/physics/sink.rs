@@ -1,0 +1,45 @@
+//! The observer between the stepper and whatever records or watches a run.
+//!
+//! The stepper is generic over its sink, so `()` (no sink) compiles to nothing.
+
+use super::contacts::ContactSet;
+use super::energy::EnergyLedger;
+use super::law::ContactTally;
+use super::particles::Particles;
+
+/// What a sink sees at the end of every step.
+#[derive(Clone, Copy, Debug)]
+pub struct StepView<'a> {
+    /// Index of the step just completed (the initial state is step 0).
+    pub step: u64,
+    /// Simulated time at the end of the step, `step × dt` (s).
+    pub time_s: f64,
+    /// The time step (s).
+    pub dt_s: f64,
+    /// Particle state at `time_s`.
+    pub particles: &'a Particles,
+    /// Candidate contacts with their springs at `time_s`.
+    pub contacts: &'a ContactSet,
+    /// Energy ledger at `time_s`.
+    pub ledger: &'a EnergyLedger,
+    /// Contact monitors of the step's force evaluation.
+    pub tally: &'a ContactTally,
+}
+
+/// Receives every step of a simulation.
+pub trait StepSink {
+    /// Error the sink can fail with; it stops the run.
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Called once per step after the state has advanced.
+    fn end_step(&mut self, view: &StepView<'_>) -> Result<(), Self::Error>;
+}
+
+impl StepSink for () {
+    type Error = std::convert::Infallible;
+
+    #[inline(always)]
+    fn end_step(&mut self, _view: &StepView<'_>) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}

@@ -1,0 +1,219 @@
+//! The stepper: velocity-Verlet integration of discs under gravity and contact forces.
+//!
+//! One step (the same sequence as LAMMPS's `fix nve/sphere`):
+//! 1. half kick `v += (F/m + g)·dt/2`, `ω += T/I·dt/2`, then drift `x += v·dt`, `θ += ω·dt`;
+//! 2. rebuild the neighbour lists if some disc moved more than half the skin;
+//! 3. contact forces at the new positions, with the half-step velocities in the dashpot and
+//!    the slip (so damping is first-order accurate in dt, as in LAMMPS);
+//! 4. second half kick, energy ledger, finite-state and blow-up checks, then the sink.
+
+use glam::DVec2;
+
+use super::contacts::ContactSet;
+use super::energy::EnergyLedger;
+use super::error::StepError;
+use super::forces::{evaluate, PairLaws};
+use super::law::{ContactOptions, ContactTally};
+use super::neighbours::NeighbourBuilder;
+use super::particles::Particles;
+use super::sink::{StepSink, StepView};
+use super::walls::Wall;
+
+/// Everything the stepper needs to know about the physics, fixed for a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepperConfig {
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Gravitational acceleration (m/s²).
+    pub gravity_m_per_s2: DVec2,
+    /// Verlet-list skin (m).
+    pub skin_m: f64,
+    /// Contact laws per pair type.
+    pub laws: PairLaws,
+    /// Model conventions.
+    pub options: ContactOptions,
+    /// Walls, in the order of [`ContactSet::walls`].
+    pub walls: Vec<Wall>,
+}
+
+/// The evolving state of a simulation: particles, contacts, clock and ledger.
+#[derive(Clone, Debug, PartialEq)]
+pub struct World {
+    /// The discs.
+    pub particles: Particles,
+    /// Candidate contacts and their springs.
+    pub contacts: ContactSet,
+    /// Steps completed.
+    pub step: u64,
+    /// Energy ledger at the current step.
+    pub ledger: EnergyLedger,
+    /// Contact monitors of the last force evaluation.
+    pub tally: ContactTally,
+}
+
+impl World {
+    /// A world at step 0 with no contact history; call [`Stepper::prime`] before stepping.
+    pub fn new(particles: Particles) -> Self {
+        Self {
+            particles,
+            contacts: ContactSet::default(),
+            step: 0,
+            ledger: EnergyLedger::default(),
+            tally: ContactTally::default(),
+        }
+    }
+}
+
+/// Parameters plus scratch memory; holds no simulation state of its own beyond the
+/// neighbour lists' reference positions.
+#[derive(Clone, Debug)]
+pub struct Stepper {
+    config: StepperConfig,
+    neighbours: NeighbourBuilder,
+    blow_up_scale_j: f64,
+    energy_floor_j: f64,
+}
+
+impl Stepper {
+    /// A stepper for `config`.
+    pub fn new(config: StepperConfig) -> Self {
+        let neighbours = NeighbourBuilder::new(config.skin_m);
+        Self { config, neighbours, blow_up_scale_j: 0.0, energy_floor_j: 0.0 }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &StepperConfig {
+        &self.config
+    }
+
+    /// Neighbour-list rebuilds so far.
+    pub fn rebuilds(&self) -> u64 {
+        self.neighbours.rebuilds()
+    }
+
+    /// Builds the neighbour lists and evaluates the forces of the current state without
+    /// advancing any spring, and fills the ledger (its dissipation counters are kept).
+    pub fn prime(&mut self, world: &mut World) {
+        self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
+        let c = &self.config;
+        world.tally = evaluate(&mut world.particles, &mut world.contacts, &c.walls, &c.laws, c.options, 0.0);
+        let p = &world.particles;
+        let mut ledger = world.ledger;
+        ledger.kinetic_j = 0.0;
+        ledger.rotational_j = 0.0;
+        ledger.gravitational_j = 0.0;
+        for i in 0..p.len() {
+            ledger.kinetic_j += 0.5 * p.mass_kg[i] * p.velocity_m_per_s[i].length_squared();
+            ledger.rotational_j += 0.5 * p.inertia_kg_m2(i) * p.omega_rad_per_s[i].powi(2);
+            ledger.gravitational_j -= p.mass_kg[i] * c.gravity_m_per_s2.dot(p.position_m[i]);
+        }
+        ledger.elastic_j = world.tally.elastic_j;
+        world.ledger = ledger;
+        self.energy_floor_j = (0..p.len())
+            .map(|i| p.mass_kg[i] * c.gravity_m_per_s2.length() * p.radius_m[i])
+            .sum::<f64>();
+        self.blow_up_scale_j = ledger.active_j();
+    }
+
+    /// Advances `world` by one step and shows it to `sink`.
+    pub fn step<S: StepSink>(&mut self, world: &mut World, sink: &mut S) -> Result<(), StepError<S::Error>> {
+        let dt = self.config.dt_s;
+        let total_before_j = world.ledger.total_j();
+        let (gravitational_j, moved_far) = self.kick_and_drift(&mut world.particles);
+        if moved_far {
+            self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
+        }
+        let c = &self.config;
+        world.tally = evaluate(&mut world.particles, &mut world.contacts, &c.walls, &c.laws, c.options, dt);
+        let (kinetic_j, rotational_j) = self.kick(&mut world.particles);
+        world.step += 1;
+        let ledger = &mut world.ledger;
+        ledger.kinetic_j = kinetic_j;
+        ledger.rotational_j = rotational_j;
+        ledger.gravitational_j = gravitational_j;
+        ledger.elastic_j = world.tally.elastic_j;
+        ledger.dissipated_normal_j += world.tally.dissipated_normal_j;
+        ledger.dissipated_friction_j += world.tally.dissipated_friction_j;
+        self.check(world, total_before_j)?;
+        let view = StepView {
+            step: world.step,
+            time_s: world.step as f64 * dt,
+            dt_s: dt,
+            particles: &world.particles,
+            contacts: &world.contacts,
+            ledger: &world.ledger,
+            tally: &world.tally,
+        };
+        sink.end_step(&view).map_err(StepError::Sink)
+    }
+
+    /// First half kick and drift; returns the gravitational energy at the new positions and
+    /// whether a disc left its half-skin.
+    fn kick_and_drift(&self, p: &mut Particles) -> (f64, bool) {
+        let half_dt = 0.5 * self.config.dt_s;
+        let dt = self.config.dt_s;
+        let g = self.config.gravity_m_per_s2;
+        let reference = self.neighbours.reference_m();
+        let trigger_m2 = self.neighbours.trigger_m2();
+        let mut gravitational_j = 0.0;
+        let mut moved_far = false;
+        for i in 0..p.len() {
+            let v = p.velocity_m_per_s[i] + (p.contact_force_n[i] * p.inv_mass_per_kg[i] + g) * half_dt;
+            p.velocity_m_per_s[i] = v;
+            let x = p.position_m[i] + v * dt;
+            p.position_m[i] = x;
+            let w = p.omega_rad_per_s[i] + p.contact_torque_n_m[i] * p.inv_inertia[i] * half_dt;
+            p.omega_rad_per_s[i] = w;
+            p.angle_rad[i] += w * dt;
+            gravitational_j -= p.mass_kg[i] * g.dot(x);
+            moved_far |= (x - reference[i]).length_squared() > trigger_m2;
+        }
+        (gravitational_j, moved_far)
+    }
+
+    /// Second half kick; returns the kinetic and rotational energies.
+    fn kick(&self, p: &mut Particles) -> (f64, f64) {
+        let half_dt = 0.5 * self.config.dt_s;
+        let g = self.config.gravity_m_per_s2;
+        let mut kinetic2 = 0.0;
+        let mut rotational2 = 0.0;
+        for i in 0..p.len() {
+            let v = p.velocity_m_per_s[i] + (p.contact_force_n[i] * p.inv_mass_per_kg[i] + g) * half_dt;
+            p.velocity_m_per_s[i] = v;
+            let w = p.omega_rad_per_s[i] + p.contact_torque_n_m[i] * p.inv_inertia[i] * half_dt;
+            p.omega_rad_per_s[i] = w;
+            kinetic2 += p.mass_kg[i] * v.length_squared();
+            rotational2 += w * w / p.inv_inertia[i];
+        }
+        (0.5 * kinetic2, 0.5 * rotational2)
+    }
+
+    /// Stops the run on a non-finite state or a spurious energy gain.
+    fn check<E: std::error::Error>(&mut self, world: &World, total_before_j: f64) -> Result<(), StepError<E>> {
+        let ledger = &world.ledger;
+        let time_s = world.step as f64 * self.config.dt_s;
+        let p = &world.particles;
+        if !(ledger.kinetic_j.is_finite() && ledger.gravitational_j.is_finite() && ledger.rotational_j.is_finite()) {
+            let particle = (0..p.len())
+                .find(|&i| !(p.position_m[i].is_finite() && p.velocity_m_per_s[i].is_finite() && p.omega_rad_per_s[i].is_finite()))
+                .unwrap_or(0);
+            return Err(StepError::NonFinite {
+                step: world.step,
+                time_s,
+                particle,
+                position_m: p.position_m[particle].to_array(),
+                velocity_m_per_s: p.velocity_m_per_s[particle].to_array(),
+            });
+        }
+        let gain_j = ledger.total_j() - total_before_j;
+        let scale_j = self.blow_up_scale_j.max(self.energy_floor_j);
+        self.blow_up_scale_j = self.blow_up_scale_j.max(ledger.active_j());
+        if gain_j > 0.5 * scale_j {
+            let (particle, speed) = (0..p.len())
+                .map(|i| (i, p.velocity_m_per_s[i].length()))
+                .fold((0, 0.0), |best, x| if x.1 > best.1 { x } else { best });
+            return Err(StepError::BlowUp { step: world.step, time_s, gain_j, particle, speed_m_per_s: speed });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,12 @@
+//! Impact runs: place and launch the projectile over a settled bed, step until a stop rule
+//! fires, and summarise.
+
+pub mod impact;
+pub mod stop;
+pub mod summary;
+pub mod surface;
+pub mod trace;
+
+pub use impact::{run_impact, ImpactError, ImpactOutcome};
+pub use stop::StopReason;
+pub use summary::RunSummary;

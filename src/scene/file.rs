@@ -1,0 +1,222 @@
+//! The scene file as written: TOML mirrored field for field, every field optional.
+//!
+//! A file names a `preset` (default `paper`) and overrides any of its fields. Unknown fields
+//! are an error. Units are SI and part of every field name.
+
+use serde::{Deserialize, Serialize};
+
+/// A scene file. See `fixtures/scenes/paper.toml` for every field with its default.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Name of the preset whose values this file overrides (default "paper").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// Seed of the bed's random pour.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The bed's discs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bed: Option<BedFile>,
+    /// The projectile and how it is shot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub projectile: Option<ProjectileFile>,
+    /// The container.
+    #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
+    pub container: Option<BoxFile>,
+    /// Gravity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<GravityFile>,
+    /// Mass model and contact conventions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelFile>,
+    /// Contact laws per pair type.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactsFile>,
+    /// Time step and neighbour skin of impact runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<TimeFile>,
+    /// Bed preparation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle: Option<SettleFile>,
+    /// Stop rules and warnings of impact runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop: Option<StopFile>,
+}
+
+/// `[bed]`: mono-sized bed discs.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BedFile {
+    /// Number of discs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub count: Option<i64>,
+    /// Disc diameter (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diameter_m: Option<f64>,
+    /// Material density (kg/m³).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density_kg_per_m3: Option<f64>,
+}
+
+/// `[projectile]`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProjectileFile {
+    /// Disc diameter (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diameter_m: Option<f64>,
+    /// Material density (kg/m³).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density_kg_per_m3: Option<f64>,
+    /// Speed at launch (m/s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impact_speed_m_per_s: Option<f64>,
+    /// Horizontal position of the impact point (m); default the box centre.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impact_x_m: Option<f64>,
+    /// Angle of the launch velocity from straight down, positive towards +x (rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impact_angle_rad: Option<f64>,
+    /// Gap between the projectile's lowest point and the highest grain under it at launch (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_gap_m: Option<f64>,
+    /// Contact law against bed discs; default the bed–bed law.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<LawFile>,
+}
+
+/// `[box]`: an open-top box with its floor at y = 0 and its left wall at x = 0.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxFile {
+    /// Inner width (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub width_m: Option<f64>,
+    /// Height of the side walls: the settled bed must fit below it (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
+    /// Which walls exist.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walls: Option<Vec<WallName>>,
+}
+
+/// The walls a box can have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WallName {
+    /// The floor, y = 0.
+    Bottom,
+    /// x = 0.
+    Left,
+    /// x = width.
+    Right,
+}
+
+/// `[gravity]`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GravityFile {
+    /// Gravitational acceleration vector [x, y] (m/s²).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acceleration_m_per_s2: Option<[f64; 2]>,
+}
+
+/// `[model]`: mass model and contact conventions.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    /// Thickness of every disc: m = ρ·π·r²·thickness (m); default the bed diameter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thickness_m: Option<f64>,
+    /// Whether the normal force may pull at the end of a contact (default false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attractive_normal: Option<bool>,
+    /// Which normal force caps friction: "total" (spring + dashpot, default) or "elastic".
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coulomb_limit: Option<crate::physics::CoulombLimit>,
+}
+
+/// `[contact]`: contact laws.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactsFile {
+    /// Bed disc against bed disc.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bed_bed: Option<LawFile>,
+    /// Any disc against a wall.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wall: Option<LawFile>,
+}
+
+/// One contact law.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawFile {
+    /// Normal spring stiffness k_n (N/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_stiffness_n_per_m: Option<f64>,
+    /// Normal dashpot coefficient c_n (N·s/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_damping_n_s_per_m: Option<f64>,
+    /// Tangential spring stiffness k_t (N/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tangential_stiffness_n_per_m: Option<f64>,
+    /// Coulomb friction coefficient μ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction_coefficient: Option<f64>,
+}
+
+/// `[time]`: the impact run's step. Give `dt_s`, or `steps_per_contact` for dt = t_c,min / N.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeFile {
+    /// A fixed time step (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt_s: Option<f64>,
+    /// N of the automatic step dt = t_c,min / N (t_c,min: shortest damped contact time).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steps_per_contact: Option<f64>,
+    /// Accept a step above the stability limit (for blow-up studies).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub allow_unstable_dt: Option<bool>,
+    /// Verlet-list skin (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skin_m: Option<f64>,
+}
+
+/// `[settle]`: pouring and settling the bed.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettleFile {
+    /// N of the settling step dt = t_c,min / N.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steps_per_contact: Option<f64>,
+    /// The bed is settled when its kinetic energy per disc is below this (J).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kinetic_energy_per_disc_j: Option<f64>,
+    /// Give up settling after this much simulated time (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_time_s: Option<f64>,
+    /// Area fraction of the discs in the region they are inserted into before falling.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pour_packing_fraction: Option<f64>,
+}
+
+/// `[stop]`: stop rules and warnings of impact runs.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StopFile {
+    /// Stop after this much simulated time after launch: "not arrested" (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_cap_s: Option<f64>,
+    /// The first descent ends when v_y ≥ −fraction × impact speed …
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub arrest_velocity_fraction: Option<f64>,
+    /// … and stays there for this long (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub arrest_window_s: Option<f64>,
+    /// Warn when an overlap exceeds this fraction of the smaller radius (model validity).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub overlap_warning_ratio: Option<f64>,
+}

@@ -1,0 +1,224 @@
+//! Scenes: the TOML file ([`file::SceneFile`]), the built-in presets, and the validated
+//! [`Scene`] with its derived quantities. Nothing downstream sees the raw file.
+
+pub mod derived;
+pub mod error;
+pub mod file;
+pub mod preset;
+mod validate;
+
+use glam::DVec2;
+use serde::Serialize;
+
+pub use derived::PairDerived;
+pub use error::SceneError;
+pub use file::{SceneFile, WallName};
+
+use crate::physics::{ContactOptions, PairLaws, Wall};
+
+/// Mono-sized bed discs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BedSpec {
+    /// Number of discs.
+    pub count: usize,
+    /// Radius (m).
+    pub radius_m: f64,
+    /// Density (kg/m³).
+    pub density_kg_per_m3: f64,
+    /// Mass of one disc, ρ·π·r²·thickness (kg).
+    pub mass_kg: f64,
+}
+
+/// The projectile and its launch.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ProjectileSpec {
+    /// Radius (m).
+    pub radius_m: f64,
+    /// Density (kg/m³).
+    pub density_kg_per_m3: f64,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Launch speed (m/s).
+    pub impact_speed_m_per_s: f64,
+    /// Horizontal position of the impact point (m).
+    pub impact_x_m: f64,
+    /// Angle of the launch velocity from straight down, positive towards +x (rad).
+    pub impact_angle_rad: f64,
+    /// Gap between the projectile and the highest grain under it at launch (m).
+    pub start_gap_m: f64,
+}
+
+/// The open-top box.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BoxSpec {
+    /// Inner width (m).
+    pub width_m: f64,
+    /// Side-wall height (m).
+    pub height_m: f64,
+    /// The walls that exist, sorted.
+    pub walls: Vec<WallName>,
+}
+
+/// How the time step was chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepChoice {
+    /// Given in the scene as `time.dt_s`.
+    Given,
+    /// dt = t_c,min / N with N = `time.steps_per_contact`.
+    Auto,
+}
+
+/// A validated time step with its stability check.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TimeStep {
+    /// The step (s).
+    pub dt_s: f64,
+    /// How it was chosen.
+    pub choice: StepChoice,
+    /// N = t_c,min / dt: steps per shortest contact.
+    pub steps_per_contact: f64,
+    /// Largest stable step over all pair types (s).
+    pub stability_limit_s: f64,
+    /// True when dt is above the stability limit (only with `allow_unstable_dt`).
+    pub unstable: bool,
+}
+
+/// Bed preparation parameters.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SettleSpec {
+    /// The settling step.
+    pub step: TimeStep,
+    /// Settled when the kinetic energy per disc is below this (J).
+    pub kinetic_energy_per_disc_j: f64,
+    /// Give up after this simulated time (s).
+    pub max_time_s: f64,
+    /// Area fraction of the insertion region.
+    pub pour_packing_fraction: f64,
+}
+
+/// Stop rules and warnings of impact runs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StopSpec {
+    /// Time cap after launch (s).
+    pub time_cap_s: f64,
+    /// Arrest when v_y ≥ −fraction × impact speed …
+    pub arrest_velocity_fraction: f64,
+    /// … for this long (s).
+    pub arrest_window_s: f64,
+    /// Warn when an overlap exceeds this fraction of the smaller radius.
+    pub overlap_warning_ratio: f64,
+}
+
+/// Derived quantities of every pair type.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DerivedPairs {
+    /// Bed disc against bed disc.
+    pub bed_bed: PairDerived,
+    /// Projectile against bed disc.
+    pub projectile_bed: PairDerived,
+    /// Bed disc against a wall.
+    pub bed_wall: PairDerived,
+    /// Projectile against a wall.
+    pub projectile_wall: PairDerived,
+}
+
+impl DerivedPairs {
+    /// All pair types with their names, in a fixed order.
+    pub fn named(&self) -> [(&'static str, &PairDerived); 4] {
+        [
+            ("bed_bed", &self.bed_bed),
+            ("projectile_bed", &self.projectile_bed),
+            ("bed_wall", &self.bed_wall),
+            ("projectile_wall", &self.projectile_wall),
+        ]
+    }
+
+    /// Shortest contact time π/ω over all pair types (s).
+    pub fn shortest_contact_time_s(&self) -> f64 {
+        self.named().iter().map(|(_, d)| d.contact_time_s).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Smallest critical step over all pair types (s).
+    pub fn stability_limit_s(&self) -> f64 {
+        self.named().iter().map(|(_, d)| d.critical_dt_s).fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// A validated scene: every parameter in SI plus the quantities derived from them.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Scene {
+    /// The preset the file started from.
+    pub preset: String,
+    /// Seed of the bed's pour.
+    pub seed: u64,
+    /// Bed discs.
+    pub bed: BedSpec,
+    /// Projectile.
+    pub projectile: ProjectileSpec,
+    /// Box.
+    #[serde(rename = "box")]
+    pub container: BoxSpec,
+    /// Gravity (m/s²).
+    pub gravity_m_per_s2: DVec2,
+    /// Disc thickness of the mass model (m).
+    pub thickness_m: f64,
+    /// Contact conventions.
+    pub options: ContactOptions,
+    /// Contact laws.
+    #[serde(skip)]
+    pub laws: PairLaws,
+    /// Impact-run time step.
+    pub time: TimeStep,
+    /// Verlet skin (m).
+    pub skin_m: f64,
+    /// Bed preparation.
+    pub settle: SettleSpec,
+    /// Stop rules.
+    pub stop: StopSpec,
+    /// Derived pair quantities.
+    pub derived: DerivedPairs,
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn from_path(path: &std::path::Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| SceneError::Io { path: path.display().to_string(), source })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates scene TOML; `origin` names the source in messages.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Scene, SceneError> {
+        let file: SceneFile =
+            toml::from_str(text).map_err(|e| SceneError::Parse { path: origin.to_string(), message: e.to_string() })?;
+        Self::try_from(file)
+    }
+
+    /// The built-in preset `name`, validated.
+    pub fn preset(name: &str) -> Result<Scene, SceneError> {
+        Self::try_from(SceneFile { preset: Some(name.to_string()), ..SceneFile::default() })
+    }
+
+    /// The walls of the box, in the order of [`Scene::container`]'s `walls`.
+    pub fn walls(&self) -> Vec<Wall> {
+        let [bottom, left, right] = Wall::open_box(self.container.width_m);
+        self.container
+            .walls
+            .iter()
+            .map(|w| match w {
+                WallName::Bottom => bottom,
+                WallName::Left => left,
+                WallName::Right => right,
+            })
+            .collect()
+    }
+}
+
+impl TryFrom<SceneFile> for Scene {
+    type Error = SceneError;
+
+    fn try_from(file: SceneFile) -> Result<Scene, SceneError> {
+        validate::validate(file)
+    }
+}

@@ -1,0 +1,314 @@
+//! From a scene file to a [`Scene`]: overlay the file on its preset, then check every field
+//! and derive the quantities the simulator needs.
+
+use glam::DVec2;
+
+use super::derived::PairDerived;
+use super::error::{invalid, SceneError};
+use super::file::{LawFile, SceneFile};
+use super::preset::{preset, PRESET_NAMES};
+use super::{BedSpec, BoxSpec, DerivedPairs, ProjectileSpec, Scene, SettleSpec, StepChoice, StopSpec, TimeStep};
+use crate::physics::{ContactLaw, ContactOptions, PairLaws};
+
+/// Densest random packing fraction of mono-sized discs, used to check that a bed fits.
+const RANDOM_CLOSE_PACKING_2D: f64 = 0.82;
+
+pub(super) fn validate(file: SceneFile) -> Result<Scene, SceneError> {
+    let name = file.preset.clone().unwrap_or_else(|| "paper".to_string());
+    let base = preset(&name)
+        .ok_or_else(|| SceneError::UnknownPreset { name: name.clone(), known: PRESET_NAMES.join(", ") })?;
+    let merged = overlay(base, file);
+    build(name, merged)
+}
+
+/// The file's fields over the preset's. A file that sets either `time.dt_s` or
+/// `time.steps_per_contact` replaces both, so it can switch between a given and an auto step.
+fn overlay(base: SceneFile, file: SceneFile) -> SceneFile {
+    let mut base_value = toml::Value::try_from(&base).unwrap_or(toml::Value::Table(Default::default()));
+    let file_value = toml::Value::try_from(&file).unwrap_or(toml::Value::Table(Default::default()));
+    if let Some(time) = file.time.as_ref() {
+        if time.dt_s.is_some() || time.steps_per_contact.is_some() {
+            if let Some(t) = base_value.get_mut("time").and_then(|t| t.as_table_mut()) {
+                t.remove("dt_s");
+                t.remove("steps_per_contact");
+            }
+        }
+    }
+    merge(&mut base_value, file_value);
+    base_value.try_into().unwrap_or(file)
+}
+
+fn merge(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+/// Takes a field that the preset always sets.
+fn need<T>(value: Option<T>, field: &str) -> Result<T, SceneError> {
+    value.ok_or_else(|| invalid(field, "missing (the preset does not set it either)"))
+}
+
+fn positive(value: f64, field: &str) -> Result<f64, SceneError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(invalid(field, format!("must be a finite number > 0 (got {value})")))
+    }
+}
+
+fn non_negative(value: f64, field: &str) -> Result<f64, SceneError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(invalid(field, format!("must be a finite number ≥ 0 (got {value})")))
+    }
+}
+
+fn law(file: &LawFile, section: &str) -> Result<ContactLaw, SceneError> {
+    let f = |name: &str| format!("{section}.{name}");
+    Ok(ContactLaw {
+        normal_stiffness_n_per_m: positive(
+            need(file.normal_stiffness_n_per_m, &f("normal_stiffness_n_per_m"))?,
+            &f("normal_stiffness_n_per_m"),
+        )?,
+        normal_damping_n_s_per_m: non_negative(
+            need(file.normal_damping_n_s_per_m, &f("normal_damping_n_s_per_m"))?,
+            &f("normal_damping_n_s_per_m"),
+        )?,
+        tangential_stiffness_n_per_m: non_negative(
+            need(file.tangential_stiffness_n_per_m, &f("tangential_stiffness_n_per_m"))?,
+            &f("tangential_stiffness_n_per_m"),
+        )?,
+        friction_coefficient: non_negative(
+            need(file.friction_coefficient, &f("friction_coefficient"))?,
+            &f("friction_coefficient"),
+        )?,
+    })
+}
+
+/// Overdamped contacts (ζ ≥ 1) never rebound and have no contact time: refused.
+fn underdamped(d: &PairDerived, section: &str) -> Result<(), SceneError> {
+    if d.damping_ratio < 1.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            &format!("{section}.normal_damping_n_s_per_m"),
+            format!("damping ratio ζ = {:.3} ≥ 1 (overdamped); use c_n < 2√(k_n m_eff)", d.damping_ratio),
+        ))
+    }
+}
+
+fn time_step(
+    dt_s: Option<f64>,
+    steps_per_contact: Option<f64>,
+    allow_unstable: bool,
+    derived: &DerivedPairs,
+    section: &str,
+) -> Result<TimeStep, SceneError> {
+    let t_c = derived.shortest_contact_time_s();
+    let limit = derived.stability_limit_s();
+    let (dt_s, choice) = match (dt_s, steps_per_contact) {
+        (Some(dt), _) => (positive(dt, &format!("{section}.dt_s"))?, StepChoice::Given),
+        (None, Some(n)) => (t_c / positive(n, &format!("{section}.steps_per_contact"))?, StepChoice::Auto),
+        (None, None) => return Err(invalid(&format!("{section}.dt_s"), "give dt_s or steps_per_contact")),
+    };
+    let unstable = dt_s > limit;
+    if unstable && !allow_unstable {
+        let field = match choice {
+            StepChoice::Given => format!("{section}.dt_s"),
+            StepChoice::Auto => format!("{section}.steps_per_contact"),
+        };
+        return Err(invalid(
+            &field,
+            format!(
+                "dt = {dt_s:e} s is above the stability limit {limit:e} s (N = t_c/dt = {:.2}); \
+                 lower it, or set time.allow_unstable_dt = true to force it",
+                t_c / dt_s
+            ),
+        ));
+    }
+    Ok(TimeStep { dt_s, choice, steps_per_contact: t_c / dt_s, stability_limit_s: limit, unstable })
+}
+
+fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
+    let bed = need(f.bed, "bed")?;
+    let proj = need(f.projectile, "projectile")?;
+    let container = need(f.container, "box")?;
+    let model = need(f.model, "model")?;
+    let contact = need(f.contact, "contact")?;
+    let time = need(f.time, "time")?;
+    let settle = need(f.settle, "settle")?;
+    let stop = need(f.stop, "stop")?;
+
+    let count = need(bed.count, "bed.count")?;
+    if count < 1 {
+        return Err(invalid("bed.count", format!("must be ≥ 1 (got {count})")));
+    }
+    let count = count as usize;
+    let bed_radius = 0.5 * positive(need(bed.diameter_m, "bed.diameter_m")?, "bed.diameter_m")?;
+    let bed_density = positive(need(bed.density_kg_per_m3, "bed.density_kg_per_m3")?, "bed.density_kg_per_m3")?;
+    let thickness = positive(model.thickness_m.unwrap_or(2.0 * bed_radius), "model.thickness_m")?;
+    let disc_mass = |density: f64, radius: f64| density * std::f64::consts::PI * radius * radius * thickness;
+
+    let width = positive(need(container.width_m, "box.width_m")?, "box.width_m")?;
+    let height = positive(need(container.height_m, "box.height_m")?, "box.height_m")?;
+    let mut walls = need(container.walls, "box.walls")?;
+    walls.sort();
+    walls.dedup();
+    if 2.0 * bed_radius >= width {
+        return Err(invalid("bed.diameter_m", format!("{} m does not fit in box.width_m = {width} m", 2.0 * bed_radius)));
+    }
+    let bed_area = count as f64 * std::f64::consts::PI * bed_radius * bed_radius;
+    let settled_height = bed_area / (RANDOM_CLOSE_PACKING_2D * width);
+    if settled_height > height {
+        return Err(invalid(
+            "bed.count",
+            format!(
+                "{count} discs fill {:.4} m of the box even at random close packing ({RANDOM_CLOSE_PACKING_2D}); \
+                 box.height_m is {height} m",
+                settled_height
+            ),
+        ));
+    }
+
+    let p_radius = 0.5 * positive(need(proj.diameter_m, "projectile.diameter_m")?, "projectile.diameter_m")?;
+    if 2.0 * p_radius >= width {
+        return Err(invalid(
+            "projectile.diameter_m",
+            format!("{} m is not narrower than box.width_m = {width} m", 2.0 * p_radius),
+        ));
+    }
+    let p_density =
+        positive(need(proj.density_kg_per_m3, "projectile.density_kg_per_m3")?, "projectile.density_kg_per_m3")?;
+    let speed = non_negative(
+        need(proj.impact_speed_m_per_s, "projectile.impact_speed_m_per_s")?,
+        "projectile.impact_speed_m_per_s",
+    )?;
+    let impact_x = proj.impact_x_m.unwrap_or(0.5 * width);
+    if !(impact_x.is_finite() && impact_x >= p_radius && impact_x <= width - p_radius) {
+        return Err(invalid(
+            "projectile.impact_x_m",
+            format!("{impact_x} m puts the projectile outside the box [{p_radius}, {}] m", width - p_radius),
+        ));
+    }
+    let angle = need(proj.impact_angle_rad, "projectile.impact_angle_rad")?;
+    if !(angle.is_finite() && angle.abs() < std::f64::consts::FRAC_PI_2) {
+        return Err(invalid("projectile.impact_angle_rad", format!("must be in (−π/2, π/2) (got {angle})")));
+    }
+    let gap = non_negative(need(proj.start_gap_m, "projectile.start_gap_m")?, "projectile.start_gap_m")?;
+
+    let g = need(f.gravity.and_then(|g| g.acceleration_m_per_s2), "gravity.acceleration_m_per_s2")?;
+    if !g.iter().all(|x| x.is_finite()) {
+        return Err(invalid("gravity.acceleration_m_per_s2", format!("must be finite (got {g:?})")));
+    }
+
+    let bed_bed = law(&need(contact.bed_bed, "contact.bed_bed")?, "contact.bed_bed")?;
+    let wall = law(&need(contact.wall, "contact.wall")?, "contact.wall")?;
+    let projectile_bed = match &proj.contact {
+        Some(file) => {
+            let defaults = |o: Option<f64>, d: f64| Some(o.unwrap_or(d));
+            law(
+                &LawFile {
+                    normal_stiffness_n_per_m: defaults(file.normal_stiffness_n_per_m, bed_bed.normal_stiffness_n_per_m),
+                    normal_damping_n_s_per_m: defaults(file.normal_damping_n_s_per_m, bed_bed.normal_damping_n_s_per_m),
+                    tangential_stiffness_n_per_m: defaults(
+                        file.tangential_stiffness_n_per_m,
+                        bed_bed.tangential_stiffness_n_per_m,
+                    ),
+                    friction_coefficient: defaults(file.friction_coefficient, bed_bed.friction_coefficient),
+                },
+                "projectile.contact",
+            )?
+        }
+        None => bed_bed,
+    };
+    let options = ContactOptions {
+        attractive_normal: need(model.attractive_normal, "model.attractive_normal")?,
+        coulomb_limit: need(model.coulomb_limit, "model.coulomb_limit")?,
+    };
+
+    let bed_mass = disc_mass(bed_density, bed_radius);
+    let p_mass = disc_mass(p_density, p_radius);
+    let bed_body = (bed_mass, bed_radius);
+    let p_body = (p_mass, p_radius);
+    let att = options.attractive_normal;
+    let derived = DerivedPairs {
+        bed_bed: PairDerived::new(&bed_bed, bed_body, Some(bed_body), att),
+        projectile_bed: PairDerived::new(&projectile_bed, p_body, Some(bed_body), att),
+        bed_wall: PairDerived::new(&wall, bed_body, None, att),
+        projectile_wall: PairDerived::new(&wall, p_body, None, att),
+    };
+    underdamped(&derived.bed_bed, "contact.bed_bed")?;
+    underdamped(&derived.projectile_bed, if proj.contact.is_some() { "projectile.contact" } else { "contact.bed_bed" })?;
+    underdamped(&derived.bed_wall, "contact.wall")?;
+    underdamped(&derived.projectile_wall, "contact.wall")?;
+
+    let allow_unstable = time.allow_unstable_dt.unwrap_or(false);
+    let step = time_step(time.dt_s, time.steps_per_contact, allow_unstable, &derived, "time")?;
+    let settle_step = time_step(None, settle.steps_per_contact, allow_unstable, &derived, "settle")?;
+    let skin = positive(need(time.skin_m, "time.skin_m")?, "time.skin_m")?;
+
+    let fraction = need(stop.arrest_velocity_fraction, "stop.arrest_velocity_fraction")?;
+    if !(fraction.is_finite() && fraction > 0.0 && fraction < 1.0) {
+        return Err(invalid("stop.arrest_velocity_fraction", format!("must be in (0, 1) (got {fraction})")));
+    }
+    let packing = need(settle.pour_packing_fraction, "settle.pour_packing_fraction")?;
+    if !(packing.is_finite() && packing > 0.0 && packing <= 0.5) {
+        return Err(invalid(
+            "settle.pour_packing_fraction",
+            format!("must be in (0, 0.5]: random insertion jams near 0.55 (got {packing})"),
+        ));
+    }
+
+    Ok(Scene {
+        preset: name,
+        seed: need(f.seed, "seed")?,
+        bed: BedSpec { count, radius_m: bed_radius, density_kg_per_m3: bed_density, mass_kg: bed_mass },
+        projectile: ProjectileSpec {
+            radius_m: p_radius,
+            density_kg_per_m3: p_density,
+            mass_kg: p_mass,
+            impact_speed_m_per_s: speed,
+            impact_x_m: impact_x,
+            impact_angle_rad: angle,
+            start_gap_m: gap,
+        },
+        container: BoxSpec { width_m: width, height_m: height, walls },
+        gravity_m_per_s2: DVec2::from_array(g),
+        thickness_m: thickness,
+        options,
+        laws: PairLaws { bed_bed, projectile_bed, wall },
+        time: step,
+        skin_m: skin,
+        settle: SettleSpec {
+            step: settle_step,
+            kinetic_energy_per_disc_j: positive(
+                need(settle.kinetic_energy_per_disc_j, "settle.kinetic_energy_per_disc_j")?,
+                "settle.kinetic_energy_per_disc_j",
+            )?,
+            max_time_s: positive(need(settle.max_time_s, "settle.max_time_s")?, "settle.max_time_s")?,
+            pour_packing_fraction: packing,
+        },
+        stop: StopSpec {
+            time_cap_s: positive(need(stop.time_cap_s, "stop.time_cap_s")?, "stop.time_cap_s")?,
+            arrest_velocity_fraction: fraction,
+            arrest_window_s: non_negative(need(stop.arrest_window_s, "stop.arrest_window_s")?, "stop.arrest_window_s")?,
+            overlap_warning_ratio: positive(
+                need(stop.overlap_warning_ratio, "stop.overlap_warning_ratio")?,
+                "stop.overlap_warning_ratio",
+            )?,
+        },
+        derived,
+    })
+}
