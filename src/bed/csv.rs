@@ -47,11 +47,12 @@ pub fn write(mut out: impl Write, discs: &[DiscSpec]) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Reads a bed CSV; masses are `density_kg_per_m3 · π r² · thickness_m`. A first line that
-/// does not parse as numbers is taken as a header.
+/// Reads a bed CSV; masses are `density_kg_per_m3 · π r² · thickness_m`. Blank lines and
+/// lines starting with `#` are skipped; the first other line is skipped if it is [`HEADER`].
 pub fn read(input: impl BufRead, density_kg_per_m3: f64, thickness_m: f64) -> Result<Vec<DiscSpec>, BedCsvError> {
     let names: Vec<&'static str> = HEADER.split(',').collect();
     let mut discs = Vec::new();
+    let mut first_data_line = true;
     for (index, line) in input.lines().enumerate() {
         let line = line?;
         let line_no = index + 1;
@@ -60,14 +61,14 @@ pub fn read(input: impl BufRead, density_kg_per_m3: f64, thickness_m: f64) -> Re
             continue;
         }
         let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
-        if index == 0 && fields.first().is_some_and(|f| f.parse::<f64>().is_err()) {
+        if std::mem::take(&mut first_data_line) && fields.join(",") == HEADER {
             continue;
         }
         if fields.len() != names.len() {
             return Err(BedCsvError::Field {
                 line: line_no,
                 column: fields.len().min(names.len()) + 1,
-                name: names[fields.len().min(names.len() - 1)],
+                name: names.get(fields.len()).copied().unwrap_or("(extra field)"),
                 reason: format!("expected {} comma-separated numbers, found {}", names.len(), fields.len()),
             });
         }

@@ -34,6 +34,8 @@ impl BenchCmd {
         println!("plunge_steps_per_s={:.1}", self.steps as f64 / seconds);
         println!("atoms={}", start.world.particles.len());
         println!("neighbour_rebuilds={}", start.stepper.rebuilds());
+        println!("candidate_pairs={}", start.world.contacts.bed.second.len());
+        println!("contacts={}", start.world.tally.contact_count);
         println!("projectile_y_m={}", start.world.particles.position_m[p].y);
         println!("projectile_vy_m_per_s={}", start.world.particles.velocity_m_per_s[p].y);
         Ok(())

@@ -17,15 +17,15 @@ pub(super) fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     let name = file.preset.clone().unwrap_or_else(|| "paper".to_string());
     let base = preset(&name)
         .ok_or_else(|| SceneError::UnknownPreset { name: name.clone(), known: PRESET_NAMES.join(", ") })?;
-    let merged = overlay(base, file);
-    build(name, merged)
+    build(name, overlay(base, file)?)
 }
 
 /// The file's fields over the preset's. A file that sets either `time.dt_s` or
 /// `time.steps_per_contact` replaces both, so it can switch between a given and an auto step.
-fn overlay(base: SceneFile, file: SceneFile) -> SceneFile {
-    let mut base_value = toml::Value::try_from(&base).unwrap_or(toml::Value::Table(Default::default()));
-    let file_value = toml::Value::try_from(&file).unwrap_or(toml::Value::Table(Default::default()));
+fn overlay(base: SceneFile, file: SceneFile) -> Result<SceneFile, SceneError> {
+    let internal = |e: &dyn std::fmt::Display| SceneError::Parse { path: "(overlay on preset)".into(), message: e.to_string() };
+    let mut base_value = toml::Value::try_from(&base).map_err(|e| internal(&e))?;
+    let file_value = toml::Value::try_from(&file).map_err(|e| internal(&e))?;
     if let Some(time) = file.time.as_ref() {
         if time.dt_s.is_some() || time.steps_per_contact.is_some() {
             if let Some(t) = base_value.get_mut("time").and_then(|t| t.as_table_mut()) {
@@ -35,7 +35,7 @@ fn overlay(base: SceneFile, file: SceneFile) -> SceneFile {
         }
     }
     merge(&mut base_value, file_value);
-    base_value.try_into().unwrap_or(file)
+    base_value.try_into().map_err(|e| internal(&e))
 }
 
 fn merge(base: &mut toml::Value, over: toml::Value) {

@@ -1,0 +1,257 @@
+//! Bed preparation (pour + settle) and bed CSV files.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use glam::DVec2;
+use plunge::bed::csv::{self, BedCsvError, HEADER};
+use plunge::bed::pour::pour;
+use plunge::bed::{prepare, SettledBed};
+use plunge::physics::DiscSpec;
+use plunge::scene::Scene;
+
+fn small_scene() -> Scene {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/small.toml");
+    Scene::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn prepare_scene(scene: &Scene) -> SettledBed {
+    prepare(scene, |_, _| {}).unwrap_or_else(|e| panic!("preparing the bed (seed {}): {e}", scene.seed))
+}
+
+/// The small scene's bed with its own seed, prepared once for all tests of this file.
+fn small_bed() -> &'static SettledBed {
+    static BED: OnceLock<SettledBed> = OnceLock::new();
+    BED.get_or_init(|| prepare_scene(&small_scene()))
+}
+
+fn csv_bytes(discs: &[DiscSpec]) -> Vec<u8> {
+    let mut out = Vec::new();
+    csv::write(&mut out, discs).expect("writing to memory");
+    out
+}
+
+// ---------------------------------------------------------------------------------------
+// 1. Determinism.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_bytes() {
+    let scene = small_scene();
+    let first = csv_bytes(&small_bed().discs);
+    let again = csv_bytes(&prepare_scene(&scene).discs);
+    assert!(first == again, "two preparations with seed {} differ", scene.seed);
+
+    let mut other = scene.clone();
+    other.seed = scene.seed + 1;
+    let different = csv_bytes(&prepare_scene(&other).discs);
+    assert!(first != different, "seeds {} and {} gave the same bed", scene.seed, other.seed);
+
+    // The pour alone is deterministic too.
+    assert_eq!(pour(&scene).expect("pour"), pour(&scene).expect("pour"));
+}
+
+// ---------------------------------------------------------------------------------------
+// 2. The prepared bed is physical.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn prepared_small_bed_is_inside_settled_and_not_overlapping() {
+    let scene = small_scene();
+    let bed = small_bed();
+    let r = scene.bed.radius_m;
+    let w = scene.container.width_m;
+    let tol = 0.01 * r;
+    assert_eq!(bed.discs.len(), scene.bed.count);
+
+    for (i, d) in bed.discs.iter().enumerate() {
+        let p = d.position_m;
+        assert!(p.is_finite(), "disc {i} at {p}");
+        assert_eq!(d.radius_m, r);
+        assert_eq!(d.mass_kg, scene.bed.mass_kg);
+        assert!(p.x >= r - tol && p.x <= w - r + tol, "disc {i} x = {} outside [r, W−r] = [{r}, {}]", p.x, w - r);
+        assert!(p.y >= 0.99 * r, "disc {i} y = {} below the floor (r = {r})", p.y);
+    }
+
+    let mut worst = 0.0_f64;
+    for i in 0..bed.discs.len() {
+        for j in i + 1..bed.discs.len() {
+            let (a, b) = (&bed.discs[i], &bed.discs[j]);
+            let overlap = a.radius_m + b.radius_m - (a.position_m - b.position_m).length();
+            worst = worst.max(overlap);
+            assert!(overlap <= tol, "discs {i} and {j} overlap by {overlap:e} m > 1% of r = {tol:e} m");
+        }
+    }
+    // A settled bed has contacts: its discs touch within rounding of the gravity overlap.
+    assert!(worst > 0.0, "no disc touches another: the bed did not settle");
+
+    let threshold = scene.settle.kinetic_energy_per_disc_j;
+    assert!(
+        bed.kinetic_energy_per_disc_j < threshold,
+        "reported kinetic energy per disc {:e} J ≥ threshold {threshold:e} J",
+        bed.kinetic_energy_per_disc_j
+    );
+    // Recompute it from the discs' own velocities.
+    let energy: f64 = bed
+        .discs
+        .iter()
+        .map(|d| 0.5 * d.mass_kg * d.velocity_m_per_s.length_squared() + 0.5 * d.inertia_kg_m2() * d.omega_rad_per_s.powi(2))
+        .sum();
+    let per_disc = energy / bed.discs.len() as f64;
+    assert!(per_disc < threshold, "kinetic energy per disc from the discs {per_disc:e} J ≥ {threshold:e} J");
+    assert!(bed.time_s > 0.0 && bed.time_s <= scene.settle.max_time_s);
+    assert_eq!(bed.steps as f64 * scene.settle.step.dt_s, bed.time_s);
+}
+
+// ---------------------------------------------------------------------------------------
+// 3. CSV round trip.
+// ---------------------------------------------------------------------------------------
+
+fn disc(x: f64, y: f64, r: f64, vx: f64, vy: f64, omega: f64) -> DiscSpec {
+    DiscSpec {
+        position_m: DVec2::new(x, y),
+        velocity_m_per_s: DVec2::new(vx, vy),
+        angle_rad: 0.0,
+        omega_rad_per_s: omega,
+        radius_m: r,
+        mass_kg: 0.0,
+    }
+}
+
+#[test]
+fn csv_round_trip_is_bit_exact() {
+    let awkward = [0.1 + 0.2, 1e-300, -0.0, 5e-324, -5e-324, f64::MAX, f64::MIN_POSITIVE, 1.0 / 3.0, -2.5e17, std::f64::consts::PI];
+    let mut discs = Vec::new();
+    for (i, &a) in awkward.iter().enumerate() {
+        let b = awkward[(i + 3) % awkward.len()];
+        let radius = if a > 0.0 { a } else { 0.1 + 0.2 };
+        discs.push(disc(a, b, radius, -a, b, a * 0.5));
+    }
+    discs.push(disc(-0.0, -0.0, 5e-324, -0.0, 0.0, -0.0));
+    discs.push(disc(0.1 + 0.2, 1e-300, 1e-300, 5e-324, -1e-300, 0.1 + 0.2));
+    discs.extend_from_slice(&small_bed().discs);
+
+    let bytes = csv_bytes(&discs);
+    let text = String::from_utf8(bytes.clone()).expect("utf-8");
+    assert_eq!(text.lines().next(), Some(HEADER), "first line is the header");
+    assert_eq!(text.lines().count(), discs.len() + 1);
+
+    let (density, thickness) = (1000.0, 1e-3);
+    let back = csv::read(bytes.as_slice(), density, thickness).expect("reads back");
+    assert_eq!(back.len(), discs.len());
+    let bits = |d: &DiscSpec| {
+        [d.position_m.x, d.position_m.y, d.radius_m, d.velocity_m_per_s.x, d.velocity_m_per_s.y, d.omega_rad_per_s]
+            .map(f64::to_bits)
+    };
+    for (i, (a, b)) in discs.iter().zip(&back).enumerate() {
+        assert_eq!(bits(a), bits(b), "disc {i}: wrote {a:?}, read {b:?}");
+        let mass = density * std::f64::consts::PI * b.radius_m * b.radius_m * thickness;
+        assert_eq!(b.mass_kg.to_bits(), mass.to_bits(), "disc {i}: mass from density and thickness");
+    }
+    // -0.0 keeps its sign.
+    let neg_zero = &back[awkward.len()];
+    assert!(neg_zero.position_m.x.is_sign_negative() && neg_zero.position_m.x == 0.0);
+    // Writing what was read gives the same bytes.
+    assert!(csv_bytes(&back) == bytes, "write → read → write changed the file");
+}
+
+// ---------------------------------------------------------------------------------------
+// 4. CSV import errors.
+// ---------------------------------------------------------------------------------------
+
+/// `(line, column, name, reason)` of a field error.
+#[track_caller]
+fn field_error(text: &str) -> (usize, usize, &'static str, String) {
+    match csv::read(text.as_bytes(), 1000.0, 1e-3) {
+        Err(BedCsvError::Field { line, column, name, reason }) => {
+            let message = BedCsvError::Field { line, column, name, reason: reason.clone() }.to_string();
+            assert!(
+                message.contains(&format!("line {line}")) && message.contains(&format!("column {column}")),
+                "message should name line and column: {message}"
+            );
+            (line, column, name, reason)
+        }
+        Err(other) => panic!("expected a field error for\n{text}\ngot {other:?}"),
+        Ok(d) => panic!("expected a field error for\n{text}\ngot {} discs", d.len()),
+    }
+}
+
+fn with_header(rows: &[&str]) -> String {
+    let mut s = format!("{HEADER}\n");
+    for r in rows {
+        s.push_str(r);
+        s.push('\n');
+    }
+    s
+}
+
+#[test]
+fn csv_non_number_names_line_and_column() {
+    let (line, column, name, reason) = field_error(&with_header(&["0.001,0.002,0.0005,0,0,0", "0.003,0.002,abc,0,0,0"]));
+    assert_eq!((line, column, name), (3, 3, "radius_m"));
+    assert!(reason.contains("abc"), "{reason}");
+}
+
+#[test]
+fn csv_wrong_field_count_names_line_and_column() {
+    let (line, column, _, reason) = field_error(&with_header(&["0.001,0.002,0.0005,0,0"]));
+    assert_eq!((line, column), (2, 6), "the first missing column");
+    assert!(reason.contains('6') && reason.contains('5'), "{reason}");
+
+    let (line, column, _, _) = field_error(&with_header(&["0.001,0.002,0.0005,0,0,0", "0.001,0.004,0.0005,0,0,0,7"]));
+    assert_eq!((line, column), (3, 7), "the first extra column");
+}
+
+#[test]
+fn csv_zero_radius_names_line_and_column() {
+    let (line, column, name, reason) = field_error(&with_header(&["0.001,0.002,0,0,0,0"]));
+    assert_eq!((line, column, name), (2, 3, "radius_m"));
+    assert!(reason.contains("positive"), "{reason}");
+    let (line, column, _, _) = field_error(&with_header(&["0.001,0.002,-0.0005,0,0,0"]));
+    assert_eq!((line, column), (2, 3));
+}
+
+#[test]
+fn csv_nan_names_line_and_column() {
+    let (line, column, name, reason) = field_error(&with_header(&["0.001,0.002,0.0005,0,0,0", "0.001,0.004,0.0005,NaN,0,0"]));
+    assert_eq!((line, column, name), (3, 4, "vx_m_per_s"));
+    assert!(reason.contains("NaN") && reason.contains("finite"), "{reason}");
+    let (line, column, _, _) = field_error(&with_header(&["0.001,inf,0.0005,0,0,0"]));
+    assert_eq!((line, column), (2, 2));
+}
+
+#[test]
+fn csv_empty_file_is_empty() {
+    assert!(matches!(csv::read(&b""[..], 1000.0, 1e-3), Err(BedCsvError::Empty)));
+    let header_only = format!("{HEADER}\n");
+    assert!(matches!(csv::read(header_only.as_bytes(), 1000.0, 1e-3), Err(BedCsvError::Empty)));
+}
+
+// ---------------------------------------------------------------------------------------
+// 5. Pour.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn paper_pour_does_not_overlap_and_stays_in_the_box() {
+    let scene = Scene::preset("paper").expect("paper preset");
+    let discs = pour(&scene).expect("the paper bed pours");
+    assert_eq!(discs.len(), 2050);
+    let r = scene.bed.radius_m;
+    let w = scene.container.width_m;
+    for (i, d) in discs.iter().enumerate() {
+        let p = d.position_m;
+        assert!(p.x >= r && p.x <= w - r, "disc {i} x = {} outside [{r}, {}]", p.x, w - r);
+        assert!(p.y >= r, "disc {i} y = {} below the floor", p.y);
+        assert_eq!(d.velocity_m_per_s, DVec2::ZERO);
+        assert_eq!(d.omega_rad_per_s, 0.0);
+        assert_eq!(d.radius_m, r);
+        assert_eq!(d.mass_kg, scene.bed.mass_kg);
+    }
+    let min_d2 = (2.0 * r) * (2.0 * r);
+    for i in 0..discs.len() {
+        for j in i + 1..discs.len() {
+            let d2 = (discs[i].position_m - discs[j].position_m).length_squared();
+            assert!(d2 >= min_d2, "discs {i} and {j} overlap on insertion: distance {} < 2r = {}", d2.sqrt(), 2.0 * r);
+        }
+    }
+}
