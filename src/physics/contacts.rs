@@ -1,6 +1,51 @@
 //! The contact set: Verlet lists of candidate pairs, each carrying its tangential spring, so
 //! contact history survives every neighbour-list rebuild.
 
+use glam::DVec2;
+
+/// What a candidate pair remembers from step to step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactMemory {
+    /// Tangential spring (m; zero when not touching).
+    pub spring_m: f64,
+    /// Largest normal force of the current contact (N); zero when not touching. Kept only
+    /// when the sink asks for contact events.
+    pub peak_normal_n: f64,
+}
+
+/// Whether a contact event opens or closes a contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactEventKind {
+    /// The bodies started to overlap.
+    Begin,
+    /// The bodies stopped overlapping.
+    End,
+}
+
+/// A contact opening or closing during a step. Walls are `second = u32::MAX − wall index`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactEvent {
+    /// Begin or end.
+    pub kind: ContactEventKind,
+    /// First body (the smaller disc index, or the disc of a wall contact).
+    pub first: u32,
+    /// Second body.
+    pub second: u32,
+    /// Contact point: on the first body's surface along the normal (m).
+    pub point_m: DVec2,
+    /// Unit normal from the first body to the second (from the wall into the domain for walls).
+    pub normal: DVec2,
+    /// Overlap at the event (m; ≤ 0 at an end).
+    pub overlap_m: f64,
+    /// Largest normal force during the contact (N; at a begin, the force of that step).
+    pub peak_normal_force_n: f64,
+}
+
+/// Encodes wall `index` as the `second` body of a contact.
+pub fn wall_body(index: usize) -> u32 {
+    u32::MAX - index as u32
+}
+
 /// Candidate bed–bed pairs in compressed rows: the partners of disc `i` are
 /// `second[first[i]..first[i + 1]]`, all greater than `i` and sorted ascending.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -9,8 +54,8 @@ pub struct PairList {
     pub first: Vec<u32>,
     /// Partner index of each candidate pair.
     pub second: Vec<u32>,
-    /// Tangential spring of each candidate pair (m; zero when not touching).
-    pub spring_m: Vec<f64>,
+    /// Memory of each candidate pair.
+    pub memory: Vec<ContactMemory>,
 }
 
 /// Candidate partners of one body (the projectile or a wall), sorted ascending.
@@ -18,8 +63,8 @@ pub struct PairList {
 pub struct PartnerList {
     /// Partner disc indices.
     pub index: Vec<u32>,
-    /// Tangential spring of each candidate (m; zero when not touching).
-    pub spring_m: Vec<f64>,
+    /// Memory of each candidate.
+    pub memory: Vec<ContactMemory>,
 }
 
 /// Every candidate contact of a simulation with its history: the persistent contact state.
@@ -33,46 +78,89 @@ pub struct ContactSet {
     pub walls: Vec<PartnerList>,
 }
 
-/// Non-zero tangential springs as `(first, second, spring_m)`, for checkpoints; walls use
-/// `second = u32::MAX - wall_index`.
+/// A non-zero tangential spring as `(first, second, spring_m)`, for checkpoints; walls use
+/// `second = wall_body(wall_index)`.
 pub type SpringRecord = (u32, u32, f64);
 
 impl ContactSet {
-    /// All non-zero springs, sorted by pair (the order of the lists).
+    /// All non-zero springs, sorted by (first, second).
     pub fn springs(&self, projectile: Option<usize>) -> Vec<SpringRecord> {
         let mut out = Vec::new();
         for i in 0..self.bed.first.len().saturating_sub(1) {
             for k in self.bed.first[i] as usize..self.bed.first[i + 1] as usize {
-                if self.bed.spring_m[k] != 0.0 {
-                    out.push((i as u32, self.bed.second[k], self.bed.spring_m[k]));
+                if self.bed.memory[k].spring_m != 0.0 {
+                    out.push((i as u32, self.bed.second[k], self.bed.memory[k].spring_m));
                 }
             }
         }
         if let Some(p) = projectile {
-            for (j, s) in self.projectile.index.iter().zip(&self.projectile.spring_m) {
-                if *s != 0.0 {
-                    out.push((p as u32, *j, *s));
+            for (j, m) in self.projectile.index.iter().zip(&self.projectile.memory) {
+                if m.spring_m != 0.0 {
+                    out.push(((*j).min(p as u32), (*j).max(p as u32), m.spring_m));
                 }
             }
         }
         for (w, list) in self.walls.iter().enumerate() {
-            for (j, s) in list.index.iter().zip(&list.spring_m) {
-                if *s != 0.0 {
-                    out.push((*j, u32::MAX - w as u32, *s));
+            for (j, m) in list.index.iter().zip(&list.memory) {
+                if m.spring_m != 0.0 {
+                    out.push((*j, wall_body(w), m.spring_m));
                 }
             }
         }
+        out.sort_by_key(|r| (r.0, r.1));
         out
+    }
+
+    /// A contact set holding exactly `springs` (as written by [`ContactSet::springs`]), to be
+    /// turned into full candidate lists by the next neighbour rebuild, which keeps them.
+    pub fn from_springs(springs: &[SpringRecord], bed_len: usize, projectile: Option<usize>, wall_count: usize) -> Self {
+        let mut set = ContactSet { walls: vec![PartnerList::default(); wall_count], ..ContactSet::default() };
+        let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); bed_len];
+        let mut projectile_partners = Vec::new();
+        for &(a, b, spring_m) in springs {
+            let memory = ContactMemory { spring_m, peak_normal_n: 0.0 };
+            let wall = (u32::MAX - b) as usize;
+            if wall < wall_count {
+                let list = &mut set.walls[wall];
+                list.index.push(a);
+                list.memory.push(memory);
+            } else if Some(b as usize) == projectile || Some(a as usize) == projectile {
+                projectile_partners.push((a.min(b), memory));
+            } else if (a as usize) < bed_len {
+                rows[a as usize].push((b, spring_m));
+            }
+        }
+        projectile_partners.sort_by_key(|p| p.0);
+        for (j, m) in projectile_partners {
+            set.projectile.index.push(j);
+            set.projectile.memory.push(m);
+        }
+        for list in &mut set.walls {
+            let mut pairs: Vec<(u32, ContactMemory)> = list.index.iter().copied().zip(list.memory.iter().copied()).collect();
+            pairs.sort_by_key(|p| p.0);
+            list.index = pairs.iter().map(|p| p.0).collect();
+            list.memory = pairs.iter().map(|p| p.1).collect();
+        }
+        set.bed.first.push(0);
+        for mut row in rows {
+            row.sort_by_key(|r| r.0);
+            for (j, spring_m) in row {
+                set.bed.second.push(j);
+                set.bed.memory.push(ContactMemory { spring_m, peak_normal_n: 0.0 });
+            }
+            set.bed.first.push(set.bed.second.len() as u32);
+        }
+        set
     }
 }
 
-/// Copies springs from `old` into `new` for partners present in both (both sorted).
-pub(crate) fn carry_springs(old_index: &[u32], old_spring: &[f64], new_index: &[u32], new_spring: &mut [f64]) {
+/// Copies the memory of partners present in both `old` and `new` (both sorted ascending).
+pub(crate) fn carry_memory(old_index: &[u32], old_memory: &[ContactMemory], new_index: &[u32], new_memory: &mut [ContactMemory]) {
     let mut k = 0;
-    for (j, spring) in new_index.iter().zip(new_spring.iter_mut()) {
+    for (j, memory) in new_index.iter().zip(new_memory.iter_mut()) {
         while k < old_index.len() && old_index[k] < *j {
             k += 1;
         }
-        *spring = if k < old_index.len() && old_index[k] == *j { old_spring[k] } else { 0.0 };
+        *memory = if k < old_index.len() && old_index[k] == *j { old_memory[k] } else { ContactMemory::default() };
     }
 }

@@ -1,9 +1,12 @@
 //! Force evaluation: every candidate contact of the [`ContactSet`] through its contact law,
-//! accumulated into the particles' contact force and torque.
+//! accumulated into the particles' contact force and torque, with contact events on request.
+//!
+//! Each loop is compiled twice through `EVENTS`: without events the peak-force memory is
+//! never touched, so a run that records no contacts pays nothing for them.
 
 use glam::DVec2;
 
-use super::contacts::{ContactSet, PartnerList};
+use super::contacts::{wall_body, ContactEvent, ContactEventKind, ContactMemory, ContactSet, PartnerList};
 use super::law::{ContactLaw, ContactOptions, ContactState, ContactTally};
 use super::particles::Particles;
 use super::walls::Wall;
@@ -19,31 +22,43 @@ pub struct PairLaws {
     pub wall: ContactLaw,
 }
 
+/// Everything a force evaluation reads besides the state.
+#[derive(Clone, Copy, Debug)]
+pub struct ForceContext<'a> {
+    /// The walls, in the order of the contact set's wall lists.
+    pub walls: &'a [Wall],
+    /// Contact laws.
+    pub laws: &'a PairLaws,
+    /// Conventions.
+    pub options: ContactOptions,
+    /// Step (s); zero evaluates forces without advancing springs.
+    pub dt_s: f64,
+}
+
 /// Clears the accumulators and evaluates every contact once; returns the step's tally.
-pub fn evaluate(
+/// With `EVENTS`, contact begins and ends are appended to `events`.
+pub fn evaluate<const EVENTS: bool>(
     particles: &mut Particles,
     contacts: &mut ContactSet,
-    walls: &[Wall],
-    laws: &PairLaws,
-    options: ContactOptions,
-    dt_s: f64,
+    ctx: &ForceContext<'_>,
+    events: &mut Vec<ContactEvent>,
 ) -> ContactTally {
     particles.contact_force_n.fill(DVec2::ZERO);
     particles.contact_torque_n_m.fill(0.0);
     let mut tally = ContactTally::default();
-    bed_pairs(particles, contacts, &laws.bed_bed, options, dt_s, &mut tally);
+    bed_pairs::<EVENTS>(particles, contacts, ctx, &mut tally, events);
     if let Some(p) = particles.projectile() {
         let before = tally.contact_count;
-        body_pairs(particles, p, &mut contacts.projectile, &laws.projectile_bed, options, dt_s, &mut tally);
+        body_pairs::<EVENTS>(particles, p, &mut contacts.projectile, ctx, &mut tally, events);
         tally.projectile_contact_count = tally.contact_count - before;
     }
-    for (wall, list) in walls.iter().zip(contacts.walls.iter_mut()) {
-        wall_contacts(particles, wall, list, &laws.wall, options, dt_s, &mut tally);
+    for (w, (wall, list)) in ctx.walls.iter().zip(contacts.walls.iter_mut()).enumerate() {
+        wall_contacts::<EVENTS>(particles, w, wall, list, ctx, &mut tally, events);
     }
     tally
 }
 
-/// Geometry of disc `j` against disc `i` if they overlap: (contact, unit normal i→j).
+/// Geometry of disc `j` against disc `i` if they overlap (normal i→j).
 #[inline(always)]
 fn disc_contact(p: &Particles, i: usize, j: usize) -> Option<ContactState> {
     let d = p.position_m[j] - p.position_m[i];
@@ -76,68 +91,130 @@ fn apply_pair(p: &mut Particles, i: usize, j: usize, normal: DVec2, normal_n: f6
     p.contact_torque_n_m[j] -= tangential_n * p.radius_m[j];
 }
 
-fn bed_pairs(
+/// Updates the peak force of a touching contact, emitting a begin event on its first step.
+#[inline(always)]
+fn touched(memory: &mut ContactMemory, normal_n: f64, event: impl FnOnce(f64) -> ContactEvent, events: &mut Vec<ContactEvent>) {
+    if memory.peak_normal_n == 0.0 {
+        events.push(event(normal_n));
+    }
+    // Floored above zero so a clamped (zero-force) contact still counts as open.
+    memory.peak_normal_n = memory.peak_normal_n.max(normal_n).max(f64::MIN_POSITIVE);
+}
+
+/// Emits the end event of a contact that was open, and forgets its peak.
+#[inline(always)]
+fn parted(memory: &mut ContactMemory, event: impl FnOnce(f64) -> ContactEvent, events: &mut Vec<ContactEvent>) {
+    if memory.peak_normal_n != 0.0 {
+        events.push(event(memory.peak_normal_n));
+        memory.peak_normal_n = 0.0;
+    }
+}
+
+/// A disc–disc event from the current geometry (normal i→j, point on i's surface).
+fn disc_event(p: &Particles, kind: ContactEventKind, i: usize, j: usize, peak_normal_force_n: f64) -> ContactEvent {
+    let d = p.position_m[j] - p.position_m[i];
+    let dist = d.length();
+    let normal = if dist > 0.0 { d / dist } else { DVec2::Y };
+    ContactEvent {
+        kind,
+        first: i.min(j) as u32,
+        second: i.max(j) as u32,
+        point_m: p.position_m[i] + normal * p.radius_m[i],
+        normal: if i < j { normal } else { -normal },
+        overlap_m: p.radius_m[i] + p.radius_m[j] - dist,
+        peak_normal_force_n,
+    }
+}
+
+/// Evaluates one disc–disc candidate: force, tally and (with `EVENTS`) its events.
+#[inline(always)]
+fn disc_pair<const EVENTS: bool>(
     p: &mut Particles,
-    contacts: &mut ContactSet,
+    i: usize,
+    j: usize,
+    memory: &mut ContactMemory,
     law: &ContactLaw,
-    options: ContactOptions,
-    dt_s: f64,
+    ctx: &ForceContext<'_>,
     tally: &mut ContactTally,
+    events: &mut Vec<ContactEvent>,
 ) {
-    let list = &mut contacts.bed;
-    for i in 0..list.first.len() - 1 {
-        let (a, b) = (list.first[i] as usize, list.first[i + 1] as usize);
-        for k in a..b {
-            let j = list.second[k] as usize;
-            let spring = &mut list.spring_m[k];
-            match disc_contact(p, i, j) {
-                Some(c) => {
-                    let f = law.force(options, &c, spring, dt_s, tally);
-                    apply_pair(p, i, j, c.normal, f.normal_n, f.tangential_n);
-                }
-                None => law.release(spring, tally),
+    match disc_contact(p, i, j) {
+        Some(c) => {
+            let f = law.force(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
+            apply_pair(p, i, j, c.normal, f.normal_n, f.tangential_n);
+            if EVENTS {
+                touched(memory, f.normal_n, |n| disc_event(p, ContactEventKind::Begin, i, j, n), events);
+            }
+        }
+        None => {
+            law.release(&mut memory.spring_m, tally);
+            if EVENTS {
+                parted(memory, |n| disc_event(p, ContactEventKind::End, i, j, n), events);
             }
         }
     }
 }
 
-fn body_pairs(
+fn bed_pairs<const EVENTS: bool>(
+    p: &mut Particles,
+    contacts: &mut ContactSet,
+    ctx: &ForceContext<'_>,
+    tally: &mut ContactTally,
+    events: &mut Vec<ContactEvent>,
+) {
+    let list = &mut contacts.bed;
+    let law = &ctx.laws.bed_bed;
+    for i in 0..list.first.len() - 1 {
+        for k in list.first[i] as usize..list.first[i + 1] as usize {
+            let j = list.second[k] as usize;
+            disc_pair::<EVENTS>(p, i, j, &mut list.memory[k], law, ctx, tally, events);
+        }
+    }
+}
+
+fn body_pairs<const EVENTS: bool>(
     p: &mut Particles,
     body: usize,
     list: &mut PartnerList,
-    law: &ContactLaw,
-    options: ContactOptions,
-    dt_s: f64,
+    ctx: &ForceContext<'_>,
     tally: &mut ContactTally,
+    events: &mut Vec<ContactEvent>,
 ) {
-    for (j, spring) in list.index.iter().zip(list.spring_m.iter_mut()) {
-        let j = *j as usize;
-        match disc_contact(p, body, j) {
-            Some(c) => {
-                let f = law.force(options, &c, spring, dt_s, tally);
-                apply_pair(p, body, j, c.normal, f.normal_n, f.tangential_n);
-            }
-            None => law.release(spring, tally),
-        }
+    let law = &ctx.laws.projectile_bed;
+    for (j, memory) in list.index.iter().zip(list.memory.iter_mut()) {
+        disc_pair::<EVENTS>(p, body, *j as usize, memory, law, ctx, tally, events);
     }
 }
 
-fn wall_contacts(
+fn wall_contacts<const EVENTS: bool>(
     p: &mut Particles,
+    wall_index: usize,
     wall: &Wall,
     list: &mut PartnerList,
-    law: &ContactLaw,
-    options: ContactOptions,
-    dt_s: f64,
+    ctx: &ForceContext<'_>,
     tally: &mut ContactTally,
+    events: &mut Vec<ContactEvent>,
 ) {
+    let law = &ctx.laws.wall;
     let normal = wall.inward_normal;
     let tangent = normal.perp();
-    for (j, spring) in list.index.iter().zip(list.spring_m.iter_mut()) {
+    for (j, memory) in list.index.iter().zip(list.memory.iter_mut()) {
         let j = *j as usize;
         let overlap_m = p.radius_m[j] - wall.distance_m(p.position_m[j]);
+        let event = |kind, n| ContactEvent {
+            kind,
+            first: j as u32,
+            second: wall_body(wall_index),
+            point_m: p.position_m[j] - normal * p.radius_m[j],
+            normal,
+            overlap_m,
+            peak_normal_force_n: n,
+        };
         if overlap_m <= 0.0 {
-            law.release(spring, tally);
+            law.release(&mut memory.spring_m, tally);
+            if EVENTS {
+                parted(memory, |n| event(ContactEventKind::End, n), events);
+            }
             continue;
         }
         let v = p.velocity_m_per_s[j];
@@ -148,7 +225,10 @@ fn wall_contacts(
             slip_velocity_m_per_s: v.dot(tangent) - p.omega_rad_per_s[j] * p.radius_m[j],
             inv_smaller_radius_per_m: p.inv_radius_per_m[j],
         };
-        let f = law.force(options, &c, spring, dt_s, tally);
+        let f = law.force(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
+        if EVENTS {
+            touched(memory, f.normal_n, |n| event(ContactEventKind::Begin, n), events);
+        }
         p.contact_force_n[j] += normal * f.normal_n + tangent * f.tangential_n;
         p.contact_torque_n_m[j] -= f.tangential_n * p.radius_m[j];
     }

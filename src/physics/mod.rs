@@ -12,10 +12,10 @@ pub mod sink;
 pub mod stepper;
 pub mod walls;
 
-pub use contacts::ContactSet;
+pub use contacts::{ContactEvent, ContactEventKind, ContactMemory, ContactSet, SpringRecord};
 pub use energy::EnergyLedger;
 pub use error::StepError;
-pub use forces::PairLaws;
+pub use forces::{ForceContext, PairLaws};
 pub use law::{ContactLaw, ContactOptions, ContactTally, CoulombLimit};
 pub use particles::{DiscSpec, Particles};
 pub use sink::{StepSink, StepView};

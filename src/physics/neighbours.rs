@@ -7,7 +7,7 @@
 
 use glam::DVec2;
 
-use super::contacts::{carry_springs, ContactSet, PairList, PartnerList};
+use super::contacts::{carry_memory, ContactMemory, ContactSet, PairList, PartnerList};
 use super::particles::Particles;
 use super::walls::Wall;
 
@@ -97,7 +97,7 @@ impl NeighbourBuilder {
         let radius = &particles.radius_m[..n];
         out.first.clear();
         out.second.clear();
-        out.spring_m.clear();
+        out.memory.clear();
         out.first.push(0);
         if n == 0 {
             return;
@@ -159,14 +159,14 @@ impl NeighbourBuilder {
             self.row.sort_unstable();
             let start = out.second.len();
             out.second.extend_from_slice(&self.row);
-            out.spring_m.resize(out.second.len(), 0.0);
+            out.memory.resize(out.second.len(), ContactMemory::default());
             if i + 1 < self.old.bed.first.len() {
                 let (a, b) = (self.old.bed.first[i] as usize, self.old.bed.first[i + 1] as usize);
-                carry_springs(
+                carry_memory(
                     &self.old.bed.second[a..b],
-                    &self.old.bed.spring_m[a..b],
+                    &self.old.bed.memory[a..b],
                     &out.second[start..],
-                    &mut out.spring_m[start..],
+                    &mut out.memory[start..],
                 );
             }
             out.first.push(out.second.len() as u32);
@@ -174,11 +174,11 @@ impl NeighbourBuilder {
     }
 }
 
-/// Fills `out` with the (ascending) candidates, carrying springs from `old`.
+/// Fills `out` with the (ascending) candidates, carrying memory from `old`.
 fn build_partners(old: &PartnerList, out: &mut PartnerList, candidates: Option<impl Iterator<Item = usize>>) {
     out.index.clear();
     out.index.extend(candidates.into_iter().flatten().map(|j| j as u32));
-    out.spring_m.clear();
-    out.spring_m.resize(out.index.len(), 0.0);
-    carry_springs(&old.index, &old.spring_m, &out.index, &mut out.spring_m);
+    out.memory.clear();
+    out.memory.resize(out.index.len(), ContactMemory::default());
+    carry_memory(&old.index, &old.memory, &out.index, &mut out.memory);
 }

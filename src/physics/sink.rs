@@ -2,7 +2,7 @@
 //!
 //! The stepper is generic over its sink, so `()` (no sink) compiles to nothing.
 
-use super::contacts::ContactSet;
+use super::contacts::{ContactEvent, ContactSet};
 use super::energy::EnergyLedger;
 use super::law::ContactTally;
 use super::particles::Particles;
@@ -24,12 +24,17 @@ pub struct StepView<'a> {
     pub ledger: &'a EnergyLedger,
     /// Contact monitors of the step's force evaluation.
     pub tally: &'a ContactTally,
+    /// Contacts that opened or closed during the step (empty unless the sink asks for them).
+    pub contact_events: &'a [ContactEvent],
 }
 
 /// Receives every step of a simulation.
 pub trait StepSink {
     /// Error the sink can fail with; it stops the run.
     type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Whether the stepper should detect contact begins and ends for this sink.
+    const CONTACT_EVENTS: bool = false;
 
     /// Called once per step after the state has advanced.
     fn end_step(&mut self, view: &StepView<'_>) -> Result<(), Self::Error>;

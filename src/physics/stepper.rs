@@ -9,10 +9,10 @@
 
 use glam::DVec2;
 
-use super::contacts::ContactSet;
+use super::contacts::{ContactEvent, ContactSet};
 use super::energy::EnergyLedger;
 use super::error::StepError;
-use super::forces::{evaluate, PairLaws};
+use super::forces::{evaluate, ForceContext, PairLaws};
 use super::law::{ContactOptions, ContactTally};
 use super::neighbours::NeighbourBuilder;
 use super::particles::Particles;
@@ -70,6 +70,7 @@ impl World {
 pub struct Stepper {
     config: StepperConfig,
     neighbours: NeighbourBuilder,
+    events: Vec<ContactEvent>,
     blow_up_scale_j: f64,
     energy_floor_j: f64,
 }
@@ -78,7 +79,7 @@ impl Stepper {
     /// A stepper for `config`.
     pub fn new(config: StepperConfig) -> Self {
         let neighbours = NeighbourBuilder::new(config.skin_m);
-        Self { config, neighbours, blow_up_scale_j: 0.0, energy_floor_j: 0.0 }
+        Self { config, neighbours, events: Vec::new(), blow_up_scale_j: 0.0, energy_floor_j: 0.0 }
     }
 
     /// The configuration.
@@ -95,8 +96,10 @@ impl Stepper {
     /// advancing any spring, and fills the ledger (its dissipation counters are kept).
     pub fn prime(&mut self, world: &mut World) {
         self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
-        let c = &self.config;
-        world.tally = evaluate(&mut world.particles, &mut world.contacts, &c.walls, &c.laws, c.options, 0.0);
+        let ctx = force_context(&self.config, 0.0);
+        world.tally = evaluate::<false>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events);
+        self.events.clear();
+        self.reset_guards(world);
         let p = &world.particles;
         let mut ledger = world.ledger;
         ledger.kinetic_j = 0.0;
@@ -105,15 +108,29 @@ impl Stepper {
         for i in 0..p.len() {
             ledger.kinetic_j += 0.5 * p.mass_kg[i] * p.velocity_m_per_s[i].length_squared();
             ledger.rotational_j += 0.5 * p.inertia_kg_m2(i) * p.omega_rad_per_s[i].powi(2);
-            ledger.gravitational_j -= p.mass_kg[i] * c.gravity_m_per_s2.dot(p.position_m[i]);
+            ledger.gravitational_j -= p.mass_kg[i] * self.config.gravity_m_per_s2.dot(p.position_m[i]);
         }
         ledger.elastic_j = world.tally.elastic_j;
         world.ledger = ledger;
-        self.energy_floor_j = (0..p.len())
-            .map(|i| p.mass_kg[i] * c.gravity_m_per_s2.length() * p.radius_m[i])
-            .sum::<f64>();
         self.blow_up_scale_j = ledger.active_j();
     }
+
+    /// Continues a restored world (a checkpoint with its forces, springs and ledger): builds
+    /// the neighbour lists, keeping the springs, and evaluates nothing, so the next step is
+    /// bit for bit the step the uninterrupted run took.
+    pub fn resume(&mut self, world: &mut World) {
+        self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
+        self.reset_guards(world);
+        self.blow_up_scale_j = world.ledger.active_j();
+    }
+
+    fn reset_guards(&mut self, world: &World) {
+        let p = &world.particles;
+        let g = self.config.gravity_m_per_s2.length();
+        self.energy_floor_j = (0..p.len()).map(|i| p.mass_kg[i] * g * p.radius_m[i]).sum::<f64>();
+    }
+
+
 
     /// Advances `world` by one step and shows it to `sink`.
     pub fn step<S: StepSink>(&mut self, world: &mut World, sink: &mut S) -> Result<(), StepError<S::Error>> {
@@ -123,8 +140,13 @@ impl Stepper {
         if moved_far {
             self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
         }
-        let c = &self.config;
-        world.tally = evaluate(&mut world.particles, &mut world.contacts, &c.walls, &c.laws, c.options, dt);
+        self.events.clear();
+        let ctx = force_context(&self.config, dt);
+        world.tally = if S::CONTACT_EVENTS {
+            evaluate::<true>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events)
+        } else {
+            evaluate::<false>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events)
+        };
         let (kinetic_j, rotational_j) = self.kick(&mut world.particles);
         world.step += 1;
         let ledger = &mut world.ledger;
@@ -143,6 +165,7 @@ impl Stepper {
             contacts: &world.contacts,
             ledger: &world.ledger,
             tally: &world.tally,
+            contact_events: &self.events,
         };
         sink.end_step(&view).map_err(StepError::Sink)
     }
@@ -216,4 +239,8 @@ impl Stepper {
         }
         Ok(())
     }
+}
+
+fn force_context(config: &StepperConfig, dt_s: f64) -> ForceContext<'_> {
+    ForceContext { walls: &config.walls, laws: &config.laws, options: config.options, dt_s }
 }

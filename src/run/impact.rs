@@ -87,6 +87,7 @@ pub fn run_impact<S: StepSink>(
             contacts: &w.contacts,
             ledger: &w.ledger,
             tally: &w.tally,
+            contact_events: &[],
         };
         ProjectileSample::from_view(&view, projectile, surface_m)
     };
