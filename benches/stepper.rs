@@ -5,15 +5,15 @@
 //! `cargo bench --bench stepper`
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use plunge::run::impact::launch;
+use plunge::run::Impact;
 use plunge::scene::Scene;
 
 const STEPS: u64 = 1000;
 
 fn impact_stepper(c: &mut Criterion) {
     let scene = Scene::preset("paper").expect("paper preset");
-    let bed = plunge::bed::prepare(&scene, |_, _| {}).expect("bed");
-    let start = launch(&scene, &bed.discs);
+    let bed = plunge::bed::prepare(&scene, |_, _| {}).expect("bed").state();
+    let start = Impact::launch(&scene, &bed);
     let mut group = c.benchmark_group("impact_stepper");
     group.sample_size(10);
     group.throughput(Throughput::Elements(STEPS));

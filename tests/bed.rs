@@ -15,13 +15,28 @@ fn small_scene() -> Scene {
     Scene::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-fn prepare_scene(scene: &Scene) -> SettledBed {
-    prepare(scene, |_, _| {}).unwrap_or_else(|e| panic!("preparing the bed (seed {}): {e}", scene.seed))
+/// A prepared bed: its discs and its final kinetic energy per disc.
+struct Bed {
+    discs: Vec<DiscSpec>,
+    kinetic_energy_per_disc_j: f64,
+    time_s: f64,
+    steps: u64,
+}
+
+fn prepare_scene(scene: &Scene) -> Bed {
+    let settled: SettledBed =
+        prepare(scene, |_, _| {}).unwrap_or_else(|e| panic!("preparing the bed (seed {}): {e}", scene.seed));
+    Bed {
+        discs: settled.state().discs,
+        kinetic_energy_per_disc_j: settled.kinetic_energy_per_disc_j,
+        time_s: settled.time_s,
+        steps: settled.world.step,
+    }
 }
 
 /// The small scene's bed with its own seed, prepared once for all tests of this file.
-fn small_bed() -> &'static SettledBed {
-    static BED: OnceLock<SettledBed> = OnceLock::new();
+fn small_bed() -> &'static Bed {
+    static BED: OnceLock<Bed> = OnceLock::new();
     BED.get_or_init(|| prepare_scene(&small_scene()))
 }
 

@@ -281,37 +281,60 @@ fn small_scene() -> plunge::scene::Scene {
 #[test]
 fn settled_bed_stays_at_rest_for_1e5_steps() {
     let scene = small_scene();
-    let bed = plunge::bed::prepare(&scene, |_, _| {}).expect("settle");
-    let config = plunge::bed::settle::bed_stepper_config(&scene, scene.time.dt_s);
+    // The settled world itself, springs included, continued at the impact step.
+    let settled = plunge::bed::prepare(&scene, |_, _| {}).expect("settle");
+    let bed = settled.state();
+    let config = plunge::bed::settle::stepper_config(&scene, scene.time.dt_s);
     let mut stepper = Stepper::new(config);
-    let mut world = World::new(Particles::new(&bed.discs, None));
-    stepper.prime(&mut world);
+    let mut world = settled.world;
+    stepper.resume(&mut world);
     let threshold = scene.settle.kinetic_energy_per_disc_j;
     let mechanical0 = world.ledger.mechanical_j();
     let count = bed.discs.len() as f64;
     let mut worst_kinetic = 0.0f64;
     let mut worst_gain = f64::NEG_INFINITY;
-    // A loaded bed starts with no tangential springs and the settling criterion's residual
-    // motion, so it relaxes a little (≈ 4 % of a radius, decaying exponentially) first; creep is
-    // any motion after that (measured: 1e-16 m; the relaxation itself decays by 1e4 in KE per 1e4 steps).
-    const RELAXATION_STEPS: u64 = 50_000;
-    let mut relaxed = Vec::new();
+    // Positions are not asserted here: a poured bed has rattlers, discs free in a cavity,
+    // and with no rolling resistance in the model a rattler on a flat rolls on for ever
+    // (seen: one at 0.16 mm/s on the floor). Creep of a load-bearing packing is tested on
+    // a column below.
     for _ in 0..100_000 {
         stepper.step(&mut world, &mut ()).expect("step");
         worst_kinetic = worst_kinetic.max((world.ledger.kinetic_j + world.ledger.rotational_j) / count);
         worst_gain = worst_gain.max(world.ledger.mechanical_j() - mechanical0);
-        if world.step == RELAXATION_STEPS {
-            relaxed = world.particles.position_m.clone();
-        }
     }
     assert!(worst_kinetic < threshold, "kinetic energy per disc reached {worst_kinetic:e} J (threshold {threshold:e})");
     // No energy from nowhere: mechanical energy never rises above its start by more than one
     // disc's worth of the settling threshold.
     assert!(worst_gain < threshold, "mechanical energy rose by {worst_gain:e} J");
-    let creep = (0..bed.discs.len())
-        .map(|i| (world.particles.position_m[i] - relaxed[i]).length())
-        .fold(0.0, f64::max);
-    assert!(creep < 1e-6 * RADIUS_M, "a disc crept by {creep:e} m in the last 5e4 steps");
+}
+
+#[test]
+fn settled_column_does_not_creep_in_1e5_steps() {
+    // Ten discs stacked on the floor in a channel 2 % wider than a disc, with friction.
+    let law = bed_law();
+    let d = PairDerived::new(&law, (mass(), RADIUS_M), Some((mass(), RADIUS_M)), false);
+    let dt = d.contact_time_s / 50.0;
+    let width = 2.04 * RADIUS_M;
+    let discs: Vec<DiscSpec> = (0..10).map(|k| disc(0.5 * width, RADIUS_M * (1.0 + 2.02 * k as f64), 0.0, 0.0)).collect();
+    let mut h = Harness::new(&discs, laws(law, wall_law()), Wall::open_box(width).to_vec(), DVec2::new(0.0, -9.81), dt, ContactOptions::default());
+    let mass_total = 10.0 * mass();
+    // Settle: 0.05 s is many damping times of every contact.
+    while h.time_s() < 0.05 {
+        h.step();
+    }
+    let kinetic_settled = h.world.ledger.kinetic_j + h.world.ledger.rotational_j;
+    assert!(kinetic_settled < 1e-15 * mass_total / mass(), "column still moving: {kinetic_settled:e} J");
+    let settled = h.world.particles.position_m.clone();
+    let mechanical0 = h.world.ledger.mechanical_j();
+    let mut gain = f64::NEG_INFINITY;
+    for _ in 0..100_000 {
+        h.step();
+        gain = gain.max(h.world.ledger.mechanical_j() - mechanical0);
+    }
+    let creep = (0..10).map(|i| (h.world.particles.position_m[i] - settled[i]).length()).fold(0.0, f64::max);
+    // 1e-6 r is 1 % of the column's static sag at its base (10 m g / k_n,wall ≈ 1e-4 r).
+    assert!(creep < 1e-6 * RADIUS_M, "a disc of the column moved {creep:e} m");
+    assert!(gain <= 1e-12 * mechanical0.abs(), "mechanical energy rose by {gain:e} J");
 }
 
 /// Every touching pair, found by testing all pairs: (i, j) with j = u32::MAX − w for walls.
@@ -370,8 +393,8 @@ fn listed_contacts(p: &Particles, c: &plunge::physics::ContactSet, walls: &[Wall
 #[test]
 fn neighbour_lists_find_every_contact_of_a_fast_projectile() {
     let scene = small_scene();
-    let bed = plunge::bed::prepare(&scene, |_, _| {}).expect("settle");
-    let mut start = plunge::run::impact::launch(&scene, &bed.discs);
+    let bed = plunge::bed::prepare(&scene, |_, _| {}).expect("settle").state();
+    let mut start = plunge::run::Impact::launch(&scene, &bed);
     let walls = scene.walls();
     let mut projectile_contacts = 0;
     for _ in 0..4000 {

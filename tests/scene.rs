@@ -311,11 +311,15 @@ fn given_dt_overrides_the_auto_step_too() {
 fn overriding_one_field_keeps_the_rest_of_the_preset() {
     let mut expected = paper();
     expected.bed.count = 1000;
+    // The effective file (attached to recordings) carries the override too.
+    expected.effective_file.bed.as_mut().expect("bed").count = Some(1000);
     assert_eq!(scene("[bed]\ncount = 1000\n").expect("validates"), expected);
 
     // Inside a nested table, the sibling fields survive too.
     let mut expected = paper();
     expected.laws.wall.friction_coefficient = 0.3;
+    let wall = expected.effective_file.contact.as_mut().and_then(|c| c.wall.as_mut()).expect("wall law");
+    wall.friction_coefficient = Some(0.3);
     assert_eq!(scene("[contact.wall]\nfriction_coefficient = 0.3\n").expect("validates"), expected);
 
     // An empty file is the preset.

@@ -4,4 +4,4 @@ pub mod csv;
 pub mod pour;
 pub mod settle;
 
-pub use settle::{prepare, PrepareError, SettledBed};
+pub use settle::{prepare, BedState, PrepareError, SettledBed};

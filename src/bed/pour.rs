@@ -56,6 +56,10 @@ pub fn pour(scene: &Scene) -> Result<Vec<DiscSpec>, PourError> {
             placed.push(p);
         }
     }
+    // Rows one diameter high, bottom to top, each by x: neighbours in space become
+    // neighbours in memory, which keeps the contact kernel's accesses local (the discs fall
+    // mostly straight down, so the order survives settling).
+    placed.sort_by(|a, b| (a.y / cell).floor().total_cmp(&(b.y / cell).floor()).then(a.x.total_cmp(&b.x)));
     Ok(placed
         .into_iter()
         .map(|position_m| DiscSpec {

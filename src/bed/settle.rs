@@ -1,7 +1,7 @@
 //! `prepare`: pour the bed and let it settle under gravity with the settling step, until the
-//! kinetic energy per disc falls below the scene's threshold.
+//! kinetic energy per disc has stayed below the scene's threshold for its quiet time.
 
-use crate::physics::{DiscSpec, Particles, StepError, Stepper, StepperConfig, World};
+use crate::physics::{DiscSpec, Particles, SpringRecord, StepError, StepSink, Stepper, StepperConfig, World};
 use crate::scene::Scene;
 
 use super::pour::{pour, PourError};
@@ -9,28 +9,45 @@ use super::pour::{pour, PourError};
 /// Steps between two checks of the settling criterion.
 const CHECK_EVERY_STEPS: u64 = 200;
 
+/// A bed to shoot at: its discs and the tangential springs of its contacts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BedState {
+    /// The discs (bed only).
+    pub discs: Vec<DiscSpec>,
+    /// Non-zero springs (empty for a bed read from CSV).
+    pub springs: Vec<SpringRecord>,
+}
+
 /// A settled bed and how it got there.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SettledBed {
-    /// The discs, sorted by layer (rows one diameter high) and then by x.
-    pub discs: Vec<DiscSpec>,
+    /// The settled world (its last state).
+    pub world: World,
+    /// The settling step (s).
+    pub dt_s: f64,
     /// Simulated settling time (s).
     pub time_s: f64,
-    /// Settling steps.
-    pub steps: u64,
     /// Kinetic energy per disc at the end (J).
     pub kinetic_energy_per_disc_j: f64,
 }
 
+impl SettledBed {
+    /// The discs and springs of the settled bed.
+    pub fn state(&self) -> BedState {
+        let p = &self.world.particles;
+        BedState { discs: (0..p.len()).map(|i| p.disc(i)).collect(), springs: self.world.contacts.springs(None) }
+    }
+}
+
 /// Why a bed could not be prepared.
 #[derive(Debug, thiserror::Error)]
-pub enum PrepareError {
+pub enum PrepareError<E: std::error::Error + 'static> {
     /// The pour failed.
     #[error(transparent)]
     Pour(#[from] PourError),
     /// The settling run failed.
     #[error("settling: {0}")]
-    Step(#[from] StepError<std::convert::Infallible>),
+    Step(#[from] StepError<E>),
     /// The bed did not settle in time.
     #[error("bed not settled after settle.max_time_s = {max_time_s} s: kinetic energy per disc {kinetic_energy_per_disc_j:e} J > settle.kinetic_energy_per_disc_j = {threshold_j:e} J")]
     NotSettled {
@@ -43,8 +60,8 @@ pub enum PrepareError {
     },
 }
 
-/// The stepper configuration of `scene` with the given step and no projectile.
-pub fn bed_stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
+/// The stepper configuration of `scene` with the given step.
+pub fn stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
     StepperConfig {
         dt_s,
         gravity_m_per_s2: scene.gravity_m_per_s2,
@@ -55,22 +72,35 @@ pub fn bed_stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
     }
 }
 
-/// Pours and settles the bed of `scene`. `progress` is called at every check with the
-/// simulated time (s) and the kinetic energy per disc (J).
-pub fn prepare(scene: &Scene, mut progress: impl FnMut(f64, f64)) -> Result<SettledBed, PrepareError> {
+/// The stepper and primed world at the start of the settling run of `scene`.
+pub fn pour_world(scene: &Scene) -> Result<(Stepper, World), PourError> {
     let discs = pour(scene)?;
-    let top_m = discs.iter().map(|d| d.position_m.y).fold(0.0, f64::max);
-    // Nothing can be settled before the highest disc could have fallen to the floor.
-    let min_time_s = (2.0 * top_m / scene.gravity_m_per_s2.length().max(f64::MIN_POSITIVE)).sqrt();
-    let dt_s = scene.settle.step.dt_s;
-    let mut stepper = Stepper::new(bed_stepper_config(scene, dt_s));
+    let mut stepper = Stepper::new(stepper_config(scene, scene.settle.step.dt_s));
     let mut world = World::new(Particles::new(&discs, None));
     stepper.prime(&mut world);
+    Ok((stepper, world))
+}
+
+/// Settles a poured `world` (from [`pour_world`]), showing every step to `sink`.
+/// `progress` is called at every check with the simulated time (s) and the kinetic energy
+/// per disc (J).
+pub fn settle<S: StepSink>(
+    scene: &Scene,
+    stepper: &mut Stepper,
+    mut world: World,
+    sink: &mut S,
+    mut progress: impl FnMut(f64, f64),
+) -> Result<SettledBed, PrepareError<S::Error>> {
+    let top_m = world.particles.position_m.iter().map(|p| p.y).fold(0.0, f64::max);
+    // Nothing can be settled before the highest disc could have fallen to the floor.
+    let min_time_s = (2.0 * top_m / scene.gravity_m_per_s2.length().max(f64::MIN_POSITIVE)).sqrt();
+    let dt_s = stepper.config().dt_s;
     let count = world.particles.len() as f64;
     let threshold_j = scene.settle.kinetic_energy_per_disc_j;
     let max_steps = (scene.settle.max_time_s / dt_s).ceil() as u64;
+    let mut quiet_since_s = None;
     loop {
-        stepper.step(&mut world, &mut ())?;
+        stepper.step(&mut world, sink)?;
         if world.step % CHECK_EVERY_STEPS != 0 {
             continue;
         }
@@ -78,12 +108,12 @@ pub fn prepare(scene: &Scene, mut progress: impl FnMut(f64, f64)) -> Result<Sett
         let per_disc_j = (world.ledger.kinetic_j + world.ledger.rotational_j) / count;
         progress(time_s, per_disc_j);
         if time_s >= min_time_s && per_disc_j < threshold_j {
-            return Ok(SettledBed {
-                discs: sorted_by_layer(&world.particles, 2.0 * scene.bed.radius_m),
-                time_s,
-                steps: world.step,
-                kinetic_energy_per_disc_j: per_disc_j,
-            });
+            let since = *quiet_since_s.get_or_insert(time_s);
+            if time_s - since >= scene.settle.quiet_time_s {
+                return Ok(SettledBed { world, dt_s, time_s, kinetic_energy_per_disc_j: per_disc_j });
+            }
+        } else {
+            quiet_since_s = None;
         }
         if world.step >= max_steps {
             return Err(PrepareError::NotSettled {
@@ -95,14 +125,8 @@ pub fn prepare(scene: &Scene, mut progress: impl FnMut(f64, f64)) -> Result<Sett
     }
 }
 
-/// The discs in rows of `row_m` height, bottom to top, each row by x: neighbours in space
-/// become neighbours in memory, which keeps the contact kernel's accesses local.
-fn sorted_by_layer(p: &Particles, row_m: f64) -> Vec<DiscSpec> {
-    let mut discs: Vec<DiscSpec> = (0..p.len()).map(|i| p.disc(i)).collect();
-    discs.sort_by(|a, b| {
-        let ra = (a.position_m.y / row_m).floor();
-        let rb = (b.position_m.y / row_m).floor();
-        ra.total_cmp(&rb).then(a.position_m.x.total_cmp(&b.position_m.x))
-    });
-    discs
+/// Pours and settles the bed of `scene` with no sink.
+pub fn prepare(scene: &Scene, progress: impl FnMut(f64, f64)) -> Result<SettledBed, PrepareError<std::convert::Infallible>> {
+    let (mut stepper, world) = pour_world(scene)?;
+    settle(scene, &mut stepper, world, &mut (), progress)
 }

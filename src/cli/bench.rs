@@ -1,9 +1,15 @@
-//! `plunge bench`: the impact stepper's speed on a bed, for side-by-side comparisons.
+//! `plunge bench`: the impact stepper's speed on a bed, without and with recording, modes
+//! interleaved in one go so that machine noise hits them alike.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use plunge::bed::BedState;
+use plunge::physics::{StepSink, StepView};
+use plunge::record::{ProjectileContext, RecorderOptions};
+use plunge::run::Impact;
+use plunge::scene::Scene;
 
+use super::record_args::{create_recorder, run_metadata};
 use super::scene_args::SceneArgs;
 
 /// Time a fixed number of impact steps.
@@ -11,33 +17,104 @@ use super::scene_args::SceneArgs;
 pub struct BenchCmd {
     #[command(flatten)]
     scene: SceneArgs,
-    /// Bed CSV to launch the projectile on.
+    /// Bed (`.mcap` from `plunge prepare`, or CSV) to launch the projectile on.
     #[arg(long)]
     bed: PathBuf,
-    /// Steps to time.
+    /// Steps to time per repetition.
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
+    /// Recording modes to compare: off, contacts (contact events computed, nothing written),
+    /// default (the impact defaults), every-step (every channel at every step).
+    #[arg(long, value_delimiter = ',', default_value = "off")]
+    recording: Vec<String>,
+    /// Repetitions of the whole set of modes.
+    #[arg(long, default_value_t = 1)]
+    repeat: u32,
+}
+
+/// A sink that asks for contact events and drops them: the kernel's share of recording.
+struct EventsOnly;
+
+impl StepSink for EventsOnly {
+    type Error = std::convert::Infallible;
+    const CONTACT_EVENTS: bool = true;
+
+    fn end_step(&mut self, _view: &StepView<'_>) -> Result<(), Self::Error> {
+        Ok(())
+    }
 }
 
 impl BenchCmd {
     pub fn run(self) -> anyhow::Result<()> {
         let scene = self.scene.load()?;
-        let file = std::fs::File::open(&self.bed).with_context(|| format!("cannot open {}", self.bed.display()))?;
-        let bed = plunge::bed::csv::read(std::io::BufReader::new(file), scene.bed.density_kg_per_m3, scene.thickness_m)?;
-        let mut start = plunge::run::impact::launch(&scene, &bed);
-        let clock = std::time::Instant::now();
-        for _ in 0..self.steps {
-            start.stepper.step(&mut start.world, &mut ())?;
+        let (bed, _) = super::run::load_bed(&scene, Some(&self.bed), Path::new("."), &Default::default())?;
+        let dir = std::env::temp_dir().join(format!("plunge-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        for repetition in 0..self.repeat {
+            for mode in &self.recording {
+                let (seconds, bytes, last) = self.time_mode(&scene, &bed, mode, &dir)?;
+                println!(
+                    "repeat={repetition} recording={mode} plunge_steps_per_s={:.1} file_mb={:.3} writer_mb_per_s={:.1}",
+                    self.steps as f64 / seconds,
+                    bytes as f64 / 1e6,
+                    bytes as f64 / 1e6 / seconds
+                );
+                if repetition == 0 && mode == &self.recording[0] {
+                    println!("atoms={}", last.world.particles.len());
+                    println!("neighbour_rebuilds={}", last.stepper.rebuilds());
+                    println!("candidate_pairs={}", last.world.contacts.bed.second.len());
+                    println!("contacts={}", last.world.tally.contact_count);
+                    let p = last.projectile;
+                    println!("projectile_y_m={}", last.world.particles.position_m[p].y);
+                    println!("projectile_vy_m_per_s={}", last.world.particles.velocity_m_per_s[p].y);
+                }
+            }
         }
-        let seconds = clock.elapsed().as_secs_f64();
-        let p = start.projectile;
-        println!("plunge_steps_per_s={:.1}", self.steps as f64 / seconds);
-        println!("atoms={}", start.world.particles.len());
-        println!("neighbour_rebuilds={}", start.stepper.rebuilds());
-        println!("candidate_pairs={}", start.world.contacts.bed.second.len());
-        println!("contacts={}", start.world.tally.contact_count);
-        println!("projectile_y_m={}", start.world.particles.position_m[p].y);
-        println!("projectile_vy_m_per_s={}", start.world.particles.velocity_m_per_s[p].y);
+        std::fs::remove_dir_all(&dir)?;
         Ok(())
+    }
+
+    /// Runs `steps` steps in `mode`; returns wall seconds (recording finished included),
+    /// file bytes and the final state.
+    fn time_mode(&self, scene: &Scene, bed: &BedState, mode: &str, dir: &Path) -> anyhow::Result<(f64, u64, Impact)> {
+        let mut impact = Impact::launch(scene, bed);
+        let dt = scene.time.dt_s;
+        let options = match mode {
+            "off" | "contacts" => None,
+            "default" => Some(RecorderOptions::impact()),
+            "every-step" => Some(RecorderOptions {
+                frame_interval_s: 0.0,
+                viewer_interval_s: 0.0,
+                sample_interval_s: 0.0,
+                ..RecorderOptions::impact()
+            }),
+            other => anyhow::bail!("--recording: unknown mode {other:?} (off, contacts, default, every-step)"),
+        };
+        let clock = std::time::Instant::now();
+        let mut bytes = 0;
+        match (mode, options) {
+            ("contacts", _) => {
+                for _ in 0..self.steps {
+                    impact.stepper.step(&mut impact.world, &mut EventsOnly)?;
+                }
+            }
+            (_, None) => {
+                for _ in 0..self.steps {
+                    impact.stepper.step(&mut impact.world, &mut ())?;
+                }
+            }
+            (_, Some(options)) => {
+                let path = dir.join(format!("{mode}.mcap"));
+                let run = run_metadata("bench", scene, &scene.time, None, &options);
+                let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
+                let mut recorder = create_recorder(&path, scene, options, dt, Some(context), run)?;
+                recorder.start(&impact.world, dt)?;
+                for _ in 0..self.steps {
+                    impact.stepper.step(&mut impact.world, &mut recorder)?;
+                }
+                bytes = recorder.finish(&impact.world, dt)?.file_bytes;
+            }
+        }
+        Ok((clock.elapsed().as_secs_f64(), bytes, impact))
     }
 }

@@ -2,6 +2,7 @@
 
 mod bench;
 mod prepare;
+mod record_args;
 mod run;
 mod scene;
 mod scene_args;
@@ -31,14 +32,18 @@ enum Command {
 /// Runs the command line; errors go to stderr with a non-zero exit status.
 pub fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = ctrlc::set_handler(|| run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)) {
+        eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+    }
+    let done = |r: anyhow::Result<()>| r.map(|()| std::process::ExitCode::SUCCESS);
     let result = match cli.command {
-        Command::Scene(c) => c.run(),
-        Command::Prepare(c) => c.run(),
+        Command::Scene(c) => done(c.run()),
+        Command::Prepare(c) => done(c.run()),
         Command::Run(c) => c.run(),
-        Command::Bench(c) => c.run(),
+        Command::Bench(c) => done(c.run()),
     };
     match result {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE

@@ -1,11 +1,14 @@
-//! `plunge prepare`: pour and settle a bed, write it as CSV.
+//! `plunge prepare`: pour and settle a bed; write it as MCAP (recorded) or CSV.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use plunge::bed::settle::{pour_world, settle};
 use plunge::bed::{self, SettledBed};
+use plunge::record::RecorderOptions;
 use plunge::scene::Scene;
 
+use super::record_args::{create_recorder, run_metadata, RecordArgs};
 use super::scene_args::{report_step, SceneArgs};
 
 /// Pour and settle a bed.
@@ -13,20 +16,23 @@ use super::scene_args::{report_step, SceneArgs};
 pub struct PrepareCmd {
     #[command(flatten)]
     scene: SceneArgs,
-    /// Output bed file (CSV).
-    #[arg(long, short = 'o', default_value = "bed.csv")]
+    /// Output bed file: `.mcap` records the settling (its last /checkpoint is the bed, with
+    /// its contact springs); `.csv` writes the discs only.
+    #[arg(long, short = 'o', default_value = "bed.mcap")]
     output: PathBuf,
+    #[command(flatten)]
+    record: RecordArgs,
 }
 
 impl PrepareCmd {
     pub fn run(self) -> anyhow::Result<()> {
         let scene = self.scene.load()?;
-        let bed = prepare_and_write(&scene, &self.output)?;
+        let bed = prepare_and_write(&scene, &self.output, &self.record)?;
         println!(
             "settled {} discs in {:.4} s simulated ({} steps), kinetic energy per disc {:.3e} J -> {}",
-            bed.discs.len(),
+            bed.world.particles.len(),
             bed.time_s,
-            bed.steps,
+            bed.world.step,
             bed.kinetic_energy_per_disc_j,
             self.output.display()
         );
@@ -34,20 +40,47 @@ impl PrepareCmd {
     }
 }
 
+/// True when `path` names a CSV bed file.
+pub fn is_csv(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+}
+
 /// Prepares the bed of `scene` (progress on stderr) and writes it to `path`.
-pub fn prepare_and_write(scene: &Scene, path: &Path) -> anyhow::Result<SettledBed> {
+pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs) -> anyhow::Result<SettledBed> {
     report_step("settle step", &scene.settle.step);
     eprintln!("pouring {} discs (seed {})…", scene.bed.count, scene.seed);
     let clock = std::time::Instant::now();
     let mut last_report = 0.0;
-    let bed = bed::prepare(scene, |t, ke| {
+    let progress = |t: f64, ke: f64| {
         if t - last_report >= 0.05 {
             last_report = t;
             eprintln!("  t = {t:.3} s, kinetic energy per disc {ke:.3e} J");
         }
-    })?;
+    };
+    let (mut stepper, world) = pour_world(scene)?;
+    let dt = scene.settle.step.dt_s;
+    let bed = if is_csv(path) {
+        let bed = settle(scene, &mut stepper, world, &mut (), progress)?;
+        let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        bed::csv::write(std::io::BufWriter::new(file), &bed.state().discs)?;
+        bed
+    } else {
+        let options = record.options(RecorderOptions::prepare())?;
+        let run = run_metadata("prepare", scene, &scene.settle.step, None, &options);
+        let mut recorder = create_recorder(path, scene, options, dt, None, run)?;
+        recorder.start(&world, dt)?;
+        match settle(scene, &mut stepper, world, &mut recorder, progress) {
+            Ok(bed) => {
+                recorder.finish(&bed.world, dt)?;
+                bed
+            }
+            Err(e) => {
+                let _ = recorder.log(0, 0.0, plunge::record::LogLevel::Error, e.to_string());
+                recorder.close()?;
+                return Err(e.into());
+            }
+        }
+    };
     eprintln!("settled in {:.1} s wall time", clock.elapsed().as_secs_f64());
-    let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    bed::csv::write(std::io::BufWriter::new(file), &bed.discs)?;
     Ok(bed)
 }

@@ -1,89 +1,144 @@
-//! `plunge run`: one impact on a bed.
+//! `plunge run`: one impact on a bed, recorded to MCAP.
 
-use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
-use plunge::physics::DiscSpec;
-use plunge::run::{run_impact, RunSummary};
+use plunge::bed::BedState;
+use plunge::record::metadata::flatten;
+use plunge::record::read::read_checkpoint;
+use plunge::record::{LogLevel, ProjectileContext, RecorderOptions};
+use plunge::run::{Impact, RunSummary, StopReason};
 use plunge::scene::Scene;
 
-use super::prepare::prepare_and_write;
+use super::prepare::{is_csv, prepare_and_write};
+use super::record_args::{create_recorder, run_metadata, RecordArgs};
 use super::scene_args::{report_step, SceneArgs};
+
+/// Set by Ctrl-C: the run stops at the next step and finishes its recording.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Run one impact.
 #[derive(clap::Args, Debug)]
 pub struct RunCmd {
     #[command(flatten)]
     scene: SceneArgs,
-    /// Bed CSV; default: prepare the scene's bed and write it to OUT_DIR/bed-seed<SEED>.csv.
+    /// Bed: a `.mcap` from `plunge prepare` (its last /checkpoint, springs included) or a bed
+    /// CSV. Default: prepare the scene's bed into OUT_DIR/bed-seed<SEED>.mcap.
     #[arg(long)]
     bed: Option<PathBuf>,
     /// Folder for the outputs.
     #[arg(long, default_value = ".")]
     out_dir: PathBuf,
-    /// Projectile sample interval in steps for the trajectory CSV.
-    #[arg(long, default_value_t = 20)]
-    sample_every_steps: u64,
+    /// Recording file name [default run-<v>mps-seed<N>.mcap].
+    #[arg(long, short = 'o')]
+    output: Option<PathBuf>,
+    /// Do not record (the stepper then pays nothing for recording).
+    #[arg(long)]
+    no_record: bool,
+    #[command(flatten)]
+    record: RecordArgs,
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
 }
 
 impl RunCmd {
-    pub fn run(self) -> anyhow::Result<()> {
+    pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
         let scene = self.scene.load()?;
         std::fs::create_dir_all(&self.out_dir)
             .with_context(|| format!("cannot create {}", self.out_dir.display()))?;
-        let bed = load_bed(&scene, self.bed.as_ref(), &self.out_dir)?;
+        let (bed, bed_path) = load_bed(&scene, self.bed.as_deref(), &self.out_dir, &self.record)?;
         report_step("impact step", &scene.time);
         eprintln!(
             "impact at {} m/s on {} discs, time cap {} s…",
             scene.projectile.impact_speed_m_per_s,
-            bed.len(),
+            bed.discs.len(),
             scene.stop.time_cap_s
         );
-        let outcome = run_impact(&scene, &bed, &mut (), self.sample_every_steps)?;
-        let s = &outcome.summary;
-        let stem = format!("run-{}mps-seed{}", scene.projectile.impact_speed_m_per_s, scene.seed);
-        let trace_path = self.out_dir.join(format!("{stem}-projectile.csv"));
-        let mut trace = std::io::BufWriter::new(
-            std::fs::File::create(&trace_path).with_context(|| format!("cannot create {}", trace_path.display()))?,
-        );
-        writeln!(trace, "{}", plunge::run::trace::ProjectileSample::CSV_HEADER)?;
-        for sample in &outcome.samples {
-            writeln!(trace, "{}", sample.csv_row())?;
-        }
-        let summary_path = self.out_dir.join(format!("{stem}.json"));
-        std::fs::write(&summary_path, serde_json::to_string_pretty(s)? + "\n")
-            .with_context(|| format!("cannot write {}", summary_path.display()))?;
-        if s.overlap_beyond_validity {
-            eprintln!(
-                "warning: max overlap {:.3} × the smaller radius (> {} of stop.overlap_warning_ratio): \
-                 the contacts are too soft for this speed, the linear spring model is beyond its validity",
-                s.max_overlap_ratio, scene.stop.overlap_warning_ratio
-            );
-        }
-        eprintln!("wrote {} and {}", summary_path.display(), trace_path.display());
-        if self.json {
-            println!("{}", serde_json::to_string(s)?);
+        let mut impact = Impact::launch(&scene, &bed);
+        let dt = scene.time.dt_s;
+        let summary = if self.no_record {
+            impact.run(&mut (), &INTERRUPTED)?
         } else {
-            print_summary(s, &scene);
+            let path = self.out_dir.join(self.output.clone().unwrap_or_else(|| {
+                PathBuf::from(format!("run-{}mps-seed{}.mcap", scene.projectile.impact_speed_m_per_s, scene.seed))
+            }));
+            let options = self.record.options(RecorderOptions::impact())?;
+            let run = run_metadata("impact", &scene, &scene.time, Some(&bed_path), &options);
+            let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
+            let mut recorder = create_recorder(&path, &scene, options, dt, Some(context), run)?;
+            recorder.start(&impact.world, dt)?;
+            let result = impact.run(&mut recorder, &INTERRUPTED);
+            let (step, time_s) = (impact.world.step, impact.world.step as f64 * dt);
+            match &result {
+                Ok(s) => {
+                    if s.overlap_beyond_validity {
+                        recorder.log(step, time_s, LogLevel::Warning, overlap_warning(s, &scene))?;
+                    }
+                    recorder.metadata("outcome", flatten(s))?;
+                }
+                Err(e) => {
+                    recorder.log(step, time_s, LogLevel::Error, e.to_string())?;
+                    recorder.metadata("outcome", [("error".to_string(), e.to_string())].into())?;
+                }
+            }
+            let written = recorder.finish(&impact.world, dt)?;
+            eprintln!(
+                "wrote {} ({:.2} MB, {} messages)",
+                path.display(),
+                written.file_bytes as f64 / 1e6,
+                written.messages
+            );
+            result?
+        };
+        if summary.overlap_beyond_validity {
+            eprintln!("warning: {}", overlap_warning(&summary, &scene));
         }
-        Ok(())
+        if self.json {
+            println!("{}", serde_json::to_string(&summary)?);
+        } else {
+            print_summary(&summary, &scene);
+        }
+        Ok(if summary.stop_reason == StopReason::Interrupted {
+            eprintln!("interrupted: the recording is complete up to step {}", summary.steps);
+            std::process::ExitCode::from(130)
+        } else {
+            std::process::ExitCode::SUCCESS
+        })
     }
 }
 
-fn load_bed(scene: &Scene, bed: Option<&PathBuf>, out_dir: &std::path::Path) -> anyhow::Result<Vec<DiscSpec>> {
+fn overlap_warning(s: &RunSummary, scene: &Scene) -> String {
+    format!(
+        "max overlap {:.3} × the smaller radius (> stop.overlap_warning_ratio = {}): the contacts are too soft \
+         for this speed, the linear spring model is beyond its validity",
+        s.max_overlap_ratio, scene.stop.overlap_warning_ratio
+    )
+}
+
+/// The bed of a run: from `bed` (MCAP checkpoint or CSV), or prepared into `out_dir`.
+pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, record: &RecordArgs) -> anyhow::Result<(BedState, PathBuf)> {
     match bed {
-        Some(path) => {
+        Some(path) if is_csv(path) => {
             let file = std::fs::File::open(path).with_context(|| format!("cannot open bed {}", path.display()))?;
-            Ok(plunge::bed::csv::read(std::io::BufReader::new(file), scene.bed.density_kg_per_m3, scene.thickness_m)
-                .with_context(|| format!("bed {}", path.display()))?)
+            let discs =
+                plunge::bed::csv::read(std::io::BufReader::new(file), scene.bed.density_kg_per_m3, scene.thickness_m)
+                    .with_context(|| format!("bed {}", path.display()))?;
+            Ok((BedState { discs, springs: Vec::new() }, path.to_path_buf()))
+        }
+        Some(path) => {
+            let checkpoint = read_checkpoint(path, None)?;
+            if checkpoint.particles.projectile().is_some() {
+                anyhow::bail!("bed {}: its last checkpoint has a projectile; give a bed from `plunge prepare`", path.display());
+            }
+            let p = &checkpoint.particles;
+            let discs = (0..p.len()).map(|i| p.disc(i)).collect();
+            Ok((BedState { discs, springs: checkpoint.springs }, path.to_path_buf()))
         }
         None => {
-            let path = out_dir.join(format!("bed-seed{}.csv", scene.seed));
-            Ok(prepare_and_write(scene, &path)?.discs)
+            let path = out_dir.join(format!("bed-seed{}.mcap", scene.seed));
+            Ok((prepare_and_write(scene, &path, record)?.state(), path))
         }
     }
 }

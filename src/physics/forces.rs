@@ -92,13 +92,17 @@ fn apply_pair(p: &mut Particles, i: usize, j: usize, normal: DVec2, normal_n: f6
 }
 
 /// Updates the peak force of a touching contact, emitting a begin event on its first step.
+/// The common case (an open contact below its peak) is one compare and no store.
 #[inline(always)]
 fn touched(memory: &mut ContactMemory, normal_n: f64, event: impl FnOnce(f64) -> ContactEvent, events: &mut Vec<ContactEvent>) {
-    if memory.peak_normal_n == 0.0 {
-        events.push(event(normal_n));
-    }
     // Floored above zero so a clamped (zero-force) contact still counts as open.
-    memory.peak_normal_n = memory.peak_normal_n.max(normal_n).max(f64::MIN_POSITIVE);
+    let force = normal_n.max(f64::MIN_POSITIVE);
+    if force > memory.peak_normal_n {
+        if memory.peak_normal_n == 0.0 {
+            events.push(event(normal_n));
+        }
+        memory.peak_normal_n = force;
+    }
 }
 
 /// Emits the end event of a contact that was open, and forgets its peak.

@@ -5,8 +5,7 @@ pub mod impact;
 pub mod stop;
 pub mod summary;
 pub mod surface;
-pub mod trace;
 
-pub use impact::{run_impact, ImpactError, ImpactOutcome};
+pub use impact::{Impact, ImpactError};
 pub use stop::StopReason;
 pub use summary::RunSummary;

@@ -19,6 +19,8 @@ pub enum StopReason {
     NotArrested,
     /// The projectile reached the bottom wall.
     BottomedOut,
+    /// The user interrupted the run (Ctrl-C).
+    Interrupted,
 }
 
 /// Tracks the first descent and decides when to stop.

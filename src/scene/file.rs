@@ -195,6 +195,10 @@ pub struct SettleFile {
     /// The bed is settled when its kinetic energy per disc is below this (J).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kinetic_energy_per_disc_j: Option<f64>,
+    /// … at every check for this long (s): a bed can be still for a moment and then
+    /// rearrange.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quiet_time_s: Option<f64>,
     /// Give up settling after this much simulated time (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_time_s: Option<f64>,

@@ -91,6 +91,8 @@ pub struct SettleSpec {
     pub step: TimeStep,
     /// Settled when the kinetic energy per disc is below this (J).
     pub kinetic_energy_per_disc_j: f64,
+    /// … continuously for this long (s).
+    pub quiet_time_s: f64,
     /// Give up after this simulated time (s).
     pub max_time_s: f64,
     /// Area fraction of the insertion region.
@@ -178,6 +180,10 @@ pub struct Scene {
     pub stop: StopSpec,
     /// Derived pair quantities.
     pub derived: DerivedPairs,
+    /// The file this scene was validated from, overlaid on its preset: every field set.
+    /// Attached to recordings, it rebuilds exactly this scene.
+    #[serde(skip)]
+    pub effective_file: SceneFile,
 }
 
 impl Scene {

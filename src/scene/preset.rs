@@ -121,6 +121,7 @@ pub fn paper() -> SceneFile {
         settle: Some(SettleFile {
             steps_per_contact: Some(20.0),
             kinetic_energy_per_disc_j: Some(1.0e-12),
+            quiet_time_s: Some(0.05),
             max_time_s: Some(3.0),
             pour_packing_fraction: Some(0.35),
         }),

@@ -142,6 +142,7 @@ fn time_step(
 }
 
 fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
+    let mut effective_file = f.clone();
     let bed = need(f.bed, "bed")?;
     let proj = need(f.projectile, "projectile")?;
     let container = need(f.container, "box")?;
@@ -238,6 +239,14 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
         coulomb_limit: need(model.coulomb_limit, "model.coulomb_limit")?,
     };
 
+    // The effective file spells out the defaults derived from other fields.
+    effective_file.preset = Some(name.clone());
+    if let Some(p) = effective_file.projectile.as_mut() {
+        p.impact_x_m = Some(impact_x);
+    }
+    if let Some(m) = effective_file.model.as_mut() {
+        m.thickness_m = Some(thickness);
+    }
     let bed_mass = disc_mass(bed_density, bed_radius);
     let p_mass = disc_mass(p_density, p_radius);
     let bed_body = (bed_mass, bed_radius);
@@ -297,6 +306,7 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
                 need(settle.kinetic_energy_per_disc_j, "settle.kinetic_energy_per_disc_j")?,
                 "settle.kinetic_energy_per_disc_j",
             )?,
+            quiet_time_s: non_negative(need(settle.quiet_time_s, "settle.quiet_time_s")?, "settle.quiet_time_s")?,
             max_time_s: positive(need(settle.max_time_s, "settle.max_time_s")?, "settle.max_time_s")?,
             pour_packing_fraction: packing,
         },
@@ -310,5 +320,6 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
             )?,
         },
         derived,
+        effective_file,
     })
 }

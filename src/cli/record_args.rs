@@ -1,0 +1,118 @@
+//! Recording flags and the recordings' metadata, shared by `prepare` and `run`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use plunge::record::metadata::flatten;
+use plunge::record::{ProjectileContext, Recorder, RecorderOptions, ViewerGeometry};
+use plunge::scene::{Scene, StepChoice, TimeStep, WallName};
+
+/// What to record and how often (simulated seconds; 0 = every step).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct RecordArgs {
+    /// `/particles/state` interval in s [impact default 1e-5, prepare 2e-2].
+    #[arg(long)]
+    pub frame_interval_s: Option<f64>,
+    /// `/particles/scene` (viewer) interval in s [impact default 2e-5, prepare 2e-2; set with
+    /// --frame-interval-s to the same value unless given].
+    #[arg(long)]
+    pub viewer_interval_s: Option<f64>,
+    /// `/projectile/state` and `/energy` interval in s [impact default 5e-7, prepare 5e-4].
+    #[arg(long)]
+    pub sample_interval_s: Option<f64>,
+    /// Extra `/checkpoint` interval in s [default: only at start and end].
+    #[arg(long)]
+    pub checkpoint_interval_s: Option<f64>,
+    /// Stretch log times by this factor to watch the run at a human pace in a viewer
+    /// (1000: a 2 ms impact plays in 2 s); payloads keep the exact simulated time [default 1].
+    #[arg(long)]
+    pub viewer_time_scale: Option<f64>,
+}
+
+impl RecordArgs {
+    /// The options on top of `defaults`.
+    pub fn options(&self, defaults: RecorderOptions) -> anyhow::Result<RecorderOptions> {
+        let mut o = defaults;
+        let check = |name: &str, v: f64, positive: bool| {
+            if !v.is_finite() || v < 0.0 || (positive && v == 0.0) {
+                anyhow::bail!("--{name}: must be a finite number {} (got {v})", if positive { "> 0" } else { "≥ 0" });
+            }
+            Ok(v)
+        };
+        if let Some(v) = self.frame_interval_s {
+            o.frame_interval_s = check("frame-interval-s", v, false)?;
+            o.viewer_interval_s = v;
+        }
+        if let Some(v) = self.viewer_interval_s {
+            o.viewer_interval_s = check("viewer-interval-s", v, false)?;
+        }
+        if let Some(v) = self.sample_interval_s {
+            o.sample_interval_s = check("sample-interval-s", v, false)?;
+        }
+        if let Some(v) = self.checkpoint_interval_s {
+            o.checkpoint_interval_s = Some(check("checkpoint-interval-s", v, false)?);
+        }
+        if let Some(v) = self.viewer_time_scale {
+            o.viewer_time_scale = check("viewer-time-scale", v, true)?;
+        }
+        Ok(o)
+    }
+}
+
+/// The `run` metadata record: identity of the run.
+pub fn run_metadata(kind: &str, scene: &Scene, step: &TimeStep, bed: Option<&Path>, options: &RecorderOptions) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    let mut put = |k: &str, v: String| {
+        m.insert(k.to_string(), v);
+    };
+    put("kind", kind.into());
+    put("plunge_version", env!("CARGO_PKG_VERSION").into());
+    put("seed", scene.seed.to_string());
+    put("impact_speed_m_per_s", scene.projectile.impact_speed_m_per_s.to_string());
+    put("projectile_diameter_m", (2.0 * scene.projectile.radius_m).to_string());
+    put("projectile_density_kg_per_m3", scene.projectile.density_kg_per_m3.to_string());
+    put("dt_s", step.dt_s.to_string());
+    put("dt_choice", match step.choice { StepChoice::Given => "given", StepChoice::Auto => "auto" }.into());
+    put("steps_per_contact", step.steps_per_contact.to_string());
+    put("stability_limit_s", step.stability_limit_s.to_string());
+    put("dt_above_stability_limit", step.unstable.to_string());
+    put("viewer_time_scale", options.viewer_time_scale.to_string());
+    put("frame_interval_s", options.frame_interval_s.to_string());
+    put("sample_interval_s", options.sample_interval_s.to_string());
+    if let Some(path) = bed {
+        put("bed_file", path.display().to_string());
+        if let Ok(hash) = plunge::record::metadata::file_sha256(path) {
+            put("bed_sha256", hash);
+        }
+    }
+    m
+}
+
+/// Starts a recording of `scene` at `path`.
+pub fn create_recorder(
+    path: &Path,
+    scene: &Scene,
+    options: RecorderOptions,
+    dt_s: f64,
+    projectile: Option<ProjectileContext>,
+    run: BTreeMap<String, String>,
+) -> anyhow::Result<Recorder> {
+    let walls = &scene.container.walls;
+    let geometry = ViewerGeometry {
+        width_m: scene.container.width_m,
+        height_m: scene.container.height_m,
+        walls: (walls.contains(&WallName::Bottom), walls.contains(&WallName::Left), walls.contains(&WallName::Right)),
+        projectile: projectile.map(|p| p.index),
+        hot_speed_m_per_s: scene.projectile.impact_speed_m_per_s.max(1.0),
+    };
+    let scene_toml = toml::to_string(&scene.effective_file)?;
+    Ok(Recorder::create(
+        path,
+        options,
+        dt_s,
+        geometry,
+        projectile,
+        vec![("scene".into(), flatten(scene)), ("run".into(), run)],
+        vec![("scene.toml".into(), "application/toml".into(), scene_toml.into_bytes())],
+    )?)
+}

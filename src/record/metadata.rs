@@ -1,0 +1,39 @@
+//! Metadata records: the validated scene as flat key/values, and the run's identity.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+/// Flattens any serialisable value into dotted keys (`contact.bed_bed.normal_stiffness_n_per_m`)
+/// with round-trip number strings; arrays are kept as JSON text.
+pub fn flatten(value: &impl Serialize) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    if let Ok(json) = serde_json::to_value(value) {
+        walk("", &json, &mut out);
+    }
+    out
+}
+
+fn walk(prefix: &str, value: &serde_json::Value, out: &mut BTreeMap<String, String>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                walk(&key, v, out);
+            }
+        }
+        serde_json::Value::String(s) => {
+            out.insert(prefix.to_string(), s.clone());
+        }
+        other => {
+            out.insert(prefix.to_string(), other.to_string());
+        }
+    }
+}
+
+/// SHA-256 of a file's bytes, hex, to identify a bed file.
+pub fn file_sha256(path: &std::path::Path) -> std::io::Result<String> {
+    use sha2::Digest;
+    let bytes = std::fs::read(path)?;
+    Ok(sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
+}

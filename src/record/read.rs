@@ -1,0 +1,103 @@
+//! Reading checkpoints back from a recording, for beds and bit-for-bit restarts.
+
+use std::path::Path;
+
+use glam::DVec2;
+use plunge_schemas::{plunge as pb, topics};
+
+use super::capture::{CheckpointData, RecordHeader};
+use super::error::RecordError;
+use crate::physics::{DiscSpec, EnergyLedger, Particles};
+
+/// The checkpoint at `step` (or the last one) of the recording at `path`.
+pub fn read_checkpoint(path: &Path, step: Option<u64>) -> Result<CheckpointData, RecordError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| RecordError::Io { path: name.clone(), source })?;
+    let mut found = None;
+    for message in mcap::MessageStream::new(&bytes)? {
+        let message = message?;
+        if message.channel.topic != topics::CHECKPOINT {
+            continue;
+        }
+        let decode_error = |reason: String| RecordError::Decode {
+            path: name.clone(),
+            topic: topics::CHECKPOINT.into(),
+            sequence: message.sequence,
+            reason,
+        };
+        let c = pb::root_as_checkpoint(&message.data).map_err(|e| decode_error(e.to_string()))?;
+        if step.is_none_or(|s| s == c.step()) {
+            found = Some(decode(&c).map_err(decode_error)?);
+            if step.is_some() {
+                break;
+            }
+        }
+    }
+    found.ok_or_else(|| RecordError::Missing {
+        path: name,
+        reason: match step {
+            Some(s) => format!("no /checkpoint at step {s}"),
+            None => "no /checkpoint message".into(),
+        },
+    })
+}
+
+fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
+    let column = |v: Option<flatbuffers::Vector<'_, f64>>, name: &str| -> Result<Vec<f64>, String> {
+        v.map(|v| v.iter().collect()).ok_or_else(|| format!("field {name} missing"))
+    };
+    let x = column(c.x_m(), "x_m")?;
+    let n = x.len();
+    let fields = [
+        ("y_m", column(c.y_m(), "y_m")?),
+        ("vx_m_per_s", column(c.vx_m_per_s(), "vx_m_per_s")?),
+        ("vy_m_per_s", column(c.vy_m_per_s(), "vy_m_per_s")?),
+        ("angle_rad", column(c.angle_rad(), "angle_rad")?),
+        ("omega_rad_per_s", column(c.omega_rad_per_s(), "omega_rad_per_s")?),
+        ("radius_m", column(c.radius_m(), "radius_m")?),
+        ("mass_kg", column(c.mass_kg(), "mass_kg")?),
+        ("force_x_n", column(c.force_x_n(), "force_x_n")?),
+        ("force_y_n", column(c.force_y_n(), "force_y_n")?),
+        ("torque_n_m", column(c.torque_n_m(), "torque_n_m")?),
+    ];
+    if let Some((name, v)) = fields.iter().find(|(_, v)| v.len() != n) {
+        return Err(format!("field {name} has {} values, x_m has {n}", v.len()));
+    }
+    let [y, vx, vy, angle, omega, radius, mass, fx, fy, torque] = fields.map(|f| f.1);
+    let discs: Vec<DiscSpec> = (0..n)
+        .map(|i| DiscSpec {
+            position_m: DVec2::new(x[i], y[i]),
+            velocity_m_per_s: DVec2::new(vx[i], vy[i]),
+            angle_rad: angle[i],
+            omega_rad_per_s: omega[i],
+            radius_m: radius[i],
+            mass_kg: mass[i],
+        })
+        .collect();
+    let projectile = match c.projectile_index() {
+        -1 => None,
+        i if i >= 0 && i as usize + 1 == n => Some(i as usize),
+        i => return Err(format!("projectile_index {i} is not the last of {n} discs")),
+    };
+    let mut particles = match projectile {
+        Some(p) => Particles::new(&discs[..p], Some(discs[p])),
+        None => Particles::new(&discs, None),
+    };
+    particles.contact_force_n = fx.iter().zip(&fy).map(|(x, y)| DVec2::new(*x, *y)).collect();
+    particles.contact_torque_n_m = torque;
+    let springs = c.springs().map(|s| s.iter().map(|s| (s.first(), s.second(), s.spring_m())).collect()).unwrap_or_default();
+    Ok(CheckpointData {
+        header: RecordHeader { step: c.step(), time_s: c.time_s() },
+        dt_s: c.dt_s(),
+        particles,
+        springs,
+        ledger: EnergyLedger {
+            kinetic_j: c.kinetic_j(),
+            rotational_j: c.rotational_j(),
+            gravitational_j: c.gravitational_j(),
+            elastic_j: c.elastic_j(),
+            dissipated_normal_j: c.dissipated_normal_j(),
+            dissipated_friction_j: c.dissipated_friction_j(),
+        },
+    })
+}

@@ -1,0 +1,213 @@
+//! The recorder: a step sink that decides what is due at each step and queues it.
+
+use std::collections::BTreeMap;
+
+use crate::physics::{StepSink, StepView, World};
+
+use super::capture::{
+    CheckpointData, ContactBatch, EnergyData, FrameData, LogLevel, Packet, ProjectileData, RecordHeader,
+};
+use super::encode::ViewerGeometry;
+use super::error::RecordError;
+use super::options::RecorderOptions;
+use super::writer::{RecordingStart, WriteStats, WriterThread};
+
+/// Contact events buffered before they are sent as one message, at the latest.
+const MAX_BATCHED_EVENTS: usize = 4096;
+
+/// How the recorder finds the projectile and measures its depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProjectileContext {
+    /// Particle index of the projectile.
+    pub index: usize,
+    /// Surface height y_s the depth is measured from (m).
+    pub surface_m: f64,
+}
+
+/// What a finished recording holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RecordingSummary {
+    /// Messages written.
+    pub messages: u64,
+    /// Encoded message bytes before compression.
+    pub message_bytes: u64,
+    /// Size of the file (bytes).
+    pub file_bytes: u64,
+}
+
+/// Records a run into an MCAP file (see the module docs).
+pub struct Recorder {
+    writer: WriterThread,
+    path: std::path::PathBuf,
+    frame_every: u64,
+    viewer_every: u64,
+    sample_every: u64,
+    checkpoint_every: Option<u64>,
+    projectile: Option<ProjectileContext>,
+    batch: ContactBatch,
+    start_total_j: Option<f64>,
+    last_step: u64,
+}
+
+impl Recorder {
+    /// Starts a recording of a run with step `dt_s`.
+    pub fn create(
+        path: &std::path::Path,
+        options: RecorderOptions,
+        dt_s: f64,
+        geometry: ViewerGeometry,
+        projectile: Option<ProjectileContext>,
+        metadata: Vec<(String, BTreeMap<String, String>)>,
+        attachments: Vec<(String, String, Vec<u8>)>,
+    ) -> Result<Self, RecordError> {
+        let every = |s: f64| RecorderOptions::steps(s, dt_s);
+        let recorder = Self {
+            frame_every: every(options.frame_interval_s),
+            viewer_every: every(options.viewer_interval_s),
+            sample_every: every(options.sample_interval_s),
+            checkpoint_every: options.checkpoint_interval_s.map(every),
+            projectile,
+            batch: ContactBatch { header: RecordHeader { step: 0, time_s: 0.0 }, events: Vec::new() },
+            start_total_j: None,
+            last_step: 0,
+            path: path.to_path_buf(),
+            writer: WriterThread::spawn(RecordingStart {
+                path: path.to_path_buf(),
+                options,
+                geometry,
+                metadata,
+                attachments,
+            })?,
+        };
+        Ok(recorder)
+    }
+
+    /// Records the state of `world` as the run's first frame, samples and checkpoint.
+    pub fn start(&mut self, world: &World, dt_s: f64) -> Result<(), RecordError> {
+        let view = view_of(world, dt_s);
+        self.start_total_j = Some(world.ledger.total_j());
+        self.last_step = world.step;
+        self.samples(&view)?;
+        self.writer.send(Packet::Frame { frame: Box::new(FrameData::capture(&view)), particles: true, scene: true })?;
+        self.checkpoint(&view)
+    }
+
+    /// Records an exact checkpoint of the state in `view`.
+    pub fn checkpoint(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
+        self.writer.send(Packet::Checkpoint(Box::new(CheckpointData::capture(view))))
+    }
+
+    /// Writes a `/log` message.
+    pub fn log(&mut self, step: u64, time_s: f64, level: LogLevel, message: impl Into<String>) -> Result<(), RecordError> {
+        self.writer.send(Packet::Log { header: RecordHeader { step, time_s }, level, message: message.into() })
+    }
+
+    /// Writes a metadata record.
+    pub fn metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) -> Result<(), RecordError> {
+        self.writer.send(Packet::Metadata { name: name.to_string(), metadata })
+    }
+
+    /// Records the final frame, samples and checkpoint of `world`, then finishes the file.
+    pub fn finish(mut self, world: &World, dt_s: f64) -> Result<RecordingSummary, RecordError> {
+        let view = view_of(world, dt_s);
+        self.flush_contacts()?;
+        if world.step % self.sample_every != 0 {
+            self.samples(&view)?;
+        }
+        let frame = world.step % self.frame_every != 0;
+        let scene = world.step % self.viewer_every != 0;
+        if frame || scene {
+            self.writer.send(Packet::Frame { frame: Box::new(FrameData::capture(&view)), particles: frame, scene })?;
+        }
+        if self.checkpoint_every.is_none_or(|k| world.step % k != 0) {
+            self.checkpoint(&view)?;
+        }
+        self.close()
+    }
+
+    /// Finishes the file without a final state (the last state recorded stays the last).
+    pub fn close(mut self) -> Result<RecordingSummary, RecordError> {
+        self.flush_contacts()?;
+        let WriteStats { messages, message_bytes } = self.writer.finish()?;
+        let file_bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+        Ok(RecordingSummary { messages, message_bytes, file_bytes })
+    }
+
+    fn samples(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
+        let header = RecordHeader { step: view.step, time_s: view.time_s };
+        if let Some(ctx) = self.projectile {
+            let p = view.particles;
+            let i = ctx.index;
+            self.writer.send(Packet::Projectile(ProjectileData {
+                header,
+                position_m: p.position_m[i],
+                velocity_m_per_s: p.velocity_m_per_s[i],
+                angle_rad: p.angle_rad[i],
+                omega_rad_per_s: p.omega_rad_per_s[i],
+                force_n: p.contact_force_n[i],
+                torque_n_m: p.contact_torque_n_m[i],
+                contact_count: view.tally.projectile_contact_count,
+                depth_m: ctx.surface_m - (p.position_m[i].y - p.radius_m[i]),
+            }))?;
+        }
+        let start = *self.start_total_j.get_or_insert(view.ledger.total_j());
+        self.writer.send(Packet::Energy(EnergyData {
+            header,
+            ledger: *view.ledger,
+            balance_error_j: view.ledger.total_j() - start,
+            max_overlap_ratio: view.tally.max_overlap_ratio,
+            contact_count: view.tally.contact_count,
+        }))
+    }
+
+    fn flush_contacts(&mut self) -> Result<(), RecordError> {
+        if self.batch.events.is_empty() {
+            return Ok(());
+        }
+        let batch = ContactBatch { header: self.batch.header, events: std::mem::take(&mut self.batch.events) };
+        self.writer.send(Packet::Contacts(batch))
+    }
+}
+
+impl StepSink for Recorder {
+    type Error = RecordError;
+    const CONTACT_EVENTS: bool = true;
+
+    fn end_step(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
+        let step = view.step;
+        self.last_step = step;
+        if !view.contact_events.is_empty() {
+            self.batch.events.extend(view.contact_events.iter().map(|e| (view.time_s, *e)));
+        }
+        self.batch.header = RecordHeader { step, time_s: view.time_s };
+        let frame = step % self.frame_every == 0;
+        let scene = step % self.viewer_every == 0;
+        if frame || self.batch.events.len() >= MAX_BATCHED_EVENTS {
+            self.flush_contacts()?;
+        }
+        if step % self.sample_every == 0 {
+            self.samples(view)?;
+        }
+        if frame || scene {
+            self.writer.send(Packet::Frame { frame: Box::new(FrameData::capture(view)), particles: frame, scene })?;
+        }
+        if self.checkpoint_every.is_some_and(|k| step % k == 0) {
+            self.checkpoint(view)?;
+        }
+        Ok(())
+    }
+}
+
+/// A view of a world between steps (no contact events).
+fn view_of(world: &World, dt_s: f64) -> StepView<'_> {
+    StepView {
+        step: world.step,
+        time_s: world.step as f64 * dt_s,
+        dt_s,
+        particles: &world.particles,
+        contacts: &world.contacts,
+        ledger: &world.ledger,
+        tally: &world.tally,
+        contact_events: &[],
+    }
+}

@@ -1,0 +1,187 @@
+//! The writer thread: encodes packets and writes them to an MCAP file.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::thread::JoinHandle;
+
+use flatbuffers::FlatBufferBuilder;
+use mcap::records::MessageHeader;
+use plunge_schemas::{topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
+
+use super::capture::Packet;
+use super::encode::{self, ViewerGeometry};
+use super::error::RecordError;
+use super::options::RecorderOptions;
+
+/// Packets that may wait for the writer before the stepper blocks.
+const QUEUE_DEPTH: usize = 64;
+
+/// What a recording starts with.
+#[derive(Clone, Debug)]
+pub struct RecordingStart {
+    /// Output file.
+    pub path: PathBuf,
+    /// Writer settings.
+    pub options: RecorderOptions,
+    /// What the viewer draws.
+    pub geometry: ViewerGeometry,
+    /// Metadata records (name → key/values).
+    pub metadata: Vec<(String, BTreeMap<String, String>)>,
+    /// Attachments (name, media type, bytes).
+    pub attachments: Vec<(String, String, Vec<u8>)>,
+}
+
+/// Counts of a finished recording.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WriteStats {
+    /// Messages written.
+    pub messages: u64,
+    /// Bytes of encoded messages before compression.
+    pub message_bytes: u64,
+}
+
+/// The channels, in the order of `topics::ALL`, with their next sequence numbers.
+struct Channels {
+    ids: Vec<(&'static str, u16)>,
+    sequences: Vec<u32>,
+}
+
+impl Channels {
+    fn header(&mut self, topic: &str, log_time: u64) -> MessageHeader {
+        let k = self.ids.iter().position(|(t, _)| *t == topic).unwrap_or(0);
+        let sequence = self.sequences[k];
+        self.sequences[k] += 1;
+        MessageHeader { channel_id: self.ids[k].1, sequence, log_time, publish_time: log_time }
+    }
+}
+
+/// Handle of a running writer thread.
+pub(crate) struct WriterThread {
+    sender: Option<SyncSender<Packet>>,
+    handle: Option<JoinHandle<Result<WriteStats, RecordError>>>,
+}
+
+impl WriterThread {
+    /// Opens the file, writes schemas, channels, metadata, attachments and the static `/tf`,
+    /// then hands the file to a new thread.
+    pub fn spawn(start: RecordingStart) -> Result<Self, RecordError> {
+        let io = |source| RecordError::Io { path: start.path.display().to_string(), source };
+        let file = File::create(&start.path).map_err(io)?;
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(start.options.zstd_level)
+            .compression_threads(0)
+            .chunk_size(Some(start.options.chunk_size_bytes))
+            .library(format!("plunge {}", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::new(file))?;
+        let mut ids = Vec::new();
+        for (topic, info) in topics::ALL {
+            let schema_id = writer.add_schema(info.name, SCHEMA_ENCODING, info.bfbs)?;
+            ids.push((topic, writer.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())?));
+        }
+        let mut channels = Channels { sequences: vec![0; ids.len()], ids };
+        for (name, metadata) in &start.metadata {
+            writer.write_metadata(&mcap::records::Metadata { name: name.clone(), metadata: metadata.clone() })?;
+        }
+        for (name, media_type, data) in &start.attachments {
+            writer.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: name.clone(),
+                media_type: media_type.clone(),
+                data: std::borrow::Cow::Borrowed(data),
+            })?;
+        }
+        let mut fbb = FlatBufferBuilder::new();
+        let tf = encode::static_transform(&mut fbb);
+        writer.write_to_known_channel(&channels.header(topics::TF, 0), &tf)?;
+        let (sender, receiver) = sync_channel(QUEUE_DEPTH);
+        let handle = std::thread::Builder::new()
+            .name("plunge-recorder".into())
+            .spawn(move || write_loop(writer, channels, receiver, start.options, start.geometry, fbb))
+            .map_err(io)?;
+        Ok(Self { sender: Some(sender), handle: Some(handle) })
+    }
+
+    /// Queues a packet; blocks only when the queue is full.
+    pub fn send(&self, packet: Packet) -> Result<(), RecordError> {
+        self.sender.as_ref().ok_or(RecordError::WriterGone)?.send(packet).map_err(|_| RecordError::WriterGone)
+    }
+
+    /// Finishes the file (summary, indexes) and reports what was written.
+    pub fn finish(&mut self) -> Result<WriteStats, RecordError> {
+        if let Some(sender) = self.sender.take() {
+            // A writer that already stopped has its error waiting in the join below.
+            let _ = sender.send(Packet::Finish);
+        }
+        match self.handle.take() {
+            Some(handle) => handle.join().map_err(|_| RecordError::WriterPanicked)?,
+            None => Ok(WriteStats::default()),
+        }
+    }
+}
+
+impl Drop for WriterThread {
+    fn drop(&mut self) {
+        // Best effort: a recording dropped during a panic still gets its summary.
+        let _ = self.finish();
+    }
+}
+
+fn write_loop(
+    mut writer: mcap::Writer<BufWriter<File>>,
+    mut channels: Channels,
+    receiver: Receiver<Packet>,
+    options: RecorderOptions,
+    geometry: ViewerGeometry,
+    mut fbb: FlatBufferBuilder<'static>,
+) -> Result<WriteStats, RecordError> {
+    let mut stats = WriteStats::default();
+    let scale = options.viewer_time_scale;
+    let log_time = |time_s: f64| (time_s * 1e9 * scale).round() as u64;
+    let mut put = |writer: &mut mcap::Writer<BufWriter<File>>, topic: &str, t: u64, bytes: &[u8]| {
+        stats.messages += 1;
+        stats.message_bytes += bytes.len() as u64;
+        writer.write_to_known_channel(&channels.header(topic, t), bytes)
+    };
+    // A disconnected sender (the stepper thread died) finishes the file like `Finish`.
+    while let Ok(packet) = receiver.recv() {
+        match packet {
+            Packet::Frame { frame, particles, scene } => {
+                let t = log_time(frame.header.time_s);
+                if particles {
+                    writer.flush()?;
+                    put(&mut writer, topics::PARTICLES_STATE, t, &encode::particle_frame(&mut fbb, &frame))?;
+                }
+                if scene {
+                    writer.flush()?;
+                    put(&mut writer, topics::PARTICLES_SCENE, t, &encode::scene_update(&mut fbb, &frame, t, &geometry))?;
+                }
+                writer.flush()?;
+            }
+            Packet::Projectile(s) => {
+                put(&mut writer, topics::PROJECTILE_STATE, log_time(s.header.time_s), &encode::projectile(&mut fbb, &s))?
+            }
+            Packet::Energy(e) => put(&mut writer, topics::ENERGY, log_time(e.header.time_s), &encode::energy(&mut fbb, &e))?,
+            Packet::Contacts(c) => {
+                put(&mut writer, topics::CONTACTS, log_time(c.header.time_s), &encode::contacts(&mut fbb, &c))?
+            }
+            Packet::Checkpoint(c) => {
+                writer.flush()?;
+                put(&mut writer, topics::CHECKPOINT, log_time(c.header.time_s), &encode::checkpoint(&mut fbb, &c))?;
+                writer.flush()?;
+            }
+            Packet::Log { header, level, message } => {
+                let t = log_time(header.time_s);
+                put(&mut writer, topics::LOG, t, &encode::log(&mut fbb, t, level, &message))?
+            }
+            Packet::Metadata { name, metadata } => writer.write_metadata(&mcap::records::Metadata { name, metadata })?,
+            Packet::Finish => break,
+        }
+    }
+    writer.finish()?;
+    Ok(stats)
+}
