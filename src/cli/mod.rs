@@ -3,6 +3,7 @@
 mod bench;
 mod prepare;
 mod record_args;
+mod resume;
 mod run;
 mod scene;
 mod scene_args;
@@ -25,6 +26,8 @@ enum Command {
     Prepare(prepare::PrepareCmd),
     /// Run one impact on a bed (prepared on the fly when none is given).
     Run(run::RunCmd),
+    /// Continue an impact recording from one of its checkpoints (bit for bit).
+    Resume(resume::ResumeCmd),
     /// Time the impact stepper on a bed for a fixed number of steps (no recording).
     Bench(bench::BenchCmd),
 }
@@ -40,6 +43,7 @@ pub fn main() -> std::process::ExitCode {
         Command::Scene(c) => done(c.run()),
         Command::Prepare(c) => done(c.run()),
         Command::Run(c) => c.run(),
+        Command::Resume(c) => c.run(),
         Command::Bench(c) => done(c.run()),
     };
     match result {

@@ -27,6 +27,9 @@ pub struct RecordArgs {
     /// (1000: a 2 ms impact plays in 2 s); payloads keep the exact simulated time [default 1].
     #[arg(long)]
     pub viewer_time_scale: Option<f64>,
+    /// Record contact begins and ends on `/contacts` [impact default true, prepare false].
+    #[arg(long)]
+    pub contact_events: Option<bool>,
 }
 
 impl RecordArgs {
@@ -51,6 +54,9 @@ impl RecordArgs {
         }
         if let Some(v) = self.checkpoint_interval_s {
             o.checkpoint_interval_s = Some(check("checkpoint-interval-s", v, false)?);
+        }
+        if let Some(v) = self.contact_events {
+            o.contact_events = v;
         }
         if let Some(v) = self.viewer_time_scale {
             o.viewer_time_scale = check("viewer-time-scale", v, true)?;

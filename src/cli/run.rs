@@ -57,56 +57,72 @@ impl RunCmd {
             scene.stop.time_cap_s
         );
         let mut impact = Impact::launch(&scene, &bed);
-        let dt = scene.time.dt_s;
-        let summary = if self.no_record {
-            impact.run(&mut (), &INTERRUPTED)?
-        } else {
-            let path = self.out_dir.join(self.output.clone().unwrap_or_else(|| {
-                PathBuf::from(format!("run-{}mps-seed{}.mcap", scene.projectile.impact_speed_m_per_s, scene.seed))
-            }));
-            let options = self.record.options(RecorderOptions::impact())?;
-            let run = run_metadata("impact", &scene, &scene.time, Some(&bed_path), &options);
-            let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
-            let mut recorder = create_recorder(&path, &scene, options, dt, Some(context), run)?;
-            recorder.start(&impact.world, dt)?;
-            let result = impact.run(&mut recorder, &INTERRUPTED);
-            let (step, time_s) = (impact.world.step, impact.world.step as f64 * dt);
-            match &result {
-                Ok(s) => {
-                    if s.overlap_beyond_validity {
-                        recorder.log(step, time_s, LogLevel::Warning, overlap_warning(s, &scene))?;
-                    }
-                    recorder.metadata("outcome", flatten(s))?;
-                }
-                Err(e) => {
-                    recorder.log(step, time_s, LogLevel::Error, e.to_string())?;
-                    recorder.metadata("outcome", [("error".to_string(), e.to_string())].into())?;
-                }
-            }
-            let written = recorder.finish(&impact.world, dt)?;
-            eprintln!(
-                "wrote {} ({:.2} MB, {} messages)",
-                path.display(),
-                written.file_bytes as f64 / 1e6,
-                written.messages
-            );
-            result?
-        };
-        if summary.overlap_beyond_validity {
-            eprintln!("warning: {}", overlap_warning(&summary, &scene));
+        if self.no_record {
+            let summary = impact.run(&mut (), &INTERRUPTED)?;
+            return report(&summary, &scene, self.json);
         }
-        if self.json {
-            println!("{}", serde_json::to_string(&summary)?);
-        } else {
-            print_summary(&summary, &scene);
-        }
-        Ok(if summary.stop_reason == StopReason::Interrupted {
-            eprintln!("interrupted: the recording is complete up to step {}", summary.steps);
-            std::process::ExitCode::from(130)
-        } else {
-            std::process::ExitCode::SUCCESS
-        })
+        let path = self.out_dir.join(self.output.clone().unwrap_or_else(|| {
+            PathBuf::from(format!("run-{}mps-seed{}.mcap", scene.projectile.impact_speed_m_per_s, scene.seed))
+        }));
+        record_impact(&scene, impact, &path, &self.record, &bed_path, self.json)
     }
+}
+
+/// Key of the surface height (m) in the `run` metadata of an impact recording.
+pub const SURFACE_KEY: &str = "surface_height_m";
+
+/// Runs `impact` to its end recorded at `path`, finishing the file whatever happens, and
+/// prints the summary.
+pub fn record_impact(
+    scene: &Scene,
+    mut impact: Impact,
+    path: &Path,
+    record: &RecordArgs,
+    bed_path: &Path,
+    json: bool,
+) -> anyhow::Result<std::process::ExitCode> {
+    let dt = scene.time.dt_s;
+    let options = record.options(RecorderOptions::impact())?;
+    let mut run = run_metadata("impact", scene, &scene.time, Some(bed_path), &options);
+    run.insert(SURFACE_KEY.into(), impact.surface_m.to_string());
+    let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
+    let mut recorder = create_recorder(path, scene, options, dt, Some(context), run)?;
+    recorder.start(&impact.world, dt)?;
+    let result = impact.run(&mut recorder, &INTERRUPTED);
+    let (step, time_s) = (impact.world.step, impact.world.step as f64 * dt);
+    match &result {
+        Ok(s) => {
+            if s.overlap_beyond_validity {
+                recorder.log(step, time_s, LogLevel::Warning, overlap_warning(s, scene))?;
+            }
+            recorder.metadata("outcome", flatten(s))?;
+        }
+        Err(e) => {
+            recorder.log(step, time_s, LogLevel::Error, e.to_string())?;
+            recorder.metadata("outcome", [("error".to_string(), e.to_string())].into())?;
+        }
+    }
+    let written = recorder.finish(&impact.world, dt)?;
+    eprintln!("wrote {} ({:.2} MB, {} messages)", path.display(), written.file_bytes as f64 / 1e6, written.messages);
+    report(&result?, scene, json)
+}
+
+/// Prints the summary (and the overlap warning); the exit status says how the run ended.
+fn report(summary: &RunSummary, scene: &Scene, json: bool) -> anyhow::Result<std::process::ExitCode> {
+    if summary.overlap_beyond_validity {
+        eprintln!("warning: {}", overlap_warning(summary, scene));
+    }
+    if json {
+        println!("{}", serde_json::to_string(summary)?);
+    } else {
+        print_summary(summary, scene);
+    }
+    Ok(if summary.stop_reason == StopReason::Interrupted {
+        eprintln!("interrupted: the recording is complete up to step {}", summary.steps);
+        std::process::ExitCode::from(130)
+    } else {
+        std::process::ExitCode::SUCCESS
+    })
 }
 
 fn overlap_warning(s: &RunSummary, scene: &Scene) -> String {

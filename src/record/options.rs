@@ -14,6 +14,8 @@ pub struct RecorderOptions {
     /// log_time = simulated time × this; > 1 slows the run down for watching in a viewer
     /// (1000 turns a 2 ms impact into 2 s of playback). Payloads keep the exact time.
     pub viewer_time_scale: f64,
+    /// Whether `/contacts` records contact begins and ends.
+    pub contact_events: bool,
     /// zstd level.
     pub zstd_level: u32,
     /// Target uncompressed size of a chunk of small messages (bytes).
@@ -31,14 +33,22 @@ impl RecorderOptions {
             sample_interval_s: 5e-7,
             checkpoint_interval_s: None,
             viewer_time_scale: 1.0,
+            contact_events: true,
             zstd_level: 3,
             chunk_size_bytes: 1 << 20,
         }
     }
 
-    /// Defaults for bed preparation: a frame and a scene every 20 ms, samples every 0.5 ms.
+    /// Defaults for bed preparation: a frame and a scene every 20 ms, samples every 0.5 ms,
+    /// no contact events (a pour makes millions of them, and nobody analyses them).
     pub fn prepare() -> Self {
-        Self { frame_interval_s: 2e-2, viewer_interval_s: 2e-2, sample_interval_s: 5e-4, ..Self::impact() }
+        Self {
+            frame_interval_s: 2e-2,
+            viewer_interval_s: 2e-2,
+            sample_interval_s: 5e-4,
+            contact_events: false,
+            ..Self::impact()
+        }
     }
 
     /// An interval in whole steps of `dt_s` (at least one).

@@ -101,3 +101,31 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
         },
     })
 }
+
+/// The attachments (name → bytes) and metadata records (name → key/values) of a finished
+/// recording, from its summary.
+pub fn read_attachments_and_metadata(path: &Path) -> Result<RecordingInfo, RecordError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| RecordError::Io { path: name.clone(), source })?;
+    let summary = mcap::Summary::read(&bytes)?
+        .ok_or_else(|| RecordError::Missing { path: name.clone(), reason: "no summary (unfinished file?)".into() })?;
+    let mut info = RecordingInfo::default();
+    for index in &summary.attachment_indexes {
+        let a = mcap::read::attachment(&bytes, index)?;
+        info.attachments.insert(a.name.clone(), a.data.into_owned());
+    }
+    for index in &summary.metadata_indexes {
+        let m = mcap::read::metadata(&bytes, index)?;
+        info.metadata.insert(m.name, m.metadata);
+    }
+    Ok(info)
+}
+
+/// What [`read_attachments_and_metadata`] returns.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RecordingInfo {
+    /// Attachments by name.
+    pub attachments: std::collections::BTreeMap<String, Vec<u8>>,
+    /// Metadata records by name (a later record of the same name replaces an earlier one).
+    pub metadata: std::collections::BTreeMap<String, std::collections::BTreeMap<String, String>>,
+}

@@ -43,10 +43,10 @@ pub struct Recorder {
     viewer_every: u64,
     sample_every: u64,
     checkpoint_every: Option<u64>,
+    contact_events: bool,
     projectile: Option<ProjectileContext>,
     batch: ContactBatch,
     start_total_j: Option<f64>,
-    last_step: u64,
 }
 
 impl Recorder {
@@ -66,10 +66,10 @@ impl Recorder {
             viewer_every: every(options.viewer_interval_s),
             sample_every: every(options.sample_interval_s),
             checkpoint_every: options.checkpoint_interval_s.map(every),
+            contact_events: options.contact_events,
             projectile,
             batch: ContactBatch { header: RecordHeader { step: 0, time_s: 0.0 }, events: Vec::new() },
             start_total_j: None,
-            last_step: 0,
             path: path.to_path_buf(),
             writer: WriterThread::spawn(RecordingStart {
                 path: path.to_path_buf(),
@@ -86,7 +86,6 @@ impl Recorder {
     pub fn start(&mut self, world: &World, dt_s: f64) -> Result<(), RecordError> {
         let view = view_of(world, dt_s);
         self.start_total_j = Some(world.ledger.total_j());
-        self.last_step = world.step;
         self.samples(&view)?;
         self.writer.send(Packet::Frame { frame: Box::new(FrameData::capture(&view)), particles: true, scene: true })?;
         self.checkpoint(&view)
@@ -175,8 +174,7 @@ impl StepSink for Recorder {
 
     fn end_step(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
         let step = view.step;
-        self.last_step = step;
-        if !view.contact_events.is_empty() {
+        if self.contact_events && !view.contact_events.is_empty() {
             self.batch.events.extend(view.contact_events.iter().map(|e| (view.time_s, *e)));
         }
         self.batch.header = RecordHeader { step, time_s: view.time_s };

@@ -73,6 +73,26 @@ impl Impact {
         }
     }
 
+    /// Continues an impact from a restored `world` (a checkpoint) of `scene`, measuring depth
+    /// from `surface_m`. The stop rule starts afresh: first contact and max depth count from
+    /// the resumed step on.
+    pub fn resume(scene: &Scene, mut world: World, surface_m: f64) -> Option<Self> {
+        let projectile = world.particles.projectile()?;
+        let mut stepper = Stepper::new(stepper_config(scene, scene.time.dt_s));
+        stepper.resume(&mut world);
+        Some(Self {
+            rule: StopRule::new(scene.stop.clone(), scene.projectile.impact_speed_m_per_s),
+            total_start_j: world.ledger.total_j(),
+            max_overlap_ratio: 0.0,
+            peak_deceleration_m_per_s2: 0.0,
+            scene: scene.clone(),
+            stepper,
+            world,
+            surface_m,
+            projectile,
+        })
+    }
+
     /// Steps until a stop rule fires or `interrupt` is set, showing every step to `sink`.
     pub fn run<S: StepSink>(&mut self, sink: &mut S, interrupt: &AtomicBool) -> Result<RunSummary, ImpactError<S::Error>> {
         let clock = Instant::now();
