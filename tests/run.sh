@@ -5,3 +5,17 @@ cd "$(dirname "$0")/.."
 cargo test --release --workspace
 # The committed generated schema code and .bfbs must match what flatc 25.12.19 makes now.
 schemas/generate.sh --check
+# Independent Python readers (the mcap package, Foxglove's official FlatBuffers classes and
+# the classes generated in schemas/python) on fresh recordings of the small scene.
+venv=target/test-venv
+[[ -x $venv/bin/python ]] || python3 -m venv "$venv"
+PIP_DISABLE_PIP_VERSION_CHECK=1 "$venv/bin/python" -m pip install --quiet \
+  'mcap==1.6.*' 'flatbuffers==25.12.19' 'foxglove-schemas-flatbuffer==0.4.*'
+plunge=${CARGO_TARGET_DIR:-target}/release/plunge   # built by `cargo test --release` above
+recordings=$(mktemp -d "${TMPDIR:-/tmp}/plunge-python.XXXXXX")
+trap 'rm -rf "$recordings"' EXIT
+"$plunge" prepare --scene fixtures/scenes/small.toml -o "$recordings/bed.mcap" >/dev/null
+"$plunge" run --scene fixtures/scenes/small.toml --bed "$recordings/bed.mcap" --out-dir "$recordings" \
+  -o run.mcap --time-cap-s 5e-4 >/dev/null
+"$venv/bin/python" tests/python/read_recording.py "$recordings/bed.mcap"
+"$venv/bin/python" tests/python/read_recording.py "$recordings/run.mcap"

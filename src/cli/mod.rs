@@ -7,6 +7,7 @@ mod resume;
 mod run;
 mod scene;
 mod scene_args;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -28,6 +29,8 @@ enum Command {
     Run(run::RunCmd),
     /// Continue an impact recording from one of its checkpoints (bit for bit).
     Resume(resume::ResumeCmd),
+    /// Run a sweep (speeds × diameters × densities × seeds) on a local pool, resumably.
+    Sweep(sweep::SweepCmd),
     /// Time the impact stepper on a bed for a fixed number of steps (no recording).
     Bench(bench::BenchCmd),
 }
@@ -45,6 +48,7 @@ pub fn main() -> std::process::ExitCode {
         Command::Run(c) => c.run(),
         Command::Resume(c) => c.run(),
         Command::Bench(c) => done(c.run()),
+        Command::Sweep(c) => done(c.run()),
     };
     match result {
         Ok(code) => code,

@@ -27,7 +27,7 @@ pub struct PrepareCmd {
 impl PrepareCmd {
     pub fn run(self) -> anyhow::Result<()> {
         let scene = self.scene.load()?;
-        let bed = prepare_and_write(&scene, &self.output, &self.record)?;
+        let bed = prepare_and_write(&scene, &self.output, &self.record, true)?;
         println!(
             "settled {} discs in {:.4} s simulated ({} steps), kinetic energy per disc {:.3e} J -> {}",
             bed.world.particles.len(),
@@ -45,14 +45,16 @@ pub fn is_csv(path: &Path) -> bool {
     path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"))
 }
 
-/// Prepares the bed of `scene` (progress on stderr) and writes it to `path`.
-pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs) -> anyhow::Result<SettledBed> {
-    report_step("settle step", &scene.settle.step);
-    eprintln!("pouring {} discs (seed {})…", scene.bed.count, scene.seed);
+/// Prepares the bed of `scene` (progress on stderr when `verbose`) and writes it to `path`.
+pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbose: bool) -> anyhow::Result<SettledBed> {
+    if verbose {
+        report_step("settle step", &scene.settle.step);
+        eprintln!("pouring {} discs (seed {})…", scene.bed.count, scene.seed);
+    }
     let clock = std::time::Instant::now();
     let mut last_report = 0.0;
     let progress = |t: f64, ke: f64| {
-        if t - last_report >= 0.05 {
+        if verbose && t - last_report >= 0.05 {
             last_report = t;
             eprintln!("  t = {t:.3} s, kinetic energy per disc {ke:.3e} J");
         }
@@ -81,6 +83,8 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs) -> any
             }
         }
     };
-    eprintln!("settled in {:.1} s wall time", clock.elapsed().as_secs_f64());
+    if verbose {
+        eprintln!("settled in {:.1} s wall time", clock.elapsed().as_secs_f64());
+    }
     Ok(bed)
 }

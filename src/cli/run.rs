@@ -75,12 +75,35 @@ pub const SURFACE_KEY: &str = "surface_height_m";
 /// prints the summary.
 pub fn record_impact(
     scene: &Scene,
-    mut impact: Impact,
+    impact: Impact,
     path: &Path,
     record: &RecordArgs,
     bed_path: &Path,
     json: bool,
 ) -> anyhow::Result<std::process::ExitCode> {
+    let (online, stats) = record_and_analyse(scene, impact, path, record, bed_path)?;
+    eprintln!("wrote {}", path.display());
+    if stats.overlap_beyond_validity {
+        eprintln!("warning: {}", overlap_warning(stats.max_overlap_ratio, scene));
+    }
+    if json {
+        println!("{}", serde_json::json!({ "analysis": stats, "timing": timing(&online) }));
+    } else {
+        print!("{}", stats.report());
+        print_timing(&online);
+    }
+    Ok(exit_status(&online))
+}
+
+/// Runs `impact` recorded at `path` (the file is finished whatever happens) and analyses
+/// the recording; returns the online summary and the offline statistics.
+pub fn record_and_analyse(
+    scene: &Scene,
+    mut impact: Impact,
+    path: &Path,
+    record: &RecordArgs,
+    bed_path: &Path,
+) -> anyhow::Result<(RunSummary, plunge_tools::analysis::RunStats)> {
     let dt = scene.time.dt_s;
     let options = record.options(RecorderOptions::impact())?;
     let mut run = run_metadata("impact", scene, &scene.time, Some(bed_path), &options);
@@ -93,43 +116,70 @@ pub fn record_impact(
     match &result {
         Ok(s) => {
             if s.overlap_beyond_validity {
-                recorder.log(step, time_s, LogLevel::Warning, overlap_warning(s, scene))?;
+                recorder.log(step, time_s, LogLevel::Warning, overlap_warning(s.max_overlap_ratio, scene))?;
             }
-            recorder.metadata("outcome", flatten(s))?;
+            let mut outcome = flatten(s);
+            // Wall-clock figures differ between identical runs: printed, never recorded.
+            outcome.remove("wall_time_s");
+            outcome.remove("steps_per_s");
+            recorder.metadata("outcome", outcome)?;
         }
         Err(e) => {
             recorder.log(step, time_s, LogLevel::Error, e.to_string())?;
             recorder.metadata("outcome", [("error".to_string(), e.to_string())].into())?;
         }
     }
-    let written = recorder.finish(&impact.world, dt)?;
-    eprintln!("wrote {} ({:.2} MB, {} messages)", path.display(), written.file_bytes as f64 / 1e6, written.messages);
-    report(&result?, scene, json)
+    recorder.finish(&impact.world, dt)?;
+    let online = result?;
+    // The summary is the offline analysis of the file just written: the same numbers as
+    // `plunge-stats` gives for it, by construction.
+    let stats = plunge_tools::analysis::analyse(&plunge_tools::recording::Recording::open(path)?)?;
+    Ok((online, stats))
 }
 
-/// Prints the summary (and the overlap warning); the exit status says how the run ended.
+fn timing(s: &RunSummary) -> serde_json::Value {
+    serde_json::json!({
+        "steps": s.steps,
+        "dt_s": s.dt_s,
+        "steps_per_contact": s.steps_per_contact,
+        "neighbour_rebuilds": s.neighbour_rebuilds,
+        "wall_time_s": s.wall_time_s,
+        "steps_per_s": s.steps_per_s,
+    })
+}
+
+fn print_timing(s: &RunSummary) {
+    println!("steps                 {} (dt = {:.4e} s, N = {:.1})", s.steps, s.dt_s, s.steps_per_contact);
+    println!("wall time             {:.2} s ({:.0} steps/s)", s.wall_time_s, s.steps_per_s);
+}
+
+fn exit_status(s: &RunSummary) -> std::process::ExitCode {
+    if s.stop_reason == StopReason::Interrupted {
+        eprintln!("interrupted: the recording is complete up to step {}", s.steps);
+        std::process::ExitCode::from(130)
+    } else {
+        std::process::ExitCode::SUCCESS
+    }
+}
+
+/// Prints the online summary of an unrecorded run; the exit status says how it ended.
 fn report(summary: &RunSummary, scene: &Scene, json: bool) -> anyhow::Result<std::process::ExitCode> {
     if summary.overlap_beyond_validity {
-        eprintln!("warning: {}", overlap_warning(summary, scene));
+        eprintln!("warning: {}", overlap_warning(summary.max_overlap_ratio, scene));
     }
     if json {
         println!("{}", serde_json::to_string(summary)?);
     } else {
         print_summary(summary, scene);
     }
-    Ok(if summary.stop_reason == StopReason::Interrupted {
-        eprintln!("interrupted: the recording is complete up to step {}", summary.steps);
-        std::process::ExitCode::from(130)
-    } else {
-        std::process::ExitCode::SUCCESS
-    })
+    Ok(exit_status(summary))
 }
 
-fn overlap_warning(s: &RunSummary, scene: &Scene) -> String {
+fn overlap_warning(max_overlap_ratio: f64, scene: &Scene) -> String {
     format!(
         "max overlap {:.3} × the smaller radius (> stop.overlap_warning_ratio = {}): the contacts are too soft \
          for this speed, the linear spring model is beyond its validity",
-        s.max_overlap_ratio, scene.stop.overlap_warning_ratio
+        max_overlap_ratio, scene.stop.overlap_warning_ratio
     )
 }
 
@@ -154,7 +204,7 @@ pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, record: &Reco
         }
         None => {
             let path = out_dir.join(format!("bed-seed{}.mcap", scene.seed));
-            Ok((prepare_and_write(scene, &path, record)?.state(), path))
+            Ok((prepare_and_write(scene, &path, record, true)?.state(), path))
         }
     }
 }
@@ -181,6 +231,5 @@ fn print_summary(s: &RunSummary, scene: &Scene) {
         }
     );
     println!("energy-balance error  {:.3e} (of the launch kinetic energy)", s.energy_balance_error);
-    println!("steps                 {} (dt = {:.4e} s, N = {:.1})", s.steps, s.dt_s, s.steps_per_contact);
-    println!("wall time             {:.2} s ({:.0} steps/s)", s.wall_time_s, s.steps_per_s);
+    print_timing(s);
 }

@@ -34,5 +34,5 @@ pub enum StepError<E: std::error::Error + 'static> {
     },
     /// The sink failed.
     #[error("step sink failed: {0}")]
-    Sink(#[source] E),
+    Sink(E),
 }

@@ -78,7 +78,7 @@ pub struct EnergyData {
     pub ledger: EnergyLedger,
     /// Total energy now minus at the start of the recording (J).
     pub balance_error_j: f64,
-    /// Largest overlap / smaller radius of the step.
+    /// Largest overlap / smaller radius over the steps since the previous sample.
     pub max_overlap_ratio: f64,
     /// Touching pairs.
     pub contact_count: u32,

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-/// Flattens any serialisable value into dotted keys (`contact.bed_bed.normal_stiffness_n_per_m`)
+/// Flattens any serialisable value into dotted keys (`projectile.radius_m`)
 /// with round-trip number strings; arrays are kept as JSON text.
 pub fn flatten(value: &impl Serialize) -> BTreeMap<String, String> {
     let mut out = BTreeMap::new();

@@ -47,6 +47,9 @@ pub struct Recorder {
     projectile: Option<ProjectileContext>,
     batch: ContactBatch,
     start_total_j: Option<f64>,
+    max_overlap_since_sample: f64,
+    /// The last step the recorder saw (at `start` or in `end_step`); a failed step is not seen.
+    seen_step: Option<u64>,
 }
 
 impl Recorder {
@@ -70,6 +73,8 @@ impl Recorder {
             projectile,
             batch: ContactBatch { header: RecordHeader { step: 0, time_s: 0.0 }, events: Vec::new() },
             start_total_j: None,
+            max_overlap_since_sample: 0.0,
+            seen_step: None,
             path: path.to_path_buf(),
             writer: WriterThread::spawn(RecordingStart {
                 path: path.to_path_buf(),
@@ -86,6 +91,7 @@ impl Recorder {
     pub fn start(&mut self, world: &World, dt_s: f64) -> Result<(), RecordError> {
         let view = view_of(world, dt_s);
         self.start_total_j = Some(world.ledger.total_j());
+        self.seen_step = Some(world.step);
         self.samples(&view)?;
         self.writer.send(Packet::Frame { frame: Box::new(FrameData::capture(&view)), particles: true, scene: true })?;
         self.checkpoint(&view)
@@ -110,15 +116,18 @@ impl Recorder {
     pub fn finish(mut self, world: &World, dt_s: f64) -> Result<RecordingSummary, RecordError> {
         let view = view_of(world, dt_s);
         self.flush_contacts()?;
-        if world.step % self.sample_every != 0 {
+        // What end_step already wrote for this step is not written twice; a step it never
+        // saw (the one that failed) gets everything.
+        let unseen = self.seen_step != Some(world.step);
+        let due = |every: u64| unseen || world.step % every != 0;
+        if due(self.sample_every) {
             self.samples(&view)?;
         }
-        let frame = world.step % self.frame_every != 0;
-        let scene = world.step % self.viewer_every != 0;
+        let (frame, scene) = (due(self.frame_every), due(self.viewer_every));
         if frame || scene {
             self.writer.send(Packet::Frame { frame: Box::new(FrameData::capture(&view)), particles: frame, scene })?;
         }
-        if self.checkpoint_every.is_none_or(|k| world.step % k != 0) {
+        if unseen || self.checkpoint_every.is_none_or(|k| world.step % k != 0) {
             self.checkpoint(&view)?;
         }
         self.close()
@@ -154,7 +163,7 @@ impl Recorder {
             header,
             ledger: *view.ledger,
             balance_error_j: view.ledger.total_j() - start,
-            max_overlap_ratio: view.tally.max_overlap_ratio,
+            max_overlap_ratio: std::mem::take(&mut self.max_overlap_since_sample).max(view.tally.max_overlap_ratio),
             contact_count: view.tally.contact_count,
         }))
     }
@@ -174,10 +183,12 @@ impl StepSink for Recorder {
 
     fn end_step(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
         let step = view.step;
+        self.seen_step = Some(step);
         if self.contact_events && !view.contact_events.is_empty() {
             self.batch.events.extend(view.contact_events.iter().map(|e| (view.time_s, *e)));
         }
         self.batch.header = RecordHeader { step, time_s: view.time_s };
+        self.max_overlap_since_sample = self.max_overlap_since_sample.max(view.tally.max_overlap_ratio);
         let frame = step % self.frame_every == 0;
         let scene = step % self.viewer_every == 0;
         if frame || self.batch.events.len() >= MAX_BATCHED_EVENTS {

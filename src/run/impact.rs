@@ -11,13 +11,13 @@ use crate::bed::BedState;
 use crate::physics::{ContactSet, DiscSpec, Particles, StepError, StepSink, Stepper, World};
 use crate::scene::Scene;
 
-use super::stop::{ProjectileProbe, StopReason, StopRule};
+use plunge_tools::analysis::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
 use super::summary::RunSummary;
 use super::surface::{highest_top_under_m, surface_height_m};
 
 /// An impact that failed; the state it names is the state after the failed step.
 #[derive(Debug, thiserror::Error)]
-#[error("impact run: {0}")]
+#[error(transparent)]
 pub struct ImpactError<E: std::error::Error + 'static>(#[from] pub StepError<E>);
 
 /// An impact in progress: stepper, world, stop rule and running monitors.
@@ -32,7 +32,7 @@ pub struct Impact {
     /// Index of the projectile.
     pub projectile: usize,
     scene: Scene,
-    rule: StopRule,
+    rule: FirstDescent,
     peak_deceleration_m_per_s2: f64,
     max_overlap_ratio: f64,
     total_start_j: f64,
@@ -61,7 +61,7 @@ impl Impact {
         world.contacts = ContactSet::from_springs(&bed.springs, bed.discs.len(), Some(bed.discs.len()), wall_count);
         stepper.prime(&mut world);
         Self {
-            rule: StopRule::new(scene.stop.clone(), p.impact_speed_m_per_s),
+            rule: FirstDescent::new(descent_params(scene)),
             total_start_j: world.ledger.total_j(),
             max_overlap_ratio: world.tally.max_overlap_ratio,
             peak_deceleration_m_per_s2: 0.0,
@@ -81,7 +81,7 @@ impl Impact {
         let mut stepper = Stepper::new(stepper_config(scene, scene.time.dt_s));
         stepper.resume(&mut world);
         Some(Self {
-            rule: StopRule::new(scene.stop.clone(), scene.projectile.impact_speed_m_per_s),
+            rule: FirstDescent::new(descent_params(scene)),
             total_start_j: world.ledger.total_j(),
             max_overlap_ratio: 0.0,
             peak_deceleration_m_per_s2: 0.0,
@@ -167,14 +167,12 @@ impl Impact {
     }
 }
 
-impl StopReason {
-    /// Short human label.
-    pub fn label(&self) -> &'static str {
-        match self {
-            StopReason::Arrested => "arrested",
-            StopReason::NotArrested => "not arrested (time cap)",
-            StopReason::BottomedOut => "bottomed out",
-            StopReason::Interrupted => "interrupted",
-        }
+/// The stop rules of `scene` (shared with the offline analysis).
+fn descent_params(scene: &Scene) -> DescentParams {
+    DescentParams {
+        impact_speed_m_per_s: scene.projectile.impact_speed_m_per_s,
+        arrest_velocity_fraction: scene.stop.arrest_velocity_fraction,
+        arrest_window_s: scene.stop.arrest_window_s,
+        time_cap_s: scene.stop.time_cap_s,
     }
 }

@@ -2,10 +2,10 @@
 //! fires, and summarise.
 
 pub mod impact;
-pub mod stop;
 pub mod summary;
+pub mod sweep;
 pub mod surface;
 
 pub use impact::{Impact, ImpactError};
-pub use stop::StopReason;
+pub use plunge_tools::analysis::descent::StopReason;
 pub use summary::RunSummary;

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::stop::StopReason;
+use plunge_tools::analysis::descent::StopReason;
 
 /// What an impact run reports.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -1,1 +1,16 @@
-//! Offline analysis of plunge recordings (filled by the tools issue); depends on `plunge-schemas`, never on the simulator.
+//! Offline analysis of plunge recordings. Depends on `plunge-schemas`, never on the simulator:
+//! everything here is computed from what a recording holds.
+//!
+//! - [`recording`]: open an MCAP, read only the chunks that hold the wanted topics, metadata;
+//! - [`analysis`]: per-run statistics (depth, stop, crater, energy partition, drag-law fit);
+//! - [`stats`]: ensembles (mean ± 95 % CI), power-law fits with bootstrap CIs, local slopes;
+//! - [`plot`]: the paper's Figures 2 and 3 as SVG/PNG;
+//! - [`slice`]: `plunge-slice`, filtering and salvaging recordings;
+//! - [`replay`]: `plunge-replay`, decoded streams, bed state at a time, pictures.
+
+pub mod analysis;
+pub mod plot;
+pub mod recording;
+pub mod replay;
+pub mod slice;
+pub mod stats;

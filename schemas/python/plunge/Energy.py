@@ -98,7 +98,7 @@ class Energy(object):
             return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
         return 0.0
 
-    # Largest overlap divided by the smaller radius of the pair, over all contacts (dimensionless ratio).
+    # Largest overlap divided by the smaller radius of the pair, over all contacts and all steps since the previous sample (dimensionless ratio).
     # Energy
     def MaxOverlapRatio(self):
         o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(22))

@@ -129,7 +129,7 @@ impl<'a> Energy<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<f64>(Energy::VT_BALANCE_ERROR_J, Some(0.0)).unwrap()}
   }
-  /// Largest overlap divided by the smaller radius of the pair, over all contacts (dimensionless ratio).
+  /// Largest overlap divided by the smaller radius of the pair, over all contacts and all steps since the previous sample (dimensionless ratio).
   #[inline]
   pub fn max_overlap_ratio(&self) -> f64 {
     // Safety:

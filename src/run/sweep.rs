@@ -1,0 +1,130 @@
+//! Sweeps: a grid of impact speeds × projectile diameters × densities × bed seeds, expanded
+//! into a manifest of self-contained jobs (one per line), so any job can run alone — on a
+//! local pool or as one task of a batch array.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// A sweep file (TOML). Paths are relative to the sweep file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Base scene file; default the `paper` preset.
+    pub scene: Option<PathBuf>,
+    /// Impact speeds (m/s).
+    pub impact_speeds_m_per_s: Vec<f64>,
+    /// Projectile diameters (m); default the scene's.
+    #[serde(default)]
+    pub projectile_diameters_m: Vec<f64>,
+    /// Projectile densities (kg/m³); default the scene's.
+    #[serde(default)]
+    pub projectile_densities_kg_per_m3: Vec<f64>,
+    /// Bed seeds: one bed is prepared per seed and shared by every impact on it.
+    pub seeds: Vec<u64>,
+}
+
+/// One job of a sweep: everything needed to run it alone.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepJob {
+    /// Line number in the manifest (0-based).
+    pub task: usize,
+    /// Base scene file (absolute), or none for the `paper` preset.
+    pub scene: Option<PathBuf>,
+    /// Bed seed.
+    pub seed: u64,
+    /// Impact speed (m/s).
+    pub impact_speed_m_per_s: f64,
+    /// Projectile diameter (m), if the sweep sets it.
+    pub projectile_diameter_m: Option<f64>,
+    /// Projectile density (kg/m³), if the sweep sets it.
+    pub projectile_density_kg_per_m3: Option<f64>,
+    /// The bed recording this job uses (shared by the jobs of its seed).
+    pub bed: PathBuf,
+    /// The job's recording.
+    pub output: PathBuf,
+}
+
+/// Why a sweep file is unusable.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// Unreadable file.
+    #[error("sweep file {path}: {message}")]
+    Read {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// An empty or invalid list.
+    #[error("sweep field `{field}`: {reason}")]
+    Invalid {
+        /// The field.
+        field: &'static str,
+        /// Why.
+        reason: String,
+    },
+}
+
+impl SweepFile {
+    /// Reads a sweep file.
+    pub fn from_path(path: &Path) -> Result<Self, SweepError> {
+        let read = |message: String| SweepError::Read { path: path.display().to_string(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?;
+        let mut file: SweepFile = toml::from_str(&text).map_err(|e| read(e.to_string()))?;
+        if let Some(scene) = &file.scene {
+            let base = path.parent().unwrap_or(Path::new("."));
+            let joined = base.join(scene);
+            file.scene = Some(joined.canonicalize().map_err(|e| read(format!("scene {}: {e}", joined.display())))?);
+        }
+        let positive = |field: &'static str, values: &[f64], required: bool| {
+            if required && values.is_empty() {
+                return Err(SweepError::Invalid { field, reason: "must list at least one value".into() });
+            }
+            match values.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                Some(v) => Err(SweepError::Invalid { field, reason: format!("{v} is not a finite number > 0") }),
+                None => Ok(()),
+            }
+        };
+        positive("impact_speeds_m_per_s", &file.impact_speeds_m_per_s, true)?;
+        positive("projectile_diameters_m", &file.projectile_diameters_m, false)?;
+        positive("projectile_densities_kg_per_m3", &file.projectile_densities_kg_per_m3, false)?;
+        if file.seeds.is_empty() {
+            return Err(SweepError::Invalid { field: "seeds", reason: "must list at least one seed".into() });
+        }
+        Ok(file)
+    }
+
+    /// The jobs, seed-major (every impact on one bed together), with outputs under `out`.
+    pub fn jobs(&self, out: &Path) -> Vec<SweepJob> {
+        let optional = |v: &[f64]| if v.is_empty() { vec![None] } else { v.iter().map(|x| Some(*x)).collect() };
+        let mut jobs = Vec::new();
+        for &seed in &self.seeds {
+            for diameter in optional(&self.projectile_diameters_m) {
+                for density in optional(&self.projectile_densities_kg_per_m3) {
+                    for &speed in &self.impact_speeds_m_per_s {
+                        let mut name = format!("run-seed{seed}");
+                        if let Some(d) = diameter {
+                            name += &format!("-D{}mm", d * 1e3);
+                        }
+                        if let Some(rho) = density {
+                            name += &format!("-rho{rho}");
+                        }
+                        name += &format!("-v{speed}mps.mcap");
+                        jobs.push(SweepJob {
+                            task: jobs.len(),
+                            scene: self.scene.clone(),
+                            seed,
+                            impact_speed_m_per_s: speed,
+                            projectile_diameter_m: diameter,
+                            projectile_density_kg_per_m3: density,
+                            bed: out.join("beds").join(format!("bed-seed{seed}.mcap")),
+                            output: out.join("runs").join(name),
+                        });
+                    }
+                }
+            }
+        }
+        jobs
+    }
+}

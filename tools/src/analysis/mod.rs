@@ -1,0 +1,254 @@
+//! Per-run statistics of an impact, from its recording alone.
+
+pub mod crater;
+pub mod descent;
+pub mod drag;
+pub mod samples;
+
+use serde::Serialize;
+
+use crate::recording::{Recording, RecordingError};
+use descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
+use drag::DragFit;
+
+/// What one impact recording says (SI; fractions of the launch kinetic energy).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunStats {
+    /// The recording.
+    pub file: String,
+    /// Launch speed v0 (m/s).
+    pub impact_speed_m_per_s: f64,
+    /// Projectile diameter D (m).
+    pub projectile_diameter_m: f64,
+    /// Projectile density (kg/m³).
+    pub projectile_density_kg_per_m3: f64,
+    /// Bed seed.
+    pub seed: u64,
+    /// Bed grain diameter d (m).
+    pub grain_diameter_m: f64,
+    /// Surface height y_s the depth is measured from (m).
+    pub surface_height_m: f64,
+    /// Deepest point of the first descent (m).
+    pub max_depth_m: f64,
+    /// The same in grain diameters.
+    pub max_depth_over_grain_diameter: f64,
+    /// When it was reached (s).
+    pub time_of_max_depth_s: f64,
+    /// First contact with the bed (s).
+    pub first_contact_s: Option<f64>,
+    /// Depth at the last sample: at the time cap for a run that was not arrested (m).
+    pub final_depth_m: f64,
+    /// Time of the last sample (s).
+    pub final_time_s: f64,
+    /// Why the run stopped (from the recording's `outcome`, else from the samples).
+    pub stop_reason: StopReason,
+    /// Largest upward acceleration of the projectile (m/s²).
+    pub peak_deceleration_m_per_s2: f64,
+    /// Width of the crater in the final surface (m).
+    pub crater_width_m: f64,
+    /// Launch kinetic energy ½ m v0² (J).
+    pub launch_energy_j: f64,
+    /// Fraction dissipated by normal dashpots.
+    pub energy_to_normal_damping: f64,
+    /// Fraction dissipated by friction.
+    pub energy_to_friction: f64,
+    /// Fraction left as motion and elastic energy in the bed at the end.
+    pub energy_left_in_bed: f64,
+    /// |energy-balance error| at the end / launch energy.
+    pub energy_balance_error: f64,
+    /// Largest overlap / smaller radius over the run (α).
+    pub max_overlap_ratio: f64,
+    /// α above the scene's validity threshold.
+    pub overlap_beyond_validity: bool,
+    /// Froude number Fr = v0² / (g D).
+    pub froude_number: f64,
+    /// M′ = t_c v0 / d: grain diameters travelled during one contact time.
+    pub contact_number: f64,
+    /// Allen/Poncelet fit of the first descent.
+    pub drag: Option<DragFit>,
+}
+
+/// The scene and run parameters an analysis needs, from the metadata.
+struct RunParams {
+    speed: f64,
+    diameter: f64,
+    density: f64,
+    mass: f64,
+    seed: u64,
+    grain_diameter: f64,
+    width: f64,
+    gravity: f64,
+    contact_time: f64,
+    surface: f64,
+    impact_x: f64,
+    descent: DescentParams,
+    overlap_threshold: f64,
+    outcome: Option<StopReason>,
+}
+
+fn params(rec: &Recording) -> Result<RunParams, RecordingError> {
+    let metadata = rec.metadata()?;
+    let path = rec.path();
+    let n = |record: &str, key: &str| Recording::metadata_number(&metadata, path, record, key);
+    let gravity: Vec<f64> = metadata
+        .get("scene")
+        .and_then(|m| m.get("gravity_m_per_s2"))
+        .and_then(|g| serde_json::from_str(g).ok())
+        .ok_or_else(|| RecordingError::Missing { path: path.into(), what: "metadata scene.gravity_m_per_s2".into() })?;
+    let contact_time = ["bed_bed", "projectile_bed", "bed_wall", "projectile_wall"]
+        .iter()
+        .filter_map(|p| n("scene", &format!("derived.{p}.contact_time_s")).ok())
+        .fold(f64::INFINITY, f64::min);
+    Ok(RunParams {
+        speed: n("scene", "projectile.impact_speed_m_per_s")?,
+        diameter: 2.0 * n("scene", "projectile.radius_m")?,
+        density: n("scene", "projectile.density_kg_per_m3")?,
+        mass: n("scene", "projectile.mass_kg")?,
+        seed: n("scene", "seed")? as u64,
+        grain_diameter: 2.0 * n("scene", "bed.radius_m")?,
+        width: n("scene", "box.width_m")?,
+        gravity: gravity.iter().map(|g| g * g).sum::<f64>().sqrt(),
+        contact_time,
+        surface: n("run", "surface_height_m")?,
+        impact_x: n("scene", "projectile.impact_x_m")?,
+        descent: DescentParams {
+            impact_speed_m_per_s: n("scene", "projectile.impact_speed_m_per_s")?,
+            arrest_velocity_fraction: n("scene", "stop.arrest_velocity_fraction")?,
+            arrest_window_s: n("scene", "stop.arrest_window_s")?,
+            time_cap_s: n("scene", "stop.time_cap_s")?,
+        },
+        overlap_threshold: n("scene", "stop.overlap_warning_ratio")?,
+        outcome: metadata.get("outcome").and_then(|m| m.get("stop_reason")).and_then(|s| StopReason::parse(s)),
+    })
+}
+
+/// Analyses the impact recorded in `rec`, reading only the channels it needs.
+pub fn analyse(rec: &Recording) -> Result<RunStats, RecordingError> {
+    let p = params(rec)?;
+    let proj = samples::projectile_samples(rec)?;
+    let energy = samples::energy_samples(rec)?;
+    let missing = |what: &str| RecordingError::Missing { path: rec.path().into(), what: what.into() };
+    let (first, last) = (proj.first().ok_or_else(|| missing("no /projectile/state"))?, proj.last().ok_or_else(|| missing("no /projectile/state"))?);
+    let (e0, e1) = (energy.first().ok_or_else(|| missing("no /energy"))?, energy.last().ok_or_else(|| missing("no /energy"))?);
+
+    let radius = 0.5 * p.diameter;
+    let mut descent = FirstDescent::new(p.descent);
+    let mut replayed = None;
+    let mut peak = 0.0f64;
+    let (mut speeds, mut decelerations) = (Vec::new(), Vec::new());
+    for s in &proj {
+        let t = s.time_s - first.time_s;
+        let deceleration = s.force_y_n / p.mass - p.gravity;
+        peak = peak.max(deceleration);
+        let reason = descent.observe(ProjectileProbe {
+            time_s: t,
+            depth_m: s.depth_m,
+            vy_m_per_s: s.vy_m_per_s,
+            lowest_point_m: s.y_m - radius,
+            touching: s.contact_count > 0,
+        });
+        if descent.first_contact_s.is_some() && !descent.is_over() && s.vy_m_per_s < 0.0 {
+            speeds.push(-s.vy_m_per_s);
+            decelerations.push(deceleration);
+        }
+        if replayed.is_none() {
+            replayed = reason;
+        }
+    }
+    let stop_reason = p.outcome.or(replayed).unwrap_or(StopReason::NotArrested);
+
+    let (f0, f1) = samples::first_and_last_frames(rec)?;
+    let column = p.grain_diameter;
+    let projectile_index = f1.x_m.len().checked_sub(1);
+    let initial = crater::surface_profile(&f0.x_m, &f0.y_m, &f0.radius_m, p.width, column, projectile_index);
+    let final_surface = crater::surface_profile(&f1.x_m, &f1.y_m, &f1.radius_m, p.width, column, projectile_index);
+    let crater_width_m = crater::crater_width_m(&initial, &final_surface, p.impact_x, column, 0.5 * column);
+
+    let launch = 0.5 * p.mass * p.speed * p.speed;
+    let active = |e: &samples::EnergySample| e.kinetic_j + e.rotational_j + e.elastic_j;
+    let projectile_end = 0.5 * p.mass * (last.vx_m_per_s.powi(2) + last.vy_m_per_s.powi(2));
+    let max_overlap_ratio = energy.iter().map(|e| e.max_overlap_ratio).fold(0.0, f64::max);
+    Ok(RunStats {
+        file: rec.path().into(),
+        impact_speed_m_per_s: p.speed,
+        projectile_diameter_m: p.diameter,
+        projectile_density_kg_per_m3: p.density,
+        seed: p.seed,
+        grain_diameter_m: p.grain_diameter,
+        surface_height_m: p.surface,
+        max_depth_m: descent.max_depth.0,
+        max_depth_over_grain_diameter: descent.max_depth.0 / p.grain_diameter,
+        time_of_max_depth_s: descent.max_depth.1,
+        first_contact_s: descent.first_contact_s,
+        final_depth_m: last.depth_m,
+        final_time_s: last.time_s - first.time_s,
+        stop_reason,
+        peak_deceleration_m_per_s2: peak,
+        crater_width_m,
+        launch_energy_j: launch,
+        energy_to_normal_damping: (e1.dissipated_normal_j - e0.dissipated_normal_j) / launch,
+        energy_to_friction: (e1.dissipated_friction_j - e0.dissipated_friction_j) / launch,
+        energy_left_in_bed: (active(e1) - projectile_end - (active(e0) - launch)) / launch,
+        energy_balance_error: (e1.balance_error_j - e0.balance_error_j).abs() / launch,
+        max_overlap_ratio,
+        overlap_beyond_validity: max_overlap_ratio > p.overlap_threshold,
+        froude_number: p.speed * p.speed / (p.gravity * p.diameter),
+        contact_number: p.contact_time * p.speed / p.grain_diameter,
+        drag: drag::fit(&speeds, &decelerations),
+    })
+}
+
+impl RunStats {
+    /// A readable multi-line report.
+    pub fn report(&self) -> String {
+        let mut out = String::new();
+        let mut line = |label: &str, value: String| out.push_str(&format!("{label:<22}{value}\n"));
+        line("impact speed", format!("{} m/s (D = {} mm, seed {})", self.impact_speed_m_per_s, self.projectile_diameter_m * 1e3, self.seed));
+        line(
+            "max depth",
+            format!(
+                "{:.3} mm = {:.2} d (grain) = {:.2} D (projectile) at {:.4} ms",
+                self.max_depth_m * 1e3,
+                self.max_depth_over_grain_diameter,
+                self.max_depth_m / self.projectile_diameter_m,
+                self.time_of_max_depth_s * 1e3
+            ),
+        );
+        line("final depth", format!("{:.3} mm at {:.4} ms", self.final_depth_m * 1e3, self.final_time_s * 1e3));
+        line("stop", self.stop_reason.label().to_string());
+        line("peak deceleration", format!("{:.4e} m/s²", self.peak_deceleration_m_per_s2));
+        line("crater width", format!("{:.2} mm", self.crater_width_m * 1e3));
+        line(
+            "energy",
+            format!(
+                "{:.1} % dashpots, {:.1} % friction, {:.1} % left in the bed; balance error {:.2e}",
+                100.0 * self.energy_to_normal_damping,
+                100.0 * self.energy_to_friction,
+                100.0 * self.energy_left_in_bed,
+                self.energy_balance_error
+            ),
+        );
+        line(
+            "max overlap ratio",
+            format!(
+                "{:.3} (δ / smaller radius){}",
+                self.max_overlap_ratio,
+                if self.overlap_beyond_validity { " — BEYOND the model's validity threshold" } else { "" }
+            ),
+        );
+        line("Fr, M′", format!("{:.1}, {:.3}", self.froude_number, self.contact_number));
+        if let Some(d) = &self.drag {
+            line(
+                "drag fit",
+                format!(
+                    "−dv/dt = {:.4e}·v² + {:.4e}·v + {:.4e} (residual {:.1} %)",
+                    d.alpha_per_m,
+                    d.beta_per_s,
+                    d.gamma_m_per_s2,
+                    100.0 * d.relative_residual
+                ),
+            );
+        }
+        out
+    }
+}

@@ -1,0 +1,215 @@
+//! `plunge-replay FILE`: replay a plunge recording (MCAP) from the file alone.
+//!
+//! - default: every selected message decoded, in log-time order, one JSON object per line
+//!   (`{"topic","log_time_ns","sequence","message"}`), or `--csv` for the CSV table of a
+//!   single topic; `--pace F` plays them at F wall seconds per simulated second;
+//! - `--at T`: the whole bed (the `/particles/state` frame at or just before simulated time T)
+//!   as CSV;
+//! - `--picture OUT.png|OUT.svg [--times T1,T2,…]`: a row of panels of the bed (the paper's
+//!   Figure 1).
+//!
+//! Data goes to stdout, diagnostics to stderr; the exit status is 1 on any error (usage
+//! errors included). Topic and time flags are those of `plunge-slice` and `mcap filter`.
+
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Parser;
+use plunge_tools::replay::{
+    bed_state_at, draw_picture, seconds_to_ns, stream, write_bed_state_csv, DecodeOptions, McapFile, MessageFilter,
+    OutputFormat, PictureOptions, ReplayError, StreamOptions,
+};
+
+/// Flags of the message stream, meaningless with --at or --picture.
+const STREAM_ONLY: [&str; 9] =
+    ["csv", "pace", "full_scene", "include", "exclude", "start", "start_secs", "end", "end_secs"];
+
+/// Replay a plunge recording: decoded messages (JSON lines or CSV), the bed at a time, or a
+/// picture of the impact.
+///
+/// Simulated times (--at, --times) are the payloads' exact `time_s`; the range flags act on
+/// MCAP log time (= simulated time × the recording's viewer_time_scale, 1 by default).
+#[derive(Debug, Parser)]
+#[command(name = "plunge-replay", version, about, long_about)]
+struct Args {
+    /// The recording (.mcap). Files without a summary (unfinished, truncated) are read linearly.
+    file: PathBuf,
+
+    /// Keep only topics matching this regex (unanchored; repeatable; default: all topics).
+    #[arg(short = 'y', long = "include-topic-regex", value_name = "REGEX")]
+    include: Vec<String>,
+
+    /// Drop topics matching this regex (unanchored; repeatable; applied after -y).
+    #[arg(short = 'n', long = "exclude-topic-regex", value_name = "REGEX")]
+    exclude: Vec<String>,
+
+    /// Keep messages logged at or after this log time (ns).
+    #[arg(short = 'S', long = "start", value_name = "NS", conflicts_with = "start_secs")]
+    start: Option<u64>,
+
+    /// Keep messages logged at or after this log time (s).
+    #[arg(short = 's', long = "start-secs", value_name = "S")]
+    start_secs: Option<f64>,
+
+    /// Keep messages logged before this log time (ns, exclusive).
+    #[arg(short = 'E', long = "end", value_name = "NS", conflicts_with = "end_secs")]
+    end: Option<u64>,
+
+    /// Keep messages logged before this log time (s, exclusive).
+    #[arg(short = 'e', long = "end-secs", value_name = "S")]
+    end_secs: Option<f64>,
+
+    /// Write the selected topic as one CSV table instead of JSON lines (exactly one topic must
+    /// be selected, e.g. -y '^/energy$'; one row per disc, contact event or body for array
+    /// messages).
+    #[arg(long)]
+    csv: bool,
+
+    /// Emit messages paced at FACTOR wall-clock seconds per simulated second (1000 plays a
+    /// 2 ms impact in 2 s; 0 = as fast as possible).
+    #[arg(long, value_name = "FACTOR", default_value_t = 0.0)]
+    pace: f64,
+
+    /// Decode every sphere and cube of /particles/scene (default: entity ids and counts).
+    #[arg(long)]
+    full_scene: bool,
+
+    /// Print the whole bed at simulated time T (s) as CSV
+    /// (id,x_m,y_m,vx_m_per_s,vy_m_per_s,angle_rad,omega_rad_per_s,radius_m): the
+    /// /particles/state frame at or just before T; stderr says which frame was used.
+    #[arg(long, value_name = "T", conflicts_with_all = STREAM_ONLY, conflicts_with = "picture")]
+    at: Option<f64>,
+
+    /// Draw a row of bed panels to OUT (.png or .svg): discs at world size coloured by speed
+    /// (m/s, 0 to the 99th percentile of the bed discs shown), the projectile in red, the box
+    /// walls, each panel titled with its time (ms), a scale bar (mm).
+    #[arg(long, value_name = "OUT", conflicts_with_all = STREAM_ONLY)]
+    picture: Option<PathBuf>,
+
+    /// Simulated times of the panels (s, comma-separated), each drawn from the frame at or
+    /// just before it (default: five evenly spaced over the recorded frames).
+    #[arg(long, value_name = "T1,T2,...", value_delimiter = ',', requires = "picture")]
+    times: Option<Vec<f64>>,
+
+    /// Width of the window of each panel (pixels; default: the smallest disc gets a 5 px
+    /// radius, within 320–640 px).
+    #[arg(long, value_name = "PX", requires = "picture")]
+    panel_width_px: Option<u32>,
+
+    /// Also report how the file was read (chunks decompressed, …) on stderr.
+    #[arg(short, long)]
+    verbose: bool,
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        // --help and --version print to stdout and succeed; usage errors exit 1 like any other.
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { ExitCode::FAILURE } else { ExitCode::SUCCESS };
+        }
+    };
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("plunge-replay: error: {}", describe(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and its causes, skipping a cause its parent's message already quotes.
+fn describe(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text = format!("{text}: {cause}");
+        }
+    }
+    text
+}
+
+/// A reader that closed stdout early (`| head`) is not an error.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            || matches!(c.downcast_ref::<ReplayError>(), Some(ReplayError::Io { source, .. }) if source.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+fn run(args: &Args) -> anyhow::Result<()> {
+    let file = McapFile::open(&args.file)?;
+    for note in file.notes() {
+        eprintln!("plunge-replay: {}: {note}", file.name());
+    }
+    let mut out = BufWriter::new(std::io::stdout().lock());
+    if let Some(t) = args.at {
+        let frame = bed_state_at(&file, t)?;
+        eprintln!(
+            "plunge-replay: bed at t = {:e} s: frame at t = {:e} s (step {}, sequence {}, {} discs)",
+            t,
+            frame.frame.time_s,
+            frame.frame.step,
+            frame.sequence,
+            frame.frame.len()
+        );
+        write_bed_state_csv(&mut out, &frame.frame).context("writing the bed state")?;
+        out.flush().context("writing the bed state")?;
+        return Ok(());
+    }
+    if let Some(path) = &args.picture {
+        let options = PictureOptions { times_s: args.times.clone(), panel_width_px: args.panel_width_px };
+        let report = draw_picture(&file, path, &options)?;
+        for w in &report.warnings {
+            eprintln!("plunge-replay: warning: {w}");
+        }
+        for p in &report.panels {
+            eprintln!(
+                "plunge-replay: panel t = {:e} s: frame at t = {:e} s (step {}, {} discs)",
+                p.requested_s, p.frame_time_s, p.step, p.discs
+            );
+        }
+        eprintln!(
+            "plunge-replay: wrote {} ({}×{} px; colour scale 0–{:.3e} m/s, fastest bed disc {:.3e} m/s; projectile: {})",
+            path.display(),
+            report.width_px,
+            report.height_px,
+            report.speed_max_m_per_s,
+            report.fastest_m_per_s,
+            report.projectile.reason
+        );
+        return Ok(());
+    }
+    let start = match (args.start, args.start_secs) {
+        (Some(ns), _) => ns,
+        (None, Some(s)) => seconds_to_ns(s, "--start-secs")?,
+        (None, None) => 0,
+    };
+    let end = match (args.end, args.end_secs) {
+        (Some(ns), _) => Some(ns),
+        (None, Some(s)) => Some(seconds_to_ns(s, "--end-secs")?),
+        (None, None) => None,
+    };
+    if !(args.pace.is_finite() && args.pace >= 0.0) {
+        anyhow::bail!("--pace must be a finite factor ≥ 0, got {}", args.pace);
+    }
+    let filter = MessageFilter::new(&args.include, &args.exclude, start, end)?;
+    let options = StreamOptions {
+        format: if args.csv { OutputFormat::Csv } else { OutputFormat::JsonLines },
+        pace: args.pace,
+        decode: DecodeOptions { full_scene: args.full_scene },
+    };
+    let report = stream(&file, &filter, options, &mut out)?;
+    if args.verbose {
+        eprintln!(
+            "plunge-replay: {} messages; {} of {} chunks decompressed",
+            report.messages, report.chunks_read, report.chunks_in_file
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,125 @@
+//! `plunge-slice IN -o OUT`: copy a plunge recording keeping some topics, a log-time range and
+//! every N-th particle frame, or salvage a damaged one with `--recover`. The flags are those of
+//! `mcap filter` where it has the option; see [`plunge_tools::slice`] for the differences.
+
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::num::NonZeroU64;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{bail, Context};
+use clap::Parser;
+use plunge_tools::slice::{
+    seconds_to_ns, slice, OutputCompression, SliceOptions, SliceReport, TimeRange, TopicFilter, DEFAULT_CHUNK_SIZE,
+};
+
+/// Filter, decimate or salvage a plunge recording (MCAP) into a new one with a full summary.
+///
+/// Times are log times: nanoseconds (ns) with -S/-E, seconds (s) with -s/-e; a message is kept
+/// when start <= log time < end. Prints a one-line report on stderr; exits with 1 on error.
+#[derive(Parser, Debug)]
+#[command(version, about, long_about)]
+struct Args {
+    /// Input recording (.mcap).
+    input: PathBuf,
+    /// Output file (.mcap); must not be the input.
+    #[arg(short, long, value_name = "OUT")]
+    output: PathBuf,
+    /// Keep only topics matching this regex, matched against the whole topic (repeatable: any).
+    #[arg(short = 'y', long = "include-topic-regex", value_name = "RE", conflicts_with = "exclude")]
+    include: Vec<String>,
+    /// Drop topics matching this regex, matched against the whole topic (repeatable: any).
+    #[arg(short = 'n', long = "exclude-topic-regex", value_name = "RE")]
+    exclude: Vec<String>,
+    /// Keep messages logged at or after this log time (ns).
+    #[arg(short = 'S', long, value_name = "NS", alias = "start-nsecs", conflicts_with = "start_secs")]
+    start: Option<u64>,
+    /// Keep messages logged at or after this log time (s, decimals allowed).
+    #[arg(short = 's', long, value_name = "S")]
+    start_secs: Option<f64>,
+    /// Keep messages logged before this log time (ns).
+    #[arg(short = 'E', long, value_name = "NS", alias = "end-nsecs", conflicts_with = "end_secs")]
+    end: Option<u64>,
+    /// Keep messages logged before this log time (s, decimals allowed).
+    #[arg(short = 'e', long, value_name = "S")]
+    end_secs: Option<f64>,
+    /// Keep every N-th message of /particles/state and of /particles/scene (counted among the
+    /// messages the other filters keep; the first is kept). Other topics keep all.
+    #[arg(long, value_name = "N", default_value = "1")]
+    every: NonZeroU64,
+    /// Do not copy Metadata records (copied by default).
+    #[arg(long)]
+    exclude_metadata: bool,
+    /// Do not copy attachments (copied by default, whatever their log time).
+    #[arg(long)]
+    exclude_attachments: bool,
+    /// Chunk compression of the output.
+    #[arg(long, value_enum, default_value_t, alias = "output-compression")]
+    compression: OutputCompression,
+    /// Target uncompressed chunk size of the output (bytes).
+    #[arg(long, value_name = "BYTES", default_value_t = DEFAULT_CHUNK_SIZE)]
+    chunk_size: u64,
+    /// Salvage a truncated or damaged input: keep everything before the first damage, report
+    /// what was lost, and still write a valid output. Without it, damage is an error.
+    #[arg(long)]
+    recover: bool,
+}
+
+impl Args {
+    /// The library's options.
+    fn options(&self) -> anyhow::Result<SliceOptions> {
+        let time = |ns: Option<u64>, secs: Option<f64>| secs.map(seconds_to_ns).transpose().map(|s| ns.or(s));
+        Ok(SliceOptions {
+            topics: TopicFilter::new(&self.include, &self.exclude)?,
+            time_range: TimeRange::new(time(self.start, self.start_secs)?, time(self.end, self.end_secs)?)?,
+            every: self.every,
+            metadata: !self.exclude_metadata,
+            attachments: !self.exclude_attachments,
+            compression: self.compression,
+            chunk_size: self.chunk_size,
+            recover: self.recover,
+        })
+    }
+}
+
+fn run(args: &Args) -> anyhow::Result<SliceReport> {
+    let options = args.options()?;
+    let input = fs::read(&args.input).with_context(|| format!("reading {}", args.input.display()))?;
+    if args.output.exists() && fs::canonicalize(&args.output)? == fs::canonicalize(&args.input)? {
+        bail!("the output {} is the input", args.output.display());
+    }
+    let file = File::create(&args.output).with_context(|| format!("creating {}", args.output.display()))?;
+    let mut out = BufWriter::new(file);
+    let written = slice(&input, &options, &mut out).map_err(anyhow::Error::from).and_then(|report| {
+        out.flush()?;
+        Ok(report)
+    });
+    if written.is_err() {
+        drop(out);
+        // What was written is no slice of the input; a failure to remove it changes nothing.
+        let _ = fs::remove_file(&args.output);
+    }
+    written.with_context(|| format!("{} -> {}", args.input.display(), args.output.display()))
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        Err(e) => {
+            // --help and --version print to stdout and succeed; usage errors fail with 1.
+            let _ = e.print();
+            return if e.use_stderr() { ExitCode::FAILURE } else { ExitCode::SUCCESS };
+        }
+    };
+    match run(&args) {
+        Ok(report) => {
+            eprintln!("plunge-slice: {}: {report}", args.output.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("plunge-slice: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,185 @@
+//! `plunge-stats FILES…`: penetration statistics from impact recordings alone — one row per
+//! run, ensembles over bed seeds per group with power-law fits, tables, CSV, JSON and plots.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use plunge_tools::analysis::{analyse, RunStats};
+use plunge_tools::recording::Recording;
+use plunge_tools::stats::{group_stats, GroupStats};
+
+/// Penetration-depth statistics of plunge impact recordings (SI units; depths in m unless a
+/// column says mm).
+#[derive(Parser, Debug)]
+#[command(version, about)]
+struct Args {
+    /// Impact recordings (`plunge run` / `plunge sweep` outputs).
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Group runs by this key: a column of the per-run table (default
+    /// `projectile_diameter_m`) or a metadata key, `scene.<key>` / `run.<key>`.
+    #[arg(long, default_value = "projectile_diameter_m")]
+    group_by: String,
+    /// Print the per-run table as CSV instead of the readable table.
+    #[arg(long)]
+    csv: bool,
+    /// Print everything (runs and groups) as one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Write Figure 2 (depth vs speed) and Figure 3 (log-log with fits) as SVG into this folder.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual";
+
+fn csv_row(r: &RunStats) -> String {
+    let drag = r.drag.map_or([f64::NAN; 4], |d| [d.alpha_per_m, d.beta_per_s, d.gamma_m_per_s2, d.relative_residual]);
+    format!(
+        "{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        r.file,
+        r.impact_speed_m_per_s,
+        r.projectile_diameter_m,
+        r.projectile_density_kg_per_m3,
+        r.seed,
+        r.max_depth_m,
+        r.max_depth_over_grain_diameter,
+        r.final_depth_m,
+        r.time_of_max_depth_s,
+        r.stop_reason,
+        r.peak_deceleration_m_per_s2,
+        r.crater_width_m,
+        r.energy_to_normal_damping,
+        r.energy_to_friction,
+        r.energy_left_in_bed,
+        r.energy_balance_error,
+        r.max_overlap_ratio,
+        r.froude_number,
+        r.contact_number,
+        drag[0],
+        drag[1],
+        drag[2],
+        drag[3]
+    )
+}
+
+/// The value of `key` for a run: a RunStats field, or a metadata entry.
+fn group_value(key: &str, stats: &RunStats, rec: &Recording) -> anyhow::Result<String> {
+    if let Some((record, name)) = key.split_once('.') {
+        let metadata = rec.metadata()?;
+        return metadata
+            .get(record)
+            .and_then(|m| m.get(name))
+            .cloned()
+            .ok_or_else(|| anyhow::anyhow!("{}: no metadata {key} to group by", rec.path()));
+    }
+    let value = serde_json::to_value(stats)?;
+    value.get(key).map(|v| v.to_string()).ok_or_else(|| anyhow::anyhow!("--group-by: no column {key:?}"))
+}
+
+fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &str) {
+    println!(
+        "{:<10} {:>8} {:>6} {:>9} {:>7} {:>9} {:>14} {:>9} {:>8} {:>8}",
+        "group", "v0_m/s", "seed", "depth_mm", "depth_d", "t_max_ms", "stop", "crater_mm", "alpha", "E_err"
+    );
+    for (g, r) in runs {
+        println!(
+            "{:<10} {:>8} {:>6} {:>9.3} {:>7.2} {:>9.4} {:>14} {:>9.2} {:>8.3} {:>8.1e}",
+            g,
+            r.impact_speed_m_per_s,
+            r.seed,
+            r.max_depth_m * 1e3,
+            r.max_depth_over_grain_diameter,
+            r.time_of_max_depth_s * 1e3,
+            format!("{:?}", r.stop_reason),
+            r.crater_width_m * 1e3,
+            r.max_overlap_ratio,
+            r.energy_balance_error
+        );
+    }
+    for g in groups {
+        println!("\n{group_by} = {}", g.group);
+        println!("  {:>8} {:>5} {:>12} {:>12}", "v0_m/s", "runs", "mean_depth_mm", "ci95_mm");
+        for p in &g.points {
+            println!(
+                "  {:>8} {:>5} {:>12.4} {:>12.4}",
+                p.impact_speed_m_per_s,
+                p.runs,
+                p.mean_max_depth_m * 1e3,
+                p.ci95_max_depth_m * 1e3
+            );
+        }
+        match &g.fit {
+            Some(f) => println!(
+                "  power law depth = {:.4e}·v^b: b = {:.4}{} (R² = {:.4})",
+                f.prefactor,
+                f.exponent,
+                f.exponent_ci95.map_or(" (one seed: no CI)".to_string(), |(lo, hi)| format!(", 95 % CI [{lo:.4}, {hi:.4}]")),
+                f.r_squared
+            ),
+            None => println!("  power law: needs two speeds or more"),
+        }
+        if !g.local_slopes.is_empty() {
+            let slopes: Vec<String> = g.local_slopes.iter().map(|(v, s)| format!("{v:.1} m/s: {s:.3}")).collect();
+            println!("  local slopes: {}", slopes.join(", "));
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let mut runs: Vec<(String, RunStats)> = Vec::new();
+    let mut failed = 0;
+    for file in &args.files {
+        let outcome = Recording::open(file).map_err(anyhow::Error::from).and_then(|rec| {
+            let stats = analyse(&rec)?;
+            Ok((group_value(&args.group_by, &stats, &rec)?, stats))
+        });
+        match outcome {
+            Ok(run) => runs.push(run),
+            Err(e) => {
+                eprintln!("error: {e:#}");
+                failed += 1;
+            }
+        }
+    }
+    let mut labels: Vec<String> = runs.iter().map(|(g, _)| g.clone()).collect();
+    labels.sort();
+    labels.dedup();
+    let groups: Vec<GroupStats> = labels
+        .iter()
+        .map(|label| {
+            let members: Vec<&RunStats> = runs.iter().filter(|(g, _)| g == label).map(|(_, r)| r).collect();
+            group_stats(label, &members)
+        })
+        .collect();
+    if args.json {
+        let all: Vec<&RunStats> = runs.iter().map(|(_, r)| r).collect();
+        println!("{}", serde_json::json!({ "group_by": args.group_by, "runs": all, "groups": groups }));
+    } else if args.csv {
+        println!("{CSV_COLUMNS}");
+        for (_, r) in &runs {
+            println!("{}", csv_row(r));
+        }
+    } else {
+        print_table(&runs, &groups, &args.group_by);
+    }
+    if let Some(dir) = &args.plot {
+        let result = std::fs::create_dir_all(dir).map_err(anyhow::Error::from).and_then(|()| {
+            plunge_tools::plot::depth_vs_speed(&groups, &dir.join("fig2-depth-vs-speed.svg"), false)?;
+            plunge_tools::plot::depth_vs_speed(&groups, &dir.join("fig3-depth-vs-speed-loglog.svg"), true)?;
+            Ok(())
+        });
+        if let Err(e) = result {
+            eprintln!("error: {e:#}");
+            return ExitCode::FAILURE;
+        }
+        eprintln!("wrote {}/fig2-depth-vs-speed.svg and fig3-depth-vs-speed-loglog.svg", dir.display());
+    }
+    if failed > 0 {
+        eprintln!("{failed} of {} recordings could not be analysed", args.files.len());
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}

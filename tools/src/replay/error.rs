@@ -1,0 +1,70 @@
+//! The error type of every replay operation.
+
+/// What can go wrong while replaying a recording. Every variant names the file; decode
+/// failures also name the topic and the message's sequence number.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The file (or an output file) could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The MCAP structure is damaged or unreadable.
+    #[error("{path}: MCAP: {source}")]
+    Mcap {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        #[source]
+        source: mcap::McapError,
+    },
+    /// A message could not be decoded with its channel's schema.
+    #[error("{path}: topic {topic}, sequence {sequence}: {reason}")]
+    Decode {
+        /// The file.
+        path: String,
+        /// The message's topic.
+        topic: String,
+        /// The message's sequence number.
+        sequence: u32,
+        /// Why decoding failed.
+        reason: String,
+    },
+    /// A topic regular expression does not compile.
+    #[error("topic regex {pattern:?}: {source}")]
+    Regex {
+        /// The pattern as given.
+        pattern: String,
+        /// The underlying error.
+        #[source]
+        source: regex::Error,
+    },
+    /// The request cannot be satisfied by this recording (no such frame, several topics
+    /// for CSV, …).
+    #[error("{path}: {reason}")]
+    Unavailable {
+        /// The file.
+        path: String,
+        /// What is missing.
+        reason: String,
+    },
+    /// An argument is invalid whatever the recording (bad time range, unknown picture
+    /// format, …).
+    #[error("{0}")]
+    Invalid(String),
+    /// Drawing the picture failed.
+    #[error("{path}: drawing: {reason}")]
+    Draw {
+        /// The picture file.
+        path: String,
+        /// The backend's message.
+        reason: String,
+    },
+}
+
+/// Shorthand for results of this module.
+pub type Result<T, E = ReplayError> = std::result::Result<T, E>;

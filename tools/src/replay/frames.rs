@@ -1,0 +1,194 @@
+//! The `/particles/state` frames of a recording: where each one is, and the frame at or just
+//! before a simulated time, decompressing only the chunks of the frames asked for.
+
+use mcap::read::{MessageStream, Options};
+use mcap::records::MessageIndexEntry;
+use plunge_schemas::{plunge as pb, topics};
+
+use super::decode::particle_frame;
+use super::decoded::ParticleFrame;
+use super::error::{ReplayError, Result};
+use super::file::McapFile;
+
+/// Two times closer than this are the same instant (s): a frame whose accumulated time is
+/// `T + 1e-18 s` counts as "at `T`". Far below any time step, far above rounding errors.
+pub const TIME_TOLERANCE_S: f64 = 1e-12;
+
+/// One `/particles/state` frame with its MCAP envelope.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedFrame {
+    /// Log time (ns).
+    pub log_time_ns: u64,
+    /// Sequence number.
+    pub sequence: u32,
+    /// The decoded frame (its `time_s` is the exact simulated time).
+    pub frame: ParticleFrame,
+}
+
+/// Where a frame's message is.
+#[derive(Clone, Debug)]
+enum Locator {
+    /// In the chunk with this index in the summary, at this message-index entry.
+    Indexed { chunk: usize, entry: MessageIndexEntry },
+    /// The `ordinal`-th `/particles/state` message of a linear read.
+    Linear { ordinal: usize },
+}
+
+/// The frames of a recording, by log time, without their payloads: from the message
+/// indexes (no decompression) when the file has them, else from one linear read.
+#[derive(Debug)]
+pub struct FrameCatalogue<'a> {
+    file: &'a McapFile,
+    entries: Vec<(u64, Locator)>,
+}
+
+impl<'a> FrameCatalogue<'a> {
+    /// Lists the frames of `file`.
+    pub fn new(file: &'a McapFile) -> Result<Self> {
+        let entries = match Self::from_indexes(file)? {
+            Some(entries) => entries,
+            None => Self::from_linear_read(file),
+        };
+        Ok(Self { file, entries })
+    }
+
+    fn from_indexes(file: &McapFile) -> Result<Option<Vec<(u64, Locator)>>> {
+        let Some(summary) = file.summary() else {
+            return Ok(None);
+        };
+        let ids: Vec<u16> =
+            summary.channels.values().filter(|c| c.topic == topics::PARTICLES_STATE).map(|c| c.id).collect();
+        if summary.chunk_indexes.iter().all(|c| c.message_index_offsets.is_empty()) {
+            // No message indexes at all: only a linear read can find the frames.
+            return Ok(None);
+        }
+        let mut entries = Vec::new();
+        for (k, chunk) in summary.chunk_indexes.iter().enumerate() {
+            if !chunk.message_index_offsets.keys().any(|id| ids.contains(id)) {
+                continue;
+            }
+            let indexes = summary.read_message_indexes(file.bytes(), chunk).map_err(|e| file.mcap_error(e))?;
+            for (channel, list) in indexes {
+                if ids.contains(&channel.id) {
+                    entries.extend(list.into_iter().map(|entry| (entry.log_time, Locator::Indexed { chunk: k, entry })));
+                }
+            }
+        }
+        entries.sort_by_key(|(t, l)| match l {
+            Locator::Indexed { chunk, entry } => (*t, *chunk, entry.offset),
+            Locator::Linear { ordinal } => (*t, 0, *ordinal as u64),
+        });
+        Ok(Some(entries))
+    }
+
+    fn from_linear_read(file: &McapFile) -> Vec<(u64, Locator)> {
+        let mut entries = Vec::new();
+        if let Ok(stream) = MessageStream::new_with_options(file.bytes(), Options::IgnoreEndMagic.into()) {
+            // A damaged tail ends the list; the frames before it stay usable.
+            for message in stream.map_while(|m| m.ok()) {
+                if message.channel.topic == topics::PARTICLES_STATE {
+                    entries.push((message.log_time, Locator::Linear { ordinal: entries.len() }));
+                }
+            }
+        }
+        entries.sort_by_key(|(t, _)| *t);
+        entries
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether the recording has no frame.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Log time of each frame (ns), ascending.
+    pub fn log_times(&self) -> impl Iterator<Item = u64> + '_ {
+        self.entries.iter().map(|(t, _)| *t)
+    }
+
+    fn decode(&self, message: &mcap::Message<'_>) -> Result<RecordedFrame> {
+        let error = |reason: String| ReplayError::Decode {
+            path: self.file.name().to_string(),
+            topic: message.channel.topic.clone(),
+            sequence: message.sequence,
+            reason,
+        };
+        let frame = pb::root_as_particle_frame(&message.data).map_err(|e| error(format!("invalid ParticleFrame: {e}")))?;
+        let frame = particle_frame(&frame);
+        frame.check_columns().map_err(error)?;
+        Ok(RecordedFrame { log_time_ns: message.log_time, sequence: message.sequence, frame })
+    }
+
+    /// The frame at position `k` in log-time order.
+    pub fn get(&self, k: usize) -> Result<RecordedFrame> {
+        let missing = || ReplayError::Unavailable {
+            path: self.file.name().to_string(),
+            reason: format!("frame {k} of {} is not in the file", self.entries.len()),
+        };
+        let (_, locator) = self.entries.get(k).ok_or_else(missing)?;
+        match locator {
+            Locator::Indexed { chunk, entry } => {
+                let summary = self.file.summary().ok_or_else(missing)?;
+                let index = summary.chunk_indexes.get(*chunk).ok_or_else(missing)?;
+                let message =
+                    summary.seek_message(self.file.bytes(), index, entry).map_err(|e| self.file.mcap_error(e))?;
+                self.decode(&message)
+            }
+            Locator::Linear { ordinal } => {
+                let stream = MessageStream::new_with_options(self.file.bytes(), Options::IgnoreEndMagic.into())
+                    .map_err(|e| self.file.mcap_error(e))?;
+                let message = stream
+                    .map_while(|m| m.ok())
+                    .filter(|m| m.channel.topic == topics::PARTICLES_STATE)
+                    .nth(*ordinal)
+                    .ok_or_else(missing)?;
+                self.decode(&message)
+            }
+        }
+    }
+
+    /// The first and last frames (the same frame if there is one), or `None` if there is none.
+    pub fn first_and_last(&self) -> Result<Option<(RecordedFrame, RecordedFrame)>> {
+        if self.entries.is_empty() {
+            return Ok(None);
+        }
+        let first = self.get(0)?;
+        let last = if self.entries.len() == 1 { first.clone() } else { self.get(self.entries.len() - 1)? };
+        Ok(Some((first, last)))
+    }
+
+    /// The last frame whose simulated time is at or before `time_s` (within
+    /// [`TIME_TOLERANCE_S`]).
+    pub fn at_or_before(&self, time_s: f64) -> Result<RecordedFrame> {
+        let unavailable = |reason: String| ReplayError::Unavailable { path: self.file.name().to_string(), reason };
+        if !time_s.is_finite() {
+            return Err(ReplayError::Invalid(format!("time {time_s} s is not finite")));
+        }
+        if self.entries.is_empty() {
+            return Err(unavailable(format!("no {} frame in the recording", topics::PARTICLES_STATE)));
+        }
+        // Log time is simulated time × viewer_time_scale, rounded to 1 ns: look a little past
+        // the target, then check the payload's exact time.
+        let scale = self.file.viewer_time_scale();
+        let target = ((time_s + TIME_TOLERANCE_S) * 1e9 * scale).ceil();
+        let limit = if target < 0.0 { 0 } else { (target as u64).saturating_add(1) };
+        let mut k = self.entries.partition_point(|(t, _)| *t <= limit);
+        while k > 0 {
+            k -= 1;
+            let frame = self.get(k)?;
+            if frame.frame.time_s <= time_s + TIME_TOLERANCE_S {
+                return Ok(frame);
+            }
+        }
+        let first = self.get(0)?;
+        Err(unavailable(format!(
+            "no {} frame at or before t = {time_s:e} s (the first is at {:e} s)",
+            topics::PARTICLES_STATE,
+            first.frame.time_s
+        )))
+    }
+}

@@ -1,0 +1,196 @@
+//! Messages of a recording in log-time order, reading only the chunks that can hold them.
+
+use std::collections::{BTreeSet, BinaryHeap};
+
+use mcap::read::{MessageStream, Options};
+use mcap::records::ChunkIndex;
+use mcap::Message;
+
+use super::error::{ReplayError, Result};
+use super::file::McapFile;
+use super::filter::MessageFilter;
+
+/// A message waiting in the merge heap, ordered by (log time, chunk in file order, position
+/// in the chunk) so that ties come out in file order.
+struct Pending<'a> {
+    key: (u64, u64, usize),
+    message: Message<'a>,
+}
+
+impl PartialEq for Pending<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.key == other.key
+    }
+}
+impl Eq for Pending<'_> {}
+impl PartialOrd for Pending<'_> {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Pending<'_> {
+    /// Reversed, so that `BinaryHeap` (a max-heap) pops the earliest message first.
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.key.cmp(&self.key)
+    }
+}
+
+enum Source<'a> {
+    /// Chunks sorted by first log time; messages merged through a heap.
+    Indexed { chunks: Vec<&'a ChunkIndex>, next: usize, heap: BinaryHeap<Pending<'a>>, channels: BTreeSet<u16> },
+    /// The whole file, read at the first `next()`, sorted (stably) by log time.
+    Linear { loaded: Option<std::vec::IntoIter<Message<'static>>>, error: Option<ReplayError> },
+}
+
+/// Iterator over the messages a [`MessageFilter`] selects, in log-time order (ties in
+/// file order), from an indexed file chunk by chunk (at most the chunks overlapping the
+/// current time are decompressed at once) or from any other file linearly.
+///
+/// A file that ends mid-record (an unfinished recording read linearly) yields every
+/// message before the damage, then the error.
+pub struct OrderedMessages<'a> {
+    file: &'a McapFile,
+    filter: MessageFilter,
+    source: Source<'a>,
+    chunks_read: usize,
+    done: bool,
+}
+
+impl<'a> OrderedMessages<'a> {
+    pub(crate) fn new(file: &'a McapFile, filter: MessageFilter) -> Self {
+        let source = match file.summary() {
+            Some(summary) => {
+                let channels: BTreeSet<u16> =
+                    summary.channels.values().filter(|c| filter.keeps_topic(&c.topic)).map(|c| c.id).collect();
+                // A writer that emits message indexes gives every chunk with messages some
+                // (the keys are the channels present): a chunk without any then holds none
+                // (schemas and channels only). In a file without message indexes, every chunk
+                // may hold anything and is read.
+                let indexed = summary.chunk_indexes.iter().any(|c| !c.message_index_offsets.is_empty());
+                let mut chunks: Vec<&ChunkIndex> = summary
+                    .chunk_indexes
+                    .iter()
+                    .filter(|c| filter.overlaps(c.message_start_time, c.message_end_time))
+                    .filter(|c| {
+                        if indexed {
+                            c.message_index_offsets.keys().any(|id| channels.contains(id))
+                        } else {
+                            true
+                        }
+                    })
+                    .collect();
+                chunks.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
+                Source::Indexed { chunks, next: 0, heap: BinaryHeap::new(), channels }
+            }
+            None => Source::Linear { loaded: None, error: None },
+        };
+        Self { file, filter, source, chunks_read: 0, done: false }
+    }
+
+    /// Chunks decompressed so far (indexed files only; 0 for a file read linearly).
+    pub fn chunks_read(&self) -> usize {
+        self.chunks_read
+    }
+
+    fn load_chunk(&mut self, index: &'a ChunkIndex) -> Result<()> {
+        let Source::Indexed { heap, channels, .. } = &mut self.source else {
+            return Ok(());
+        };
+        let file = self.file;
+        let summary = file.summary().ok_or_else(|| ReplayError::Invalid("indexed read without a summary".into()))?;
+        self.chunks_read += 1;
+        let stream = summary.stream_chunk(file.bytes(), index).map_err(|e| file.mcap_error(e))?;
+        for (position, message) in stream.enumerate() {
+            let message = message.map_err(|e| file.mcap_error(e))?;
+            if channels.contains(&message.channel.id) && self.filter.keeps_time(message.log_time) {
+                heap.push(Pending { key: (message.log_time, index.chunk_start_offset, position), message });
+            }
+        }
+        Ok(())
+    }
+
+    fn next_indexed(&mut self) -> Option<Result<Message<'a>>> {
+        loop {
+            let Source::Indexed { chunks, next, heap, .. } = &mut self.source else {
+                return None;
+            };
+            let upcoming = chunks.get(*next).copied();
+            match (heap.peek(), upcoming) {
+                // Nothing still unread can come before the earliest message held.
+                (Some(top), Some(chunk)) if top.key.0 < chunk.message_start_time => {
+                    return heap.pop().map(|p| Ok(p.message));
+                }
+                (_, Some(chunk)) => {
+                    *next += 1;
+                    if let Err(e) = self.load_chunk(chunk) {
+                        return Some(Err(e));
+                    }
+                }
+                (_, None) => return heap.pop().map(|p| Ok(p.message)),
+            }
+        }
+    }
+
+    fn next_linear(&mut self) -> Option<Result<Message<'a>>> {
+        let file = self.file;
+        let Source::Linear { loaded, error } = &mut self.source else {
+            return None;
+        };
+        if loaded.is_none() {
+            let mut messages = Vec::new();
+            match MessageStream::new_with_options(file.bytes(), Options::IgnoreEndMagic.into()) {
+                Ok(stream) => {
+                    for message in stream {
+                        match message {
+                            Ok(m) => {
+                                if self.filter.keeps_topic(&m.channel.topic) && self.filter.keeps_time(m.log_time) {
+                                    messages.push(m);
+                                }
+                            }
+                            Err(mcap::McapError::UnexpectedEof) => {
+                                *error = Some(ReplayError::Unavailable {
+                                    path: file.name().to_string(),
+                                    reason: format!(
+                                        "the file ends in the middle of a record (an unfinished recording?); \
+                                         the {} selected messages before it were replayed",
+                                        messages.len()
+                                    ),
+                                });
+                                break;
+                            }
+                            Err(e) => {
+                                *error = Some(file.mcap_error(e));
+                                break;
+                            }
+                        }
+                    }
+                }
+                Err(e) => *error = Some(file.mcap_error(e)),
+            }
+            messages.sort_by_key(|m| m.log_time);
+            *loaded = Some(messages.into_iter());
+        }
+        match loaded.as_mut().and_then(Iterator::next) {
+            Some(m) => Some(Ok(m)),
+            None => error.take().map(Err),
+        }
+    }
+}
+
+impl<'a> Iterator for OrderedMessages<'a> {
+    type Item = Result<Message<'a>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        let item = match self.source {
+            Source::Indexed { .. } => self.next_indexed(),
+            Source::Linear { .. } => self.next_linear(),
+        };
+        if matches!(item, None | Some(Err(_))) {
+            self.done = true;
+        }
+        item
+    }
+}

@@ -1,0 +1,88 @@
+//! The decoded message stream: selected messages in log-time order, as JSON lines or CSV,
+//! optionally paced.
+
+use std::io::Write;
+
+use super::csv::CsvWriter;
+use super::decode::{decode_message, DecodeOptions};
+use super::error::{ReplayError, Result};
+use super::file::McapFile;
+use super::filter::MessageFilter;
+use super::jsonl::write_json_line;
+use super::pace::Pacer;
+
+/// How the stream is written.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// One JSON object per message (see [`super::jsonl`]).
+    #[default]
+    JsonLines,
+    /// One CSV table of a single topic (see [`super::csv`]).
+    Csv,
+}
+
+/// Options of [`stream`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StreamOptions {
+    /// Output format.
+    pub format: OutputFormat,
+    /// Wall-clock seconds per simulated second (0 = as fast as possible).
+    pub pace: f64,
+    /// What to decode.
+    pub decode: DecodeOptions,
+}
+
+/// What [`stream`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StreamReport {
+    /// Messages written.
+    pub messages: u64,
+    /// Chunks decompressed (0 for a file read linearly).
+    pub chunks_read: usize,
+    /// Chunks in the file's summary (0 without one).
+    pub chunks_in_file: usize,
+}
+
+/// Writes the messages `filter` selects from `file` to `out` in log-time order.
+///
+/// CSV takes exactly one topic: with a summary the selection is checked before anything is
+/// written; without one, a second topic stops the stream with an error.
+pub fn stream(file: &McapFile, filter: &MessageFilter, options: StreamOptions, out: &mut impl Write) -> Result<StreamReport> {
+    if options.format == OutputFormat::Csv {
+        if let Some(topics) = file.selected_topics(filter) {
+            if topics.len() != 1 {
+                let list: Vec<&str> = topics.iter().map(String::as_str).collect();
+                return Err(ReplayError::Unavailable {
+                    path: file.name().to_string(),
+                    reason: format!(
+                        "--csv takes a single topic, the selection holds {} ({}): narrow it with -y '^/topic$'",
+                        topics.len(),
+                        if list.is_empty() { "none".to_string() } else { list.join(", ") }
+                    ),
+                });
+            }
+        }
+    }
+    let io = |source| ReplayError::Io { path: "output".into(), source };
+    let mut pacer = Pacer::new(options.pace, file.viewer_time_scale());
+    let mut csv = CsvWriter::new();
+    let mut report =
+        StreamReport { chunks_in_file: file.summary().map_or(0, |s| s.chunk_indexes.len()), ..StreamReport::default() };
+    let mut messages = file.messages(filter);
+    for message in messages.by_ref() {
+        let message = message?;
+        let decoded = decode_message(file.name(), &message, options.decode)?;
+        pacer.wait_for(decoded.log_time_ns);
+        match options.format {
+            OutputFormat::JsonLines => write_json_line(out, &decoded).map_err(io)?,
+            OutputFormat::Csv => csv.write(out, &decoded)?,
+        }
+        if pacer.is_active() {
+            out.flush().map_err(io)?;
+        }
+        report.messages += 1;
+    }
+    report.chunks_read = messages.chunks_read();
+    out.flush().map_err(io)?;
+    Ok(report)
+}

@@ -1,0 +1,190 @@
+//! Ensembles over bed seeds: mean ± 95 % confidence interval of the max depth per impact
+//! speed, a power-law fit depth = A·v^b in log space with a bootstrap CI on b, and local
+//! slopes d ln(depth) / d ln(v) between neighbouring speeds (crossovers show as changes).
+
+use std::collections::BTreeMap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::analysis::RunStats;
+
+/// Bootstrap resamples for the CI on b.
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+
+/// The ensemble at one impact speed.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpeedPoint {
+    /// Impact speed (m/s).
+    pub impact_speed_m_per_s: f64,
+    /// Runs (bed seeds).
+    pub runs: usize,
+    /// Mean max depth (m).
+    pub mean_max_depth_m: f64,
+    /// Sample standard deviation (m; 0 for one run).
+    pub std_max_depth_m: f64,
+    /// Half-width of the 95 % CI of the mean, Student t (m; 0 for one run).
+    pub ci95_max_depth_m: f64,
+}
+
+/// depth = A·v^b, fitted by least squares on (ln v, ln depth) of the ensemble means.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PowerLaw {
+    /// Prefactor A (m·(s/m)^b).
+    pub prefactor: f64,
+    /// Exponent b.
+    pub exponent: f64,
+    /// 95 % bootstrap CI of b over bed seeds (2.5 and 97.5 percentiles); `None` with one seed.
+    pub exponent_ci95: Option<(f64, f64)>,
+    /// R² of the log-log fit.
+    pub r_squared: f64,
+}
+
+/// A group of runs (one projectile size, say) and what its ensemble says.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GroupStats {
+    /// The group's label (its key's value).
+    pub group: String,
+    /// One point per impact speed, ascending.
+    pub points: Vec<SpeedPoint>,
+    /// The power-law fit, with two speeds or more.
+    pub fit: Option<PowerLaw>,
+    /// (geometric mean speed (m/s), local exponent) between neighbouring speeds.
+    pub local_slopes: Vec<(f64, f64)>,
+}
+
+/// Two-sided 95 % Student-t quantile for `dof` degrees of freedom.
+pub fn t95(dof: usize) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+    ];
+    match dof {
+        0 => f64::NAN,
+        d if d <= 30 => TABLE[d - 1],
+        d if d <= 60 => 2.000 + (2.042 - 2.000) * (60 - d) as f64 / 30.0,
+        _ => 1.960,
+    }
+}
+
+/// Least-squares line y = a + b x; returns (a, b, R²).
+fn line_fit(x: &[f64], y: &[f64]) -> Option<(f64, f64, f64)> {
+    let n = x.len() as f64;
+    if x.len() < 2 {
+        return None;
+    }
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxx: f64 = x.iter().map(|x| (x - mx).powi(2)).sum();
+    let sxy: f64 = x.iter().zip(y).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let syy: f64 = y.iter().map(|y| (y - my).powi(2)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    let b = sxy / sxx;
+    let r2 = if syy > 0.0 { sxy * sxy / (sxx * syy) } else { 1.0 };
+    Some((my - b * mx, b, r2))
+}
+
+/// Power-law fit of (speed, mean depth) points with positive depths.
+fn power_law(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    let kept: Vec<&(f64, f64)> = points.iter().filter(|(v, d)| *v > 0.0 && *d > 0.0).collect();
+    let x: Vec<f64> = kept.iter().map(|(v, _)| v.ln()).collect();
+    let y: Vec<f64> = kept.iter().map(|(_, d)| d.ln()).collect();
+    line_fit(&x, &y).map(|(a, b, r2)| (a.exp(), b, r2))
+}
+
+/// The statistics of one group of runs. Runs are matched across speeds by bed seed for the
+/// bootstrap (one resample draws seeds, and every speed uses the runs of those seeds).
+pub fn group_stats(group: &str, runs: &[&RunStats]) -> GroupStats {
+    let mut by_speed: BTreeMap<u64, Vec<&RunStats>> = BTreeMap::new();
+    for r in runs {
+        by_speed.entry(r.impact_speed_m_per_s.to_bits()).or_default().push(r);
+    }
+    let mut speeds: Vec<(f64, Vec<&RunStats>)> = by_speed.into_values().map(|v| (v[0].impact_speed_m_per_s, v)).collect();
+    speeds.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let points: Vec<SpeedPoint> = speeds
+        .iter()
+        .map(|(v, rs)| {
+            let n = rs.len();
+            let mean = rs.iter().map(|r| r.max_depth_m).sum::<f64>() / n as f64;
+            let std = if n > 1 {
+                (rs.iter().map(|r| (r.max_depth_m - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+            } else {
+                0.0
+            };
+            SpeedPoint {
+                impact_speed_m_per_s: *v,
+                runs: n,
+                mean_max_depth_m: mean,
+                std_max_depth_m: std,
+                ci95_max_depth_m: if n > 1 { t95(n - 1) * std / (n as f64).sqrt() } else { 0.0 },
+            }
+        })
+        .collect();
+    let means: Vec<(f64, f64)> = points.iter().map(|p| (p.impact_speed_m_per_s, p.mean_max_depth_m)).collect();
+    let fit = power_law(&means).map(|(prefactor, exponent, r_squared)| PowerLaw {
+        prefactor,
+        exponent,
+        exponent_ci95: bootstrap_exponent(&speeds),
+        r_squared,
+    });
+    let local_slopes = means
+        .windows(2)
+        .filter(|w| w[0].1 > 0.0 && w[1].1 > 0.0)
+        .map(|w| ((w[0].0 * w[1].0).sqrt(), (w[1].1 / w[0].1).ln() / (w[1].0 / w[0].0).ln()))
+        .collect();
+    GroupStats { group: group.to_string(), points, fit, local_slopes }
+}
+
+/// 95 % CI of the exponent by resampling bed seeds with replacement (fixed RNG seed, so
+/// the same runs give the same interval).
+fn bootstrap_exponent(speeds: &[(f64, Vec<&RunStats>)]) -> Option<(f64, f64)> {
+    let mut seeds: Vec<u64> = speeds.iter().flat_map(|(_, rs)| rs.iter().map(|r| r.seed)).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    if seeds.len() < 2 || speeds.len() < 2 {
+        return None;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut exponents = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
+    for _ in 0..BOOTSTRAP_RESAMPLES {
+        let draw: Vec<u64> = (0..seeds.len()).map(|_| seeds[rng.random_range(0..seeds.len())]).collect();
+        let means: Vec<(f64, f64)> = speeds
+            .iter()
+            .filter_map(|(v, rs)| {
+                let depths: Vec<f64> =
+                    draw.iter().filter_map(|s| rs.iter().find(|r| r.seed == *s)).map(|r| r.max_depth_m).collect();
+                (!depths.is_empty()).then(|| (*v, depths.iter().sum::<f64>() / depths.len() as f64))
+            })
+            .collect();
+        if let Some((_, b, _)) = power_law(&means) {
+            exponents.push(b);
+        }
+    }
+    if exponents.is_empty() {
+        return None;
+    }
+    exponents.sort_by(|a, b| a.total_cmp(b));
+    let at = |q: f64| exponents[((q * (exponents.len() - 1) as f64).round() as usize).min(exponents.len() - 1)];
+    Some((at(0.025), at(0.975)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_exact_power_law_is_recovered() {
+        let points: Vec<(f64, f64)> = [5.0, 10.0, 20.0, 40.0].iter().map(|v: &f64| (*v, 0.002 * v.powf(0.5))).collect();
+        let (a, b, r2) = power_law(&points).expect("fit");
+        assert!((a - 0.002).abs() < 1e-12 && (b - 0.5).abs() < 1e-12 && (r2 - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn t_quantiles_match_the_table_values() {
+        assert_eq!(t95(1), 12.706);
+        assert_eq!(t95(4), 2.776);
+        assert_eq!(t95(1000), 1.96);
+    }
+}
