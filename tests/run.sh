@@ -19,3 +19,16 @@ trap 'rm -rf "$recordings"' EXIT
   -o run.mcap --time-cap-s 5e-4 >/dev/null
 "$venv/bin/python" tests/python/read_recording.py "$recordings/bed.mcap"
 "$venv/bin/python" tests/python/read_recording.py "$recordings/run.mcap"
+# A sliced recording (plunge-slice) is a valid MCAP for the independent reader too.
+"${CARGO_TARGET_DIR:-target}/release/plunge-slice" "$recordings/run.mcap" -o "$recordings/sliced.mcap" --every 2 -n '/contacts'
+"$venv/bin/python" - "$recordings/sliced.mcap" <<'PY'
+import sys
+from mcap.reader import make_reader
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f, validate_crcs=True)
+    summary = reader.get_summary()
+    assert summary is not None and summary.statistics.message_count > 0, "sliced file has no summary"
+    topics = {channel.topic for _, channel, _ in reader.iter_messages()}
+    assert "/contacts" not in topics and "/projectile/state" in topics, topics
+    print(f"sliced recording: OK: {summary.statistics.message_count} messages, topics {sorted(topics)}")
+PY

@@ -141,7 +141,8 @@ impl SweepCmd {
                         let k = next.fetch_add(1, Ordering::Relaxed);
                         let Some(job) = items.get(k) else { break };
                         if let Err(e) = work(job) {
-                            bar.println(format!("failed: task {} ({}): {e:#}", job.task, job.output.display()));
+                            // Printed whether or not stderr is a terminal (a hidden bar drops println).
+                            bar.suspend(|| eprintln!("failed: task {} ({}): {e:#}", job.task, job.output.display()));
                             if let Ok(mut f) = failures.lock() {
                                 f.push(job.task);
                             }

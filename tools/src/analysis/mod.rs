@@ -159,14 +159,17 @@ pub fn analyse(rec: &Recording) -> Result<RunStats, RecordingError> {
 
     let (f0, f1) = samples::first_and_last_frames(rec)?;
     let column = p.grain_diameter;
-    let projectile_index = f1.x_m.len().checked_sub(1);
-    let initial = crater::surface_profile(&f0.x_m, &f0.y_m, &f0.radius_m, p.width, column, projectile_index);
-    let final_surface = crater::surface_profile(&f1.x_m, &f1.y_m, &f1.radius_m, p.width, column, projectile_index);
+    // The projectile is the last disc of an impact recording's frames.
+    let initial = crater::surface_profile(&f0.x_m, &f0.y_m, &f0.radius_m, p.width, column, f0.x_m.len().checked_sub(1));
+    let final_surface =
+        crater::surface_profile(&f1.x_m, &f1.y_m, &f1.radius_m, p.width, column, f1.x_m.len().checked_sub(1));
     let crater_width_m = crater::crater_width_m(&initial, &final_surface, p.impact_x, column, 0.5 * column);
 
     let launch = 0.5 * p.mass * p.speed * p.speed;
     let active = |e: &samples::EnergySample| e.kinetic_j + e.rotational_j + e.elastic_j;
-    let projectile_end = 0.5 * p.mass * (last.vx_m_per_s.powi(2) + last.vy_m_per_s.powi(2));
+    // The projectile's own energy at the end, translation and spin (a disc: I = m r²/2).
+    let projectile_end = 0.5 * p.mass * (last.vx_m_per_s.powi(2) + last.vy_m_per_s.powi(2))
+        + 0.25 * p.mass * radius * radius * last.omega_rad_per_s.powi(2);
     let max_overlap_ratio = energy.iter().map(|e| e.max_overlap_ratio).fold(0.0, f64::max);
     Ok(RunStats {
         file: rec.path().into(),

@@ -19,6 +19,8 @@ pub struct ProjectileSample {
     pub vx_m_per_s: f64,
     /// Velocity y (m/s).
     pub vy_m_per_s: f64,
+    /// Angular velocity (rad/s).
+    pub omega_rad_per_s: f64,
     /// Net contact force x (N).
     pub force_x_n: f64,
     /// Net contact force y (N).
@@ -80,6 +82,7 @@ pub fn projectile_samples(rec: &Recording) -> Result<Vec<ProjectileSample>, Reco
                 y_m: s.y_m(),
                 vx_m_per_s: s.vx_m_per_s(),
                 vy_m_per_s: s.vy_m_per_s(),
+                omega_rad_per_s: s.omega_rad_per_s(),
                 force_x_n: s.force_x_n(),
                 force_y_n: s.force_y_n(),
                 contact_count: s.contact_count(),

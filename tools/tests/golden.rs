@@ -1,0 +1,522 @@
+//! Golden fixtures: the tool binaries on the committed recording `fixtures/golden/run.mcap`,
+//! their outputs compared with the committed expected files as decoded values (JSON values,
+//! CSV fields), not as bytes. `fixtures/golden/regenerate.sh` rewrites the recording and the
+//! expected files; see `fixtures/golden/README.md`.
+//!
+//! Numbers are compared exactly (same f64 bits, or same f32 bits for the f32 columns of the
+//! bed CSV): the simulator is bit-for-bit deterministic and the tools print the shortest text
+//! that reads back to the same value, so any difference is a change of behaviour. JSON is read
+//! by the small parser below rather than by `serde_json`, whose default float parsing is not
+//! correctly rounded (its `float_roundtrip` feature is off here): it could map two different
+//! printed values to the same f64 and hide a one-ulp change. Rust's `str::parse` is exact.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const STATS: &str = env!("CARGO_BIN_EXE_plunge-stats");
+const REPLAY: &str = env!("CARGO_BIN_EXE_plunge-replay");
+const SLICE: &str = env!("CARGO_BIN_EXE_plunge-slice");
+
+/// Topics `regenerate.sh` keeps in its slice (the regex it passes to `plunge-slice -y`).
+const SLICE_TOPICS: [&str; 2] = ["/projectile/state", "/energy"];
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/golden")
+}
+
+fn golden_run() -> PathBuf {
+    golden_dir().join("run.mcap")
+}
+
+fn read_golden(name: &str) -> String {
+    let path = golden_dir().join(name);
+    std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (run fixtures/golden/regenerate.sh)", path.display()))
+}
+
+/// Runs `bin` with `args`; it must succeed. Returns (stdout, stderr).
+fn run_tool(bin: &str, args: &[&std::ffi::OsStr]) -> (String, String) {
+    let output = Command::new(bin).args(args).output().unwrap_or_else(|e| panic!("running {bin}: {e}"));
+    let stdout = String::from_utf8(output.stdout).expect("stdout is UTF-8");
+    let stderr = String::from_utf8(output.stderr).expect("stderr is UTF-8");
+    assert!(output.status.success(), "{bin} {args:?} failed ({}):\n{stderr}", output.status);
+    (stdout, stderr)
+}
+
+// ---------------------------------------------------------------------------------------
+// A minimal JSON reader with exact numbers.
+
+#[derive(Clone, Debug, PartialEq)]
+enum Json {
+    Null,
+    Bool(bool),
+    /// An integer literal (no fraction, no exponent), kept exactly.
+    Int(i128),
+    /// Any other number, parsed with correct rounding.
+    Float(f64),
+    Str(String),
+    Arr(Vec<Json>),
+    Obj(BTreeMap<String, Json>),
+}
+
+struct Parser<'a> {
+    text: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Parser<'a> {
+    fn parse(text: &'a str) -> Result<Json, String> {
+        let mut p = Parser { text: text.as_bytes(), at: 0 };
+        let value = p.value()?;
+        p.blank();
+        if p.at != p.text.len() {
+            return Err(p.error("trailing characters"));
+        }
+        Ok(value)
+    }
+
+    fn error(&self, what: &str) -> String {
+        format!("{what} at byte {}", self.at)
+    }
+
+    fn blank(&mut self) {
+        while self.text.get(self.at).is_some_and(|c| c.is_ascii_whitespace()) {
+            self.at += 1;
+        }
+    }
+
+    fn peek(&mut self) -> Option<u8> {
+        self.blank();
+        self.text.get(self.at).copied()
+    }
+
+    fn expect(&mut self, c: u8) -> Result<(), String> {
+        if self.peek() == Some(c) {
+            self.at += 1;
+            Ok(())
+        } else {
+            Err(self.error(&format!("expected {:?}", c as char)))
+        }
+    }
+
+    fn literal(&mut self, word: &str, value: Json) -> Result<Json, String> {
+        if self.text[self.at..].starts_with(word.as_bytes()) {
+            self.at += word.len();
+            Ok(value)
+        } else {
+            Err(self.error("unknown literal"))
+        }
+    }
+
+    fn value(&mut self) -> Result<Json, String> {
+        match self.peek().ok_or_else(|| self.error("unexpected end"))? {
+            b'{' => {
+                self.at += 1;
+                let mut map = BTreeMap::new();
+                if self.peek() == Some(b'}') {
+                    self.at += 1;
+                    return Ok(Json::Obj(map));
+                }
+                loop {
+                    let key = self.string()?;
+                    self.expect(b':')?;
+                    let value = self.value()?;
+                    if map.insert(key.clone(), value).is_some() {
+                        return Err(self.error(&format!("duplicate key {key:?}")));
+                    }
+                    match self.peek() {
+                        Some(b',') => self.at += 1,
+                        Some(b'}') => {
+                            self.at += 1;
+                            return Ok(Json::Obj(map));
+                        }
+                        _ => return Err(self.error("expected ',' or '}'")),
+                    }
+                }
+            }
+            b'[' => {
+                self.at += 1;
+                let mut items = Vec::new();
+                if self.peek() == Some(b']') {
+                    self.at += 1;
+                    return Ok(Json::Arr(items));
+                }
+                loop {
+                    items.push(self.value()?);
+                    match self.peek() {
+                        Some(b',') => self.at += 1,
+                        Some(b']') => {
+                            self.at += 1;
+                            return Ok(Json::Arr(items));
+                        }
+                        _ => return Err(self.error("expected ',' or ']'")),
+                    }
+                }
+            }
+            b'"' => Ok(Json::Str(self.string()?)),
+            b't' => self.literal("true", Json::Bool(true)),
+            b'f' => self.literal("false", Json::Bool(false)),
+            b'n' => self.literal("null", Json::Null),
+            _ => self.number(),
+        }
+    }
+
+    fn string(&mut self) -> Result<String, String> {
+        self.expect(b'"')?;
+        let mut out = String::new();
+        loop {
+            let rest = std::str::from_utf8(&self.text[self.at..]).map_err(|_| self.error("invalid UTF-8"))?;
+            let mut chars = rest.chars();
+            let c = chars.next().ok_or_else(|| self.error("unterminated string"))?;
+            self.at += c.len_utf8();
+            match c {
+                '"' => return Ok(out),
+                '\\' => {
+                    let e = chars.next().ok_or_else(|| self.error("unterminated escape"))?;
+                    self.at += 1;
+                    match e {
+                        '"' | '\\' | '/' => out.push(e),
+                        'b' => out.push('\u{8}'),
+                        'f' => out.push('\u{c}'),
+                        'n' => out.push('\n'),
+                        'r' => out.push('\r'),
+                        't' => out.push('\t'),
+                        'u' => {
+                            let mut unit = self.hex4()?;
+                            if (0xD800..0xDC00).contains(&unit) {
+                                if !self.text[self.at..].starts_with(b"\\u") {
+                                    return Err(self.error("lone surrogate"));
+                                }
+                                self.at += 2;
+                                let low = self.hex4()?;
+                                unit = 0x10000 + ((unit - 0xD800) << 10) + (low.wrapping_sub(0xDC00) & 0x3FF);
+                            }
+                            out.push(char::from_u32(unit).ok_or_else(|| self.error("bad \\u escape"))?);
+                        }
+                        _ => return Err(self.error("unknown escape")),
+                    }
+                }
+                c => out.push(c),
+            }
+        }
+    }
+
+    fn hex4(&mut self) -> Result<u32, String> {
+        let digits = self.text.get(self.at..self.at + 4).ok_or_else(|| self.error("short \\u escape"))?;
+        let digits = std::str::from_utf8(digits).map_err(|_| self.error("bad \\u escape"))?;
+        let unit = u32::from_str_radix(digits, 16).map_err(|_| self.error("bad \\u escape"))?;
+        self.at += 4;
+        Ok(unit)
+    }
+
+    fn number(&mut self) -> Result<Json, String> {
+        let start = self.at;
+        while self.text.get(self.at).is_some_and(|c| matches!(c, b'-' | b'+' | b'.' | b'e' | b'E' | b'0'..=b'9')) {
+            self.at += 1;
+        }
+        let token = std::str::from_utf8(&self.text[start..self.at]).map_err(|_| self.error("bad number"))?;
+        if token.is_empty() {
+            return Err(self.error("unexpected character"));
+        }
+        if token.contains(['.', 'e', 'E']) {
+            token.parse::<f64>().map(Json::Float).map_err(|e| self.error(&format!("number {token:?}: {e}")))
+        } else {
+            token.parse::<i128>().map(Json::Int).map_err(|e| self.error(&format!("number {token:?}: {e}")))
+        }
+    }
+}
+
+fn parse_json(text: &str, what: &str) -> Json {
+    Parser::parse(text).unwrap_or_else(|e| panic!("{what}: not JSON: {e}"))
+}
+
+/// One JSON value per non-empty line.
+fn parse_json_lines(text: &str, what: &str) -> Vec<Json> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, line)| !line.trim().is_empty())
+        .map(|(i, line)| parse_json(line, &format!("{what} line {}", i + 1)))
+        .collect()
+}
+
+/// Whether two numbers are the same value: same f64 bits (so −0 ≠ +0), an integer equal to
+/// a float only when the float is that integer exactly.
+fn same_number(a: &Json, b: &Json) -> Option<bool> {
+    let int_float = |i: i128, f: f64| f.fract() == 0.0 && f.is_finite() && f as i128 == i && i as f64 == f;
+    match (a, b) {
+        (Json::Int(x), Json::Int(y)) => Some(x == y),
+        (Json::Float(x), Json::Float(y)) => Some(x.to_bits() == y.to_bits()),
+        (Json::Int(i), Json::Float(f)) | (Json::Float(f), Json::Int(i)) => Some(int_float(*i, *f)),
+        _ => None,
+    }
+}
+
+/// Every difference between `actual` and `expected`, as "path: …" lines.
+fn json_diff(path: &str, actual: &Json, expected: &Json, out: &mut Vec<String>) {
+    if let Some(same) = same_number(actual, expected) {
+        if !same {
+            out.push(format!("{path}: {actual:?}, expected {expected:?}"));
+        }
+        return;
+    }
+    match (actual, expected) {
+        (Json::Obj(a), Json::Obj(e)) => {
+            for (key, ev) in e {
+                match a.get(key) {
+                    Some(av) => json_diff(&format!("{path}.{key}"), av, ev, out),
+                    None => out.push(format!("{path}.{key}: missing, expected {ev:?}")),
+                }
+            }
+            for key in a.keys().filter(|k| !e.contains_key(*k)) {
+                out.push(format!("{path}.{key}: unexpected key"));
+            }
+        }
+        (Json::Arr(a), Json::Arr(e)) => {
+            if a.len() != e.len() {
+                out.push(format!("{path}: {} items, expected {}", a.len(), e.len()));
+            }
+            for (i, (av, ev)) in a.iter().zip(e).enumerate() {
+                json_diff(&format!("{path}[{i}]"), av, ev, out);
+            }
+        }
+        (a, e) if a == e => {}
+        (a, e) => out.push(format!("{path}: {a:?}, expected {e:?}")),
+    }
+}
+
+fn assert_json_eq(actual: &Json, expected: &Json, what: &str) {
+    let mut diffs = Vec::new();
+    json_diff("$", actual, expected, &mut diffs);
+    assert!(
+        diffs.is_empty(),
+        "{what}: {} differences from the golden file (regenerate with fixtures/golden/regenerate.sh if intended):\n{}",
+        diffs.len(),
+        diffs.iter().take(30).cloned().collect::<Vec<_>>().join("\n")
+    );
+}
+
+fn assert_json_lines_eq(actual: &[Json], expected: &[Json], what: &str) {
+    assert_json_eq(&Json::Arr(actual.to_vec()), &Json::Arr(expected.to_vec()), what);
+}
+
+fn get<'j>(value: &'j Json, key: &str) -> &'j Json {
+    match value {
+        Json::Obj(map) => map.get(key).unwrap_or_else(|| panic!("no key {key:?} in {value:?}")),
+        _ => panic!("not an object where {key:?} was expected: {value:?}"),
+    }
+}
+
+fn topic(line: &Json) -> &str {
+    match get(line, "topic") {
+        Json::Str(s) => s,
+        other => panic!("topic is not a string: {other:?}"),
+    }
+}
+
+fn float(value: &Json) -> f64 {
+    match value {
+        Json::Float(f) => *f,
+        Json::Int(i) => *i as f64,
+        other => panic!("not a number: {other:?}"),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The bed CSV.
+
+/// A bed-state CSV: its header's column names and its rows (id, then the f32 columns).
+#[derive(Debug, PartialEq)]
+struct BedCsv {
+    columns: Vec<String>,
+    rows: Vec<(u64, Vec<u32>)>,
+}
+
+/// Reads a bed CSV; the value columns are f32 in the recording and printed as the shortest
+/// text that reads back to the same f32, so they are compared as f32 bits.
+fn parse_bed_csv(text: &str, what: &str) -> BedCsv {
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let columns: Vec<String> =
+        lines.next().unwrap_or_else(|| panic!("{what}: empty")).split(',').map(|c| c.trim().to_string()).collect();
+    assert_eq!(columns.first().map(String::as_str), Some("id"), "{what}: first column");
+    let rows = lines
+        .enumerate()
+        .map(|(i, line)| {
+            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            assert_eq!(fields.len(), columns.len(), "{what} row {}: {line:?}", i + 1);
+            let id = fields[0].parse::<u64>().unwrap_or_else(|e| panic!("{what} row {}: id: {e}", i + 1));
+            let values = fields[1..]
+                .iter()
+                .map(|f| f.parse::<f32>().unwrap_or_else(|e| panic!("{what} row {}: {f:?}: {e}", i + 1)).to_bits())
+                .collect();
+            (id, values)
+        })
+        .collect();
+    BedCsv { columns, rows }
+}
+
+fn assert_bed_eq(actual: &BedCsv, expected: &BedCsv, what: &str) {
+    assert_eq!(actual.columns, expected.columns, "{what}: columns");
+    assert_eq!(actual.rows.len(), expected.rows.len(), "{what}: rows");
+    let mut diffs = Vec::new();
+    for ((aid, av), (eid, ev)) in actual.rows.iter().zip(&expected.rows) {
+        if aid != eid {
+            diffs.push(format!("id {aid}, expected {eid}"));
+            continue;
+        }
+        for (k, (a, e)) in av.iter().zip(ev).enumerate() {
+            if a != e {
+                diffs.push(format!(
+                    "id {aid} {}: {:?}, expected {:?}",
+                    actual.columns[k + 1],
+                    f32::from_bits(*a),
+                    f32::from_bits(*e)
+                ));
+            }
+        }
+    }
+    assert!(diffs.is_empty(), "{what}: {} differences:\n{}", diffs.len(), diffs.iter().take(30).cloned().collect::<Vec<_>>().join("\n"));
+}
+
+// ---------------------------------------------------------------------------------------
+// The tests.
+
+/// Whether any object key in `value` names a wall-clock quantity.
+fn wall_clock_keys(path: &str, value: &Json, out: &mut Vec<String>) {
+    match value {
+        Json::Obj(map) => {
+            for (k, v) in map {
+                if k.contains("wall_time") || k.contains("steps_per_s") {
+                    out.push(format!("{path}.{k}"));
+                }
+                wall_clock_keys(&format!("{path}.{k}"), v, out);
+            }
+        }
+        Json::Arr(items) => items.iter().enumerate().for_each(|(i, v)| wall_clock_keys(&format!("{path}[{i}]"), v, out)),
+        _ => {}
+    }
+}
+
+/// `runs[*].file` is a path (relative in the golden file, absolute here): checked to name the
+/// recording, then dropped.
+fn without_file_paths(mut stats: Json, what: &str) -> Json {
+    if let Json::Obj(top) = &mut stats {
+        if let Some(Json::Arr(runs)) = top.get_mut("runs") {
+            for run in runs {
+                if let Json::Obj(fields) = run {
+                    match fields.remove("file") {
+                        Some(Json::Str(path)) => {
+                            assert!(path.ends_with("run.mcap"), "{what}: file {path:?} does not name run.mcap")
+                        }
+                        other => panic!("{what}: runs[].file is {other:?}"),
+                    }
+                }
+            }
+        }
+    }
+    stats
+}
+
+#[test]
+fn stats_json_matches_golden() {
+    let (stdout, _) = run_tool(STATS, &["--json".as_ref(), golden_run().as_os_str()]);
+    let actual = parse_json(&stdout, "plunge-stats --json");
+    let expected = parse_json(&read_golden("expected-stats.json"), "expected-stats.json");
+
+    let mut wall = Vec::new();
+    wall_clock_keys("$", &actual, &mut wall);
+    assert!(wall.is_empty(), "plunge-stats --json reports wall-clock values: {wall:?}");
+
+    let runs = |j: &Json| match get(j, "runs") {
+        Json::Arr(runs) => runs.len(),
+        other => panic!("runs is {other:?}"),
+    };
+    assert_eq!(runs(&actual), 1, "one run in the golden recording");
+    assert_json_eq(
+        &without_file_paths(actual, "plunge-stats"),
+        &without_file_paths(expected, "expected-stats.json"),
+        "plunge-stats --json",
+    );
+}
+
+#[test]
+fn replay_of_the_projectile_matches_golden() {
+    let (stdout, _) = run_tool(REPLAY, &[golden_run().as_os_str(), "-y".as_ref(), "^/projectile/state$".as_ref()]);
+    let actual = parse_json_lines(&stdout, "plunge-replay -y /projectile/state");
+    let expected = parse_json_lines(&read_golden("expected-replay-projectile.jsonl"), "expected-replay-projectile.jsonl");
+    assert!(!expected.is_empty(), "the golden projectile stream is empty");
+    assert!(actual.iter().all(|l| topic(l) == "/projectile/state"), "other topics in the projectile stream");
+    assert_json_lines_eq(&actual, &expected, "plunge-replay -y /projectile/state");
+}
+
+#[test]
+fn bed_at_a_frame_time_matches_golden() {
+    let at = read_golden("expected-bed-at.time_s");
+    let at = at.trim();
+    let at_s: f64 = at.parse().unwrap_or_else(|e| panic!("expected-bed-at.time_s: {at:?}: {e}"));
+    let expected = parse_bed_csv(&read_golden("expected-bed-at.csv"), "expected-bed-at.csv");
+
+    let (stdout, stderr) = run_tool(REPLAY, &[golden_run().as_os_str(), "--at".as_ref(), at.as_ref()]);
+    assert_bed_eq(&parse_bed_csv(&stdout, "plunge-replay --at"), &expected, "plunge-replay --at");
+    assert!(stderr.contains(&format!("frame at t = {at_s:e} s")), "--at {at}: stderr names another frame:\n{stderr}");
+
+    // The time is that of a recorded frame, and any time before the next frame gives it too.
+    let (frames, _) = run_tool(REPLAY, &[golden_run().as_os_str(), "-y".as_ref(), "^/particles/state$".as_ref()]);
+    let times: Vec<f64> =
+        parse_json_lines(&frames, "/particles/state").iter().map(|l| float(get(get(l, "message"), "time_s"))).collect();
+    let k = times
+        .iter()
+        .position(|t| t.to_bits() == at_s.to_bits())
+        .unwrap_or_else(|| panic!("{at_s:e} s is no recorded frame time: {times:?}"));
+    let next = *times.get(k + 1).expect("a frame after the golden one");
+    let between = format!("{:e}", 0.5 * (at_s + next));
+    let (stdout, stderr) = run_tool(REPLAY, &[golden_run().as_os_str(), "--at".as_ref(), between.as_ref()]);
+    assert_bed_eq(&parse_bed_csv(&stdout, "plunge-replay --at (between frames)"), &expected, "--at between frames");
+    assert!(stderr.contains(&format!("frame at t = {at_s:e} s")), "--at {between}: stderr names another frame:\n{stderr}");
+    assert_eq!(expected.rows.len(), 61, "60 bed discs and the projectile");
+}
+
+#[test]
+fn slice_matches_golden() {
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("golden-slice-{}.mcap", std::process::id()));
+    let _ = std::fs::remove_file(&out);
+    run_tool(
+        SLICE,
+        &[golden_run().as_os_str(), "-o".as_ref(), out.as_os_str(), "-y".as_ref(), SLICE_TOPICS.join("|").as_ref()],
+    );
+    let (stdout, _) = run_tool(REPLAY, &[out.as_os_str()]);
+    let _ = std::fs::remove_file(&out);
+    let actual = parse_json_lines(&stdout, "plunge-replay of the slice");
+    let expected = parse_json_lines(&read_golden("expected-slice.jsonl"), "expected-slice.jsonl");
+    assert_json_lines_eq(&actual, &expected, "plunge-replay of the slice");
+
+    // The slice holds exactly the original's messages on its topics, decoded alike.
+    let (full, _) = run_tool(REPLAY, &[golden_run().as_os_str()]);
+    let kept: Vec<Json> = parse_json_lines(&full, "plunge-replay of the golden run")
+        .into_iter()
+        .filter(|l| SLICE_TOPICS.contains(&topic(l)))
+        .collect();
+    assert!(!kept.is_empty(), "no /projectile/state or /energy in the golden run");
+    assert_json_lines_eq(&expected, &kept, "expected-slice.jsonl against the golden run's own messages");
+}
+
+#[test]
+fn the_json_reader_is_exact() {
+    // Neighbouring f64s apart, and integers beyond 2^53 kept.
+    let a = parse_json("[0.1, 0.10000000000000002, 9007199254740993, -0.0, 1e-320]", "sample");
+    let Json::Arr(items) = a else { panic!("not an array") };
+    assert_eq!(items[0], Json::Float(0.1));
+    assert_eq!(items[1], Json::Float(f64::from_bits(0.1f64.to_bits() + 1)));
+    assert_eq!(items[2], Json::Int(9_007_199_254_740_993));
+    assert_eq!(same_number(&items[3], &Json::Float(0.0)), Some(false));
+    assert_eq!(items[4], Json::Float(1e-320));
+    assert_eq!(same_number(&Json::Int(35), &Json::Float(35.0)), Some(true));
+    assert_eq!(
+        parse_json(r#"{"a":"x\"\u00e9\ud83d\ude00","b":[true,false,null]}"#, "sample"),
+        Json::Obj(BTreeMap::from([
+            ("a".to_string(), Json::Str("x\"é😀".to_string())),
+            ("b".to_string(), Json::Arr(vec![Json::Bool(true), Json::Bool(false), Json::Null])),
+        ]))
+    );
+    assert!(Parser::parse("[1,]").is_err() && Parser::parse("{\"a\":1}x").is_err());
+}

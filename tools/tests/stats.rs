@@ -1,0 +1,855 @@
+//! `analysis::analyse` and `stats::group_stats` on synthetic impact recordings written here
+//! with `mcap::Writer` and the `plunge_schemas` builders, laid out like the simulator's own
+//! (metadata records `scene`, `run`, optional `outcome`; zstd chunks; each particle frame in a
+//! chunk of its own), from prescribed trajectories whose statistics are known exactly.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use flatbuffers::FlatBufferBuilder;
+use plunge_schemas::{plunge as pb, schema, topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
+use plunge_tools::analysis::descent::StopReason;
+use plunge_tools::analysis::{analyse, RunStats};
+use plunge_tools::recording::Recording;
+use plunge_tools::stats::{group_stats, t95};
+
+// ---------------------------------------------------------------------------------------
+// Deterministic noise.
+
+/// SplitMix64: a fixed, platform-independent stream of pseudo-random numbers.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [−1, 1).
+    fn symmetric(&mut self) -> f64 {
+        2.0 * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The scene: what the metadata says.
+
+const GRAVITY: f64 = 9.81;
+const BED_RADIUS_M: f64 = 0.0005;
+const GRAIN_D_M: f64 = 2.0 * BED_RADIUS_M;
+const COLUMNS: usize = 20;
+const BOX_WIDTH_M: f64 = COLUMNS as f64 * GRAIN_D_M;
+const LAYERS: usize = 50;
+const SURFACE_M: f64 = LAYERS as f64 * GRAIN_D_M;
+const PROJECTILE_RADIUS_M: f64 = 0.002;
+const DENSITY: f64 = 7800.0;
+const IMPACT_X_M: f64 = 0.0103; // column 10
+const ARREST_FRACTION: f64 = 0.01;
+const ARREST_WINDOW_S: f64 = 5e-4;
+const CONTACT_TIME_BED_BED_S: f64 = 2e-5;
+const CONTACT_TIME_PROJECTILE_BED_S: f64 = 1.5e-5;
+/// Upward speed after the turning point (a slow rebound, above −fraction × v0).
+const REBOUND_M_PER_S: f64 = 0.02;
+
+/// 2D mass (per unit thickness): ρ π R².
+fn mass_kg() -> f64 {
+    DENSITY * std::f64::consts::PI * PROJECTILE_RADIUS_M * PROJECTILE_RADIUS_M
+}
+
+#[derive(Clone, Debug)]
+struct Scene {
+    speed: f64,
+    seed: u64,
+    overlap_threshold: f64,
+    outcome: Option<&'static str>,
+}
+
+impl Scene {
+    fn new(speed: f64, seed: u64) -> Self {
+        Self { speed, seed, overlap_threshold: 0.05, outcome: None }
+    }
+
+    fn metadata(&self) -> Vec<(String, BTreeMap<String, String>)> {
+        let map = |kv: &[(&str, String)]| kv.iter().map(|(k, v)| (k.to_string(), v.clone())).collect::<BTreeMap<_, _>>();
+        let scene = map(&[
+            ("projectile.impact_speed_m_per_s", self.speed.to_string()),
+            ("projectile.radius_m", PROJECTILE_RADIUS_M.to_string()),
+            ("projectile.density_kg_per_m3", DENSITY.to_string()),
+            ("projectile.mass_kg", mass_kg().to_string()),
+            ("projectile.impact_x_m", IMPACT_X_M.to_string()),
+            ("seed", self.seed.to_string()),
+            ("bed.radius_m", BED_RADIUS_M.to_string()),
+            ("box.width_m", BOX_WIDTH_M.to_string()),
+            ("gravity_m_per_s2", format!("[0.0,{}]", -GRAVITY)),
+            ("derived.bed_bed.contact_time_s", CONTACT_TIME_BED_BED_S.to_string()),
+            ("derived.projectile_bed.contact_time_s", CONTACT_TIME_PROJECTILE_BED_S.to_string()),
+            ("stop.arrest_velocity_fraction", ARREST_FRACTION.to_string()),
+            ("stop.arrest_window_s", ARREST_WINDOW_S.to_string()),
+            ("stop.time_cap_s", "1.0".to_string()),
+            ("stop.overlap_warning_ratio", self.overlap_threshold.to_string()),
+        ]);
+        let run = map(&[("surface_height_m", SURFACE_M.to_string()), ("kind", "impact".to_string())]);
+        let mut out = vec![("scene".to_string(), scene), ("run".to_string(), run)];
+        if let Some(reason) = self.outcome {
+            out.push(("outcome".to_string(), map(&[("stop_reason", reason.to_string())])));
+        }
+        out
+    }
+
+    fn launch_energy_j(&self) -> f64 {
+        0.5 * mass_kg() * self.speed * self.speed
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Trajectories.
+
+/// A point of the descent in contact: time, downward speed, depth, deceleration (m/s², > 0
+/// slowing down). The recorded force is m·(deceleration + g), so force/m − g gives it back.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    t: f64,
+    v: f64,
+    depth: f64,
+    decel: f64,
+}
+
+/// One `/projectile/state` sample.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    t: f64,
+    vy: f64,
+    force_y: f64,
+    contacts: u32,
+    depth: f64,
+}
+
+/// Drag law −dv/dt = αv² + βv + γ.
+#[derive(Clone, Copy, Debug)]
+struct Law {
+    alpha: f64,
+    beta: f64,
+    gamma: f64,
+}
+
+impl Law {
+    fn decel(&self, v: f64) -> f64 {
+        self.alpha * v * v + self.beta * v + self.gamma
+    }
+}
+
+/// Pre-contact free fall: samples every `dt` from t = 0, reaching v0 at the surface at
+/// t_c = n·dt (returned).
+fn free_fall(v0: f64, n: usize, dt: f64) -> (Vec<Sample>, f64) {
+    let t_c = n as f64 * dt;
+    let samples = (0..n)
+        .map(|i| {
+            let t = i as f64 * dt;
+            let tau = t_c - t;
+            Sample { t, vy: -(v0 - GRAVITY * tau), force_y: 0.0, contacts: 0, depth: -(v0 * tau - 0.5 * GRAVITY * tau * tau) }
+        })
+        .collect();
+    (samples, t_c)
+}
+
+/// RK4 of (v, depth) under `law` from v0 at `t_c` with step `dt`, to v = 0 exactly: the last
+/// step is shortened (by bisection) so that it ends where v vanishes.
+fn poncelet(law: Law, v0: f64, t_c: f64, dt: f64) -> Vec<Point> {
+    let rk4 = |v: f64, z: f64, h: f64| {
+        let f = |v: f64| -law.decel(v);
+        let (k1, l1) = (f(v), v);
+        let (k2, l2) = (f(v + 0.5 * h * k1), v + 0.5 * h * k1);
+        let (k3, l3) = (f(v + 0.5 * h * k2), v + 0.5 * h * k2);
+        let (k4, l4) = (f(v + h * k3), v + h * k3);
+        (v + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), z + h / 6.0 * (l1 + 2.0 * l2 + 2.0 * l3 + l4))
+    };
+    let (mut v, mut z) = (v0, 0.0);
+    let mut out = Vec::new();
+    for k in 0.. {
+        let t = t_c + k as f64 * dt;
+        out.push(Point { t, v, depth: z, decel: law.decel(v) });
+        let (v1, z1) = rk4(v, z, dt);
+        if v1 > 0.0 {
+            (v, z) = (v1, z1);
+            continue;
+        }
+        let (mut lo, mut hi) = (0.0, dt);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if rk4(v, z, mid).0 > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let (_, z_end) = rk4(v, z, hi);
+        out.push(Point { t: t + hi, v: 0.0, depth: z_end, decel: law.decel(0.0) });
+        break;
+    }
+    out
+}
+
+/// Constant deceleration v0²/(2·depth) from v0 at `t_c` to rest at exactly `depth`, in `n` steps.
+fn constant_deceleration(v0: f64, depth: f64, t_c: f64, n: usize) -> Vec<Point> {
+    let a = v0 * v0 / (2.0 * depth);
+    let duration = 2.0 * depth / v0;
+    (0..=n)
+        .map(|k| {
+            let tau = duration * k as f64 / n as f64;
+            if k == n {
+                Point { t: t_c + duration, v: 0.0, depth, decel: a }
+            } else {
+                Point { t: t_c + tau, v: v0 - a * tau, depth: v0 * tau - 0.5 * a * tau * tau, decel: a }
+            }
+        })
+        .collect()
+}
+
+/// The whole projectile record: free fall, the descent (`noise(k)` multiplies the recorded
+/// deceleration of descent point k), then a slow rebound at constant contact for four
+/// arrest windows (so the descent ends), with `n_post` samples.
+fn impact_samples(pre: Vec<Sample>, descent: &[Point], noise: &mut dyn FnMut(usize) -> f64, n_post: usize) -> Vec<Sample> {
+    let m = mass_kg();
+    let mut out = pre;
+    for (k, p) in descent.iter().enumerate() {
+        let decel = p.decel * noise(k);
+        out.push(Sample { t: p.t, vy: -p.v, force_y: m * (decel + GRAVITY), contacts: 3, depth: p.depth });
+    }
+    let last = *descent.last().expect("a descent");
+    let dt_post = 4.0 * ARREST_WINDOW_S / n_post as f64;
+    for j in 1..=n_post {
+        let tau = j as f64 * dt_post;
+        out.push(Sample {
+            t: last.t + tau,
+            vy: REBOUND_M_PER_S,
+            force_y: m * GRAVITY,
+            contacts: 2,
+            depth: last.depth - REBOUND_M_PER_S * tau,
+        });
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------
+// Energy samples and particle frames.
+
+#[derive(Clone, Copy, Debug, Default)]
+struct EnergyValues {
+    t: f64,
+    kinetic: f64,
+    rotational: f64,
+    elastic: f64,
+    normal: f64,
+    friction: f64,
+    balance: f64,
+    overlap: f64,
+}
+
+/// Two energy samples: launch (all the energy in the projectile) and end.
+fn plain_energy(scene: &Scene, t_end: f64) -> Vec<EnergyValues> {
+    let launch = scene.launch_energy_j();
+    vec![
+        EnergyValues { t: 0.0, kinetic: launch, overlap: 0.01, ..Default::default() },
+        EnergyValues { t: t_end, kinetic: 0.1 * launch, normal: 0.5 * launch, friction: 0.4 * launch, overlap: 0.02, ..Default::default() },
+    ]
+}
+
+/// A frame of the bed (column c lowered by `lowered(c)`) with the projectile last.
+#[derive(Clone, Debug)]
+struct FrameValues {
+    t: f64,
+    x: Vec<f32>,
+    y: Vec<f32>,
+    r: Vec<f32>,
+}
+
+fn bed_frame(t: f64, lowered: &dyn Fn(usize) -> f64, projectile_y: f64) -> FrameValues {
+    let (mut x, mut y, mut r) = (Vec::new(), Vec::new(), Vec::new());
+    for c in 0..COLUMNS {
+        for j in 0..LAYERS {
+            x.push(((c as f64 + 0.5) * GRAIN_D_M) as f32);
+            y.push((BED_RADIUS_M + j as f64 * GRAIN_D_M - lowered(c)) as f32);
+            r.push(BED_RADIUS_M as f32);
+        }
+    }
+    x.push(IMPACT_X_M as f32);
+    y.push(projectile_y as f32);
+    r.push(PROJECTILE_RADIUS_M as f32);
+    FrameValues { t, x, y, r }
+}
+
+/// First frame: the flat bed and the projectile above it; last: `lowered`, the projectile
+/// resting on the surface just below its initial height (were it counted as bed, the
+/// column under it would not look sunk).
+fn frames(t_end: f64, lowered: &dyn Fn(usize) -> f64) -> Vec<FrameValues> {
+    vec![
+        bed_frame(0.0, &|_| 0.0, SURFACE_M + 3.0 * PROJECTILE_RADIUS_M),
+        bed_frame(t_end, lowered, SURFACE_M - 0.2 * GRAIN_D_M - PROJECTILE_RADIUS_M),
+    ]
+}
+
+// ---------------------------------------------------------------------------------------
+// Writing and analysing a recording.
+
+struct Fixture {
+    scene: Scene,
+    projectile: Vec<Sample>,
+    energy: Vec<EnergyValues>,
+    frames: Vec<FrameValues>,
+}
+
+/// A file under the temp directory, removed when dropped.
+struct TempFile(PathBuf);
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+fn unique_path() -> PathBuf {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
+    std::env::temp_dir().join(format!("plunge-tools-stats-test-{}-{nanos}-{n}.mcap", std::process::id()))
+}
+
+fn projectile_message(fbb: &mut FlatBufferBuilder<'_>, step: u64, s: &Sample) -> Vec<u8> {
+    fbb.reset();
+    let root = pb::ProjectileState::create(
+        fbb,
+        &pb::ProjectileStateArgs {
+            step,
+            time_s: s.t,
+            x_m: IMPACT_X_M,
+            y_m: SURFACE_M + PROJECTILE_RADIUS_M - s.depth,
+            vx_m_per_s: 0.0,
+            vy_m_per_s: s.vy,
+            angle_rad: 0.0,
+            omega_rad_per_s: 0.0,
+            force_x_n: 0.0,
+            force_y_n: s.force_y,
+            torque_n_m: 0.0,
+            contact_count: s.contacts,
+            depth_m: s.depth,
+        },
+    );
+    fbb.finish(root, None);
+    fbb.finished_data().to_vec()
+}
+
+fn energy_message(fbb: &mut FlatBufferBuilder<'_>, step: u64, e: &EnergyValues) -> Vec<u8> {
+    fbb.reset();
+    let root = pb::Energy::create(
+        fbb,
+        &pb::EnergyArgs {
+            step,
+            time_s: e.t,
+            kinetic_j: e.kinetic,
+            rotational_j: e.rotational,
+            gravitational_j: -1.0,
+            elastic_j: e.elastic,
+            dissipated_normal_j: e.normal,
+            dissipated_friction_j: e.friction,
+            balance_error_j: e.balance,
+            max_overlap_ratio: e.overlap,
+            contact_count: 7,
+        },
+    );
+    fbb.finish(root, None);
+    fbb.finished_data().to_vec()
+}
+
+fn frame_message(fbb: &mut FlatBufferBuilder<'_>, step: u64, f: &FrameValues) -> Vec<u8> {
+    fbb.reset();
+    let n = f.x.len();
+    let ids: Vec<u32> = (0..n as u32).collect();
+    let zeros = vec![0.0f32; n];
+    let id = fbb.create_vector(&ids);
+    let x_m = fbb.create_vector(&f.x);
+    let y_m = fbb.create_vector(&f.y);
+    let vx = fbb.create_vector(&zeros);
+    let vy = fbb.create_vector(&zeros);
+    let angle = fbb.create_vector(&zeros);
+    let omega = fbb.create_vector(&zeros);
+    let radius = fbb.create_vector(&f.r);
+    let root = pb::ParticleFrame::create(
+        fbb,
+        &pb::ParticleFrameArgs {
+            step,
+            time_s: f.t,
+            id: Some(id),
+            x_m: Some(x_m),
+            y_m: Some(y_m),
+            vx_m_per_s: Some(vx),
+            vy_m_per_s: Some(vy),
+            angle_rad: Some(angle),
+            omega_rad_per_s: Some(omega),
+            radius_m: Some(radius),
+        },
+    );
+    fbb.finish(root, None);
+    fbb.finished_data().to_vec()
+}
+
+impl Fixture {
+    /// Writes the recording as the simulator does: schemas and channels of every topic,
+    /// metadata, then messages in time order, each particle frame in a chunk of its own.
+    fn write(&self) -> TempFile {
+        let file = TempFile(unique_path());
+        let out = BufWriter::new(File::create(&file.0).expect("create the recording"));
+        let mut w = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(64 * 1024))
+            .create(out)
+            .expect("mcap writer");
+        let mut ids = BTreeMap::new();
+        for (topic, info) in [
+            (topics::PARTICLES_STATE, schema::PARTICLE_FRAME),
+            (topics::PROJECTILE_STATE, schema::PROJECTILE_STATE),
+            (topics::ENERGY, schema::ENERGY),
+        ] {
+            let schema_id = w.add_schema(info.name, SCHEMA_ENCODING, info.bfbs).expect("schema");
+            ids.insert(topic, w.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new()).expect("channel"));
+        }
+        for (name, metadata) in self.scene.metadata() {
+            w.write_metadata(&mcap::records::Metadata { name, metadata }).expect("metadata");
+        }
+        let mut fbb = FlatBufferBuilder::new();
+        // (time, order within a time, topic, payload)
+        let mut messages: Vec<(f64, u8, &str, Vec<u8>)> = Vec::new();
+        for (k, s) in self.projectile.iter().enumerate() {
+            messages.push((s.t, 1, topics::PROJECTILE_STATE, projectile_message(&mut fbb, k as u64, s)));
+        }
+        for (k, e) in self.energy.iter().enumerate() {
+            messages.push((e.t, 2, topics::ENERGY, energy_message(&mut fbb, k as u64, e)));
+        }
+        for (k, f) in self.frames.iter().enumerate() {
+            messages.push((f.t, 0, topics::PARTICLES_STATE, frame_message(&mut fbb, k as u64, f)));
+        }
+        messages.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut sequences: BTreeMap<&str, u32> = BTreeMap::new();
+        for (t, _, topic, data) in &messages {
+            let sequence = sequences.entry(topic).or_insert(0);
+            let log_time = (t * 1e9).round() as u64;
+            let header = mcap::records::MessageHeader { channel_id: ids[topic], sequence: *sequence, log_time, publish_time: log_time };
+            *sequence += 1;
+            let frame = *topic == topics::PARTICLES_STATE;
+            if frame {
+                w.flush().expect("flush");
+            }
+            w.write_to_known_channel(&header, data).expect("message");
+            if frame {
+                w.flush().expect("flush");
+            }
+        }
+        w.finish().expect("finish");
+        file
+    }
+
+    fn analyse(&self) -> RunStats {
+        let file = self.write();
+        let rec = Recording::open(&file.0).expect("open");
+        assert!(rec.is_finished());
+        analyse(&rec).expect("analyse")
+    }
+}
+
+fn close(actual: f64, expected: f64, relative: f64) -> bool {
+    (actual - expected).abs() <= relative * expected.abs()
+}
+
+fn assert_close(what: &str, actual: f64, expected: f64, relative: f64) {
+    assert!(close(actual, expected, relative), "{what}: {actual:e} vs {expected:e} (relative tolerance {relative:e})");
+}
+
+// ---------------------------------------------------------------------------------------
+// 1. The Allen/Poncelet drag law, the first descent and the stop reason.
+
+const LAW: Law = Law { alpha: 100.0, beta: 20.0, gamma: 500.0 };
+const V0: f64 = 10.0;
+const DT: f64 = 1e-6;
+
+/// A Poncelet impact at V0 (5 free-fall samples every 10 µs, then RK4 with DT).
+fn poncelet_fixture(scene: Scene, dt: f64, noise: &mut dyn FnMut(usize) -> f64) -> (Fixture, Vec<Point>) {
+    let (pre, t_c) = free_fall(scene.speed, 5, 1e-5);
+    let descent = poncelet(LAW, scene.speed, t_c, dt);
+    let projectile = impact_samples(pre, &descent, noise, 200);
+    let t_end = projectile.last().expect("samples").t;
+    let energy = plain_energy(&scene, t_end);
+    let frames = frames(t_end, &|_| 0.0);
+    (Fixture { scene, projectile, energy, frames }, descent)
+}
+
+/// Inverse of a symmetric positive 3×3 matrix (cofactors).
+fn inverse3(a: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let c = |i: usize, j: usize| {
+        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
+        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
+        a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
+    };
+    let det: f64 = (0..3).map(|j| a[0][j] * c(0, j)).sum();
+    let mut inv = [[0.0; 3]; 3];
+    for (i, row) in inv.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = c(j, i) / det;
+        }
+    }
+    inv
+}
+
+#[test]
+fn poncelet_law_is_recovered_exactly_from_an_exact_descent() {
+    let (fixture, descent) = poncelet_fixture(Scene::new(V0, 1), DT, &mut |_| 1.0);
+    let s = fixture.analyse();
+    let d = s.drag.expect("a drag fit");
+    assert!(d.samples > 1000, "{} samples", d.samples);
+    // Every descent point with v > 0 is used (the last one is at rest).
+    assert_eq!(d.samples, descent.len() - 1);
+    assert_close("alpha", d.alpha_per_m, LAW.alpha, 1e-6);
+    assert_close("beta", d.beta_per_s, LAW.beta, 1e-6);
+    assert_close("gamma", d.gamma_m_per_s2, LAW.gamma, 1e-6);
+    assert!(d.relative_residual < 1e-9, "residual {:e}", d.relative_residual);
+
+    // The deepest point is where v reaches 0; times are since the first sample (t = 0).
+    let end = descent.last().expect("descent");
+    assert!(end.depth > 0.01 && end.depth < SURFACE_M, "depth {}", end.depth);
+    assert_eq!(s.max_depth_m, end.depth);
+    assert_eq!(s.time_of_max_depth_s, end.t);
+    assert_close("depth in grain diameters", s.max_depth_over_grain_diameter, end.depth / GRAIN_D_M, 1e-12);
+    assert_eq!(s.first_contact_s, Some(descent[0].t));
+    assert_eq!(s.stop_reason, StopReason::Arrested);
+    // The rebound lifted it a little by the end.
+    let last = fixture.projectile.last().expect("samples");
+    assert_eq!(s.final_depth_m, last.depth);
+    assert!(s.final_depth_m < s.max_depth_m);
+    assert_eq!(s.final_time_s, last.t);
+
+    // Peak deceleration: at contact, αv0² + βv0 + γ.
+    assert_close("peak deceleration", s.peak_deceleration_m_per_s2, LAW.decel(V0), 1e-12);
+    // Fr = v0² / (g D); M′ = min contact time · v0 / d.
+    assert_close("Froude", s.froude_number, V0 * V0 / (GRAVITY * 2.0 * PROJECTILE_RADIUS_M), 1e-12);
+    assert_close("contact number", s.contact_number, CONTACT_TIME_PROJECTILE_BED_S * V0 / GRAIN_D_M, 1e-12);
+    assert_eq!(s.seed, 1);
+    assert_eq!(s.impact_speed_m_per_s, V0);
+    assert_eq!(s.projectile_diameter_m, 2.0 * PROJECTILE_RADIUS_M);
+    assert_eq!(s.surface_height_m, SURFACE_M);
+    assert_close("launch energy", s.launch_energy_j, 0.5 * mass_kg() * V0 * V0, 1e-12);
+}
+
+#[test]
+fn poncelet_law_is_recovered_within_its_standard_errors_from_noisy_forces() {
+    // Multiplicative noise 1 + 0.01·√3·u, u uniform on [−1, 1): zero mean, 1 % standard
+    // deviation, independent between samples (fixed SplitMix64 seed).
+    let mut rng = SplitMix64(0x5EED_0001);
+    let factors: Vec<f64> = (0..100_000).map(|_| 1.0 + 0.01 * 3f64.sqrt() * rng.symmetric()).collect();
+    let (fixture, descent) = poncelet_fixture(Scene::new(V0, 1), DT, &mut |k| factors[k]);
+    let s = fixture.analyse();
+    let d = s.drag.expect("a drag fit");
+
+    // Tolerance: the fit is linear in the data, so its errors are sums of thousands of
+    // independent noise terms: near Gaussian with the sandwich covariance
+    // (AᵀA)⁻¹ Aᵀ diag(σᵢ²) A (AᵀA)⁻¹, σᵢ = 1 % of the deceleration, rows (v², v, 1).
+    // 5 standard errors: a chance of a false failure below 1e-6 for each parameter.
+    let used: Vec<&Point> = descent.iter().filter(|p| p.v > 0.0).collect();
+    let (mut ata, mut meat) = ([[0.0; 3]; 3], [[0.0; 3]; 3]);
+    for p in &used {
+        let row = [p.v * p.v, p.v, 1.0];
+        let sigma2 = (0.01 * p.decel).powi(2);
+        for i in 0..3 {
+            for j in 0..3 {
+                ata[i][j] += row[i] * row[j];
+                meat[i][j] += sigma2 * row[i] * row[j];
+            }
+        }
+    }
+    let inv = inverse3(ata);
+    let mut se = [0.0; 3];
+    for (k, se) in se.iter_mut().enumerate() {
+        let mut var = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                var += inv[k][i] * meat[i][j] * inv[j][k];
+            }
+        }
+        *se = var.sqrt();
+    }
+    let fitted = [d.alpha_per_m, d.beta_per_s, d.gamma_m_per_s2];
+    let truth = [LAW.alpha, LAW.beta, LAW.gamma];
+    for (k, name) in ["alpha", "beta", "gamma"].iter().enumerate() {
+        // The tolerance is tight enough to mean something (under a third of the parameter;
+        // 0.6 % of α, 19 % of β — a small term here —, 0.6 % of γ) …
+        assert!(5.0 * se[k] < 0.3 * truth[k], "{name}: standard error {:e} too large for a test", se[k]);
+        // … and the fit lies inside it.
+        assert!(
+            (fitted[k] - truth[k]).abs() < 5.0 * se[k],
+            "{name}: fitted {} vs {} (5 standard errors = {:e})",
+            fitted[k],
+            truth[k],
+            5.0 * se[k]
+        );
+    }
+    // The relative residual estimates the noise: √(Σ yᵢ²uᵢ² / Σ yᵢ²)·1 %, whose relative
+    // standard deviation is ½√(Var(u²)/N_eff) with Var(u²) = 0.8 for the uniform law above
+    // and N_eff = (Σy²)² / Σy⁴; the 3 fitted parameters absorb a further ~3/N. Tolerance:
+    // 5 such standard deviations plus that bias.
+    let (sy2, sy4) = used.iter().fold((0.0, 0.0), |(a, b), p| (a + p.decel.powi(2), b + p.decel.powi(4)));
+    let n_eff = sy2 * sy2 / sy4;
+    let tolerance = 5.0 * 0.5 * (0.8 / n_eff).sqrt() + 3.0 / used.len() as f64;
+    assert!(tolerance < 0.2, "tolerance {tolerance}");
+    assert!(
+        (d.relative_residual / 0.01 - 1.0).abs() < tolerance,
+        "residual {} vs 1 % (relative tolerance {tolerance})",
+        d.relative_residual
+    );
+    // Noise on the force does not move the trajectory.
+    assert_eq!(s.max_depth_m, descent.last().expect("descent").depth);
+    assert_eq!(s.stop_reason, StopReason::Arrested);
+}
+
+#[test]
+fn stop_reason_comes_from_the_outcome_else_from_the_samples() {
+    // A recorded outcome wins over the replay.
+    let mut scene = Scene::new(V0, 1);
+    scene.outcome = Some("bottomed_out");
+    let (fixture, _) = poncelet_fixture(scene, 1e-5, &mut |_| 1.0);
+    assert_eq!(fixture.analyse().stop_reason, StopReason::BottomedOut);
+
+    // Without an outcome and without a rebound lasting the arrest window, the descent
+    // never ends: not arrested.
+    let (mut fixture, descent) = poncelet_fixture(Scene::new(V0, 1), 1e-5, &mut |_| 1.0);
+    let end = descent.last().expect("descent").t;
+    fixture.projectile.retain(|s| s.t <= end);
+    let s = fixture.analyse();
+    assert_eq!(s.stop_reason, StopReason::NotArrested);
+    assert_eq!(s.max_depth_m, descent.last().expect("descent").depth);
+}
+
+// ---------------------------------------------------------------------------------------
+// 2. and 3. Ensembles: power law with bootstrap CI, grouped statistics.
+
+const SPEEDS: [f64; 4] = [5.0, 10.0, 20.0, 40.0];
+const SEEDS: [u64; 5] = [11, 12, 13, 14, 15];
+const PREFACTOR: f64 = 0.002;
+const EXPONENT: f64 = 0.5;
+
+/// Runs at every speed × seed with max depth A·v^b·(1 + amplitude·u), u uniform on [−1, 1),
+/// each analysed from its own recording (listed seed-major, so not sorted by speed).
+fn power_law_runs(amplitude: f64) -> Vec<RunStats> {
+    let mut rng = SplitMix64(0xD1CE);
+    let mut runs = Vec::new();
+    for seed in SEEDS {
+        for v in SPEEDS.iter().rev() {
+            let depth = PREFACTOR * v.powf(EXPONENT) * (1.0 + amplitude * rng.symmetric());
+            let scene = Scene::new(*v, seed);
+            let (pre, t_c) = free_fall(*v, 3, 1e-5);
+            let descent = constant_deceleration(*v, depth, t_c, 100);
+            let projectile = impact_samples(pre, &descent, &mut |_| 1.0, 40);
+            let t_end = projectile.last().expect("samples").t;
+            let energy = plain_energy(&scene, t_end);
+            let fixture = Fixture { scene, projectile, energy, frames: frames(t_end, &|_| 0.0) };
+            let s = fixture.analyse();
+            assert_eq!(s.max_depth_m, depth, "speed {v} seed {seed}");
+            assert_eq!((s.seed, s.impact_speed_m_per_s), (seed, *v));
+            assert_eq!(s.stop_reason, StopReason::Arrested);
+            runs.push(s);
+        }
+    }
+    runs
+}
+
+#[test]
+fn power_law_exponent_and_its_bootstrap_interval() {
+    // 5 % uniform noise per run (2.9 % standard deviation): the means of 5 seeds are good to
+    // ~1.3 %, so over ln(40/5) ≈ 2.1 the exponent is good to ~0.01.
+    let runs = power_law_runs(0.05);
+    let refs: Vec<&RunStats> = runs.iter().collect();
+    let g = group_stats("D = 4 mm", &refs);
+    assert_eq!(g.group, "D = 4 mm");
+    let fit = g.fit.expect("a power-law fit");
+    let (lo, hi) = fit.exponent_ci95.expect("a bootstrap CI");
+    assert!(lo <= fit.exponent && fit.exponent <= hi, "b = {} outside [{lo}, {hi}]", fit.exponent);
+    assert!(lo <= EXPONENT && EXPONENT <= hi, "true b = {EXPONENT} outside [{lo}, {hi}]");
+    // A real interval, not a vacuous one.
+    assert!(hi - lo > 1e-3 && hi - lo < 0.1, "CI width {}", hi - lo);
+    assert!((fit.exponent - EXPONENT).abs() < 0.05, "b = {}", fit.exponent);
+    assert!(fit.r_squared > 0.99 && fit.r_squared <= 1.0, "R² = {}", fit.r_squared);
+
+    // Without noise the fit is exact and every resample gives the same exponent.
+    let runs = power_law_runs(0.0);
+    let refs: Vec<&RunStats> = runs.iter().collect();
+    let fit = group_stats("exact", &refs).fit.expect("a power-law fit");
+    assert!((fit.exponent - EXPONENT).abs() < 1e-12, "b = {}", fit.exponent);
+    assert!(close(fit.prefactor, PREFACTOR, 1e-11), "A = {}", fit.prefactor);
+    assert!((fit.r_squared - 1.0).abs() < 1e-12, "R² = {}", fit.r_squared);
+    let (lo, hi) = fit.exponent_ci95.expect("a bootstrap CI");
+    assert!((lo - EXPONENT).abs() < 1e-12 && (hi - EXPONENT).abs() < 1e-12, "CI [{lo}, {hi}]");
+}
+
+/// Mean, sample std, 95 % CI half-width with t(0.975, 4) = 2.776, by hand.
+fn hand_point(depths: &[f64]) -> (f64, f64, f64) {
+    assert_eq!(depths.len(), 5);
+    let mean = depths.iter().sum::<f64>() / 5.0;
+    let std = (depths.iter().map(|d| (d - mean) * (d - mean)).sum::<f64>() / 4.0).sqrt();
+    (mean, std, 2.776 * std / 5f64.sqrt())
+}
+
+#[test]
+fn grouped_statistics_match_a_hand_computation() {
+    assert_eq!(t95(4), 2.776);
+    let runs = power_law_runs(0.05);
+    let refs: Vec<&RunStats> = runs.iter().collect();
+    let g = group_stats("g", &refs);
+    assert_eq!(g.points.len(), SPEEDS.len());
+    let mut means = Vec::new();
+    for (p, v) in g.points.iter().zip(SPEEDS) {
+        let depths: Vec<f64> = runs.iter().filter(|r| r.impact_speed_m_per_s == v).map(|r| r.max_depth_m).collect();
+        let (mean, std, ci) = hand_point(&depths);
+        assert_eq!(p.impact_speed_m_per_s, v);
+        assert_eq!(p.runs, 5);
+        assert_close("mean", p.mean_max_depth_m, mean, 1e-12);
+        assert_close("std", p.std_max_depth_m, std, 1e-12);
+        assert_close("ci95", p.ci95_max_depth_m, ci, 1e-12);
+        assert!(std > 0.0);
+        means.push(mean);
+    }
+    assert_eq!(g.local_slopes.len(), SPEEDS.len() - 1);
+    for (k, (at, slope)) in g.local_slopes.iter().enumerate() {
+        let (v1, v2) = (SPEEDS[k], SPEEDS[k + 1]);
+        assert_close("slope speed", *at, (v1 * v2).sqrt(), 1e-12);
+        assert_close("local slope", *slope, (means[k + 1] / means[k]).ln() / (v2 / v1).ln(), 1e-12);
+    }
+
+    // Round numbers: depths 1…5 mm at 5 m/s and 2…6 mm at 10 m/s, given out of order.
+    // Mean 3 mm, s = √2.5 mm, CI = 2.776·√2.5/√5 = 2.776/√2 mm; slope ln(4/3)/ln 2 at √50.
+    let template = &runs[0];
+    let mk = |v: f64, seed: u64, depth_mm: f64| RunStats {
+        impact_speed_m_per_s: v,
+        seed,
+        max_depth_m: depth_mm * 1e-3,
+        ..template.clone()
+    };
+    let round: Vec<RunStats> = [3.0, 1.0, 5.0, 2.0, 4.0]
+        .iter()
+        .enumerate()
+        .flat_map(|(k, d)| [mk(10.0, k as u64, d + 1.0), mk(5.0, k as u64, *d)])
+        .collect();
+    let refs: Vec<&RunStats> = round.iter().collect();
+    let g = group_stats("round", &refs);
+    let p = &g.points[0];
+    assert_eq!((p.impact_speed_m_per_s, p.runs), (5.0, 5));
+    assert_close("mean", p.mean_max_depth_m, 3e-3, 1e-12);
+    assert_close("std", p.std_max_depth_m, 2.5f64.sqrt() * 1e-3, 1e-12);
+    assert_close("ci95", p.ci95_max_depth_m, 2.776 / 2f64.sqrt() * 1e-3, 1e-12);
+    assert_close("mean at 10 m/s", g.points[1].mean_max_depth_m, 4e-3, 1e-12);
+    assert_eq!(g.local_slopes.len(), 1);
+    assert_close("slope speed", g.local_slopes[0].0, 50f64.sqrt(), 1e-12);
+    assert_close("local slope", g.local_slopes[0].1, (4.0f64 / 3.0).ln() / 2f64.ln(), 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------
+// 4. Energy partition, balance and overlap.
+
+/// Energy samples with known fractions of the launch energy L: at the start the projectile
+/// carries L and the settled bed holds 0.002 L elastically; the ledger already shows 0.1 L
+/// and 0.03 L dissipated (as in a file that starts after the pour); by the end the dashpots
+/// have taken 0.6 L more, friction 0.25 L, and the bed keeps 0.05 L kinetic, 0.01 L
+/// rotational and 0.004 L elastic besides the projectile's own kinetic energy.
+fn energy_fixture(threshold: f64) -> (Fixture, f64) {
+    let mut scene = Scene::new(V0, 3);
+    scene.overlap_threshold = threshold;
+    let (mut fixture, _) = poncelet_fixture(scene.clone(), 1e-5, &mut |_| 1.0);
+    let l = scene.launch_energy_j();
+    let t_end = fixture.projectile.last().expect("samples").t;
+    let projectile_end = 0.5 * mass_kg() * REBOUND_M_PER_S * REBOUND_M_PER_S;
+    let overlaps = [0.01, 0.03, 0.071, 0.02, 0.005];
+    fixture.energy = overlaps
+        .iter()
+        .enumerate()
+        .map(|(k, overlap)| {
+            let f = k as f64 / (overlaps.len() - 1) as f64;
+            EnergyValues {
+                t: f * t_end,
+                kinetic: (1.0 - f) * l + f * (projectile_end + 0.05 * l),
+                rotational: f * 0.01 * l,
+                elastic: 0.002 * l + f * 0.002 * l,
+                normal: 0.1 * l + f * 0.6 * l,
+                friction: 0.03 * l + f * 0.25 * l,
+                // 1e-7 L at the start, −(2e-4 + 1e-7) L at the end.
+                balance: (1e-7 - f * (2e-4 + 2e-7)) * l,
+                overlap: *overlap,
+            }
+        })
+        .collect();
+    (fixture, l)
+}
+
+#[test]
+fn energy_partition_balance_and_overlap() {
+    let (fixture, l) = energy_fixture(0.05);
+    let e = (fixture.energy.first().copied().expect("e0"), fixture.energy.last().copied().expect("e1"));
+    assert_close("end balance", e.1.balance, (-2e-4 - 1e-7) * l, 1e-9);
+    let s = fixture.analyse();
+    assert_close("normal damping", s.energy_to_normal_damping, 0.6, 1e-12);
+    assert_close("friction", s.energy_to_friction, 0.25, 1e-12);
+    // |(−2e-4 − 1e-7) L − 1e-7 L| / L.
+    assert_close("balance error", s.energy_balance_error, 2.002e-4, 1e-9);
+    // 0.05 + 0.01 + (0.004 − 0.002).
+    assert_close("left in bed", s.energy_left_in_bed, 0.062, 1e-9);
+    assert_eq!(s.max_overlap_ratio, 0.071);
+    assert!(s.overlap_beyond_validity);
+
+    // The flag is strict: at or above the largest ratio it stays down.
+    for (threshold, beyond) in [(0.0709, true), (0.071, false), (0.0711, false), (0.5, false)] {
+        let s = energy_fixture(threshold).0.analyse();
+        assert_eq!(s.max_overlap_ratio, 0.071);
+        assert_eq!(s.overlap_beyond_validity, beyond, "threshold {threshold}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 5. Crater width.
+
+#[test]
+fn crater_width_is_the_dip_around_the_impact_point() {
+    // Impact at x = 10.3 mm: column 10. Columns 8–12 sink by 2 d (3 d at the centre): the
+    // crater, k = 5 columns. Column 7 sinks by 0.3 d (below the ½ d threshold) and column 13
+    // not at all; columns 15–16 sink by 2 d but are not connected to the impact point.
+    let lowered = |c: usize| match c {
+        10 => 3.0 * GRAIN_D_M,
+        8..=12 | 15 | 16 => 2.0 * GRAIN_D_M,
+        7 => 0.3 * GRAIN_D_M,
+        _ => 0.0,
+    };
+    let (mut fixture, _) = poncelet_fixture(Scene::new(V0, 5), 1e-5, &mut |_| 1.0);
+    let t_end = fixture.projectile.last().expect("samples").t;
+    // Frames in between do not count: only the first and the last.
+    let mut f = frames(t_end, &lowered);
+    f.insert(1, bed_frame(0.5 * t_end, &|_| 10.0 * GRAIN_D_M, SURFACE_M));
+    fixture.frames = f;
+    let s = fixture.analyse();
+    assert_close("crater width", s.crater_width_m, 5.0 * GRAIN_D_M, 1e-12);
+
+    // A column emptied entirely counts as sunk: widen the crater by one on the left. (Its
+    // discs are moved out of the box rather than removed: frames keep their disc count.)
+    let (mut fixture, _) = poncelet_fixture(Scene::new(V0, 5), 1e-5, &mut |_| 1.0);
+    let mut f = frames(t_end, &lowered);
+    let projectile = f[1].x.len() - 1;
+    for x in &mut f[1].x[..projectile] {
+        if (f64::from(*x) / GRAIN_D_M).floor() == 7.0 {
+            *x = (BOX_WIDTH_M + 0.01) as f32;
+        }
+    }
+    fixture.frames = f;
+    assert_close("crater width", fixture.analyse().crater_width_m, 6.0 * GRAIN_D_M, 1e-12);
+
+    // An untouched bed has no crater.
+    let (fixture, _) = poncelet_fixture(Scene::new(V0, 5), 1e-5, &mut |_| 1.0);
+    assert_eq!(fixture.analyse().crater_width_m, 0.0);
+}
