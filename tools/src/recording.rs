@@ -1,8 +1,8 @@
 //! Opening a recording and reading only what is asked for.
 //!
-//! With a summary, messages of the wanted topics come from the chunks whose index says they
-//! hold those channels, so a reader of `/projectile/state` never decompresses particle frames.
-//! Without one (an unfinished file), the file is read linearly up to its first damage.
+//! Messages of the wanted topics come from the chunks whose index says they hold those
+//! channels (through [`crate::replay::McapFile`]), so a reader of `/projectile/state` never
+//! decompresses particle frames. An unfinished file is read linearly up to its damage.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -38,6 +38,9 @@ pub enum RecordingError {
         /// The decoder's complaint.
         reason: String,
     },
+    /// The reader failed.
+    #[error(transparent)]
+    Read(#[from] crate::replay::ReplayError),
     /// Something the analysis needs is missing.
     #[error("{path}: {what}")]
     Missing {
@@ -61,86 +64,55 @@ pub struct RecordedMessage {
     pub data: Vec<u8>,
 }
 
-/// A recording held in memory with its summary (if it has one).
+/// A recording opened for analysis: a [`McapFile`](crate::replay::McapFile) (the one
+/// reader of this crate) with the answers the analysis needs.
 pub struct Recording {
-    path: String,
-    bytes: Vec<u8>,
-    summary: Option<mcap::Summary>,
+    file: crate::replay::McapFile,
 }
 
 impl Recording {
     /// Reads the file at `path`.
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
-        let name = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| RecordingError::Io { path: name.clone(), source })?;
-        // A file without a (readable) summary is still readable linearly.
-        let summary = mcap::Summary::read(&bytes).ok().flatten();
-        Ok(Self { path: name, bytes, summary })
+        Ok(Self { file: crate::replay::McapFile::open(path)? })
     }
 
     /// The file's path, for messages.
     pub fn path(&self) -> &str {
-        &self.path
+        self.file.name()
     }
 
-    /// Whether the file has a summary (it was finished).
+    /// Whether the file has a summary with chunk indexes (it was finished).
     pub fn is_finished(&self) -> bool {
-        self.summary.is_some()
+        self.file.summary().is_some()
     }
 
     fn mcap_error(&self, source: mcap::McapError) -> RecordingError {
-        RecordingError::Mcap { path: self.path.clone(), source }
+        RecordingError::Mcap { path: self.path().to_string(), source }
     }
 
-    /// Every message of `topics`, in log-time order (ties in file order).
+    /// Every message of `topics`, in log-time order (ties in file order), reading only the
+    /// chunks that hold them.
     pub fn messages(&self, topics: &[&str]) -> Result<Vec<RecordedMessage>, RecordingError> {
+        let exact: Vec<String> = topics.iter().map(|t| format!("^{}$", regex::escape(t))).collect();
+        let filter = crate::replay::MessageFilter::new(&exact, &[], 0, None)?;
         let mut out = Vec::new();
-        let keep = |m: &mcap::Message<'_>| topics.contains(&m.channel.topic.as_str());
-        let convert = |m: mcap::Message<'_>| RecordedMessage {
-            topic: m.channel.topic.clone(),
-            sequence: m.sequence,
-            log_time_ns: m.log_time,
-            data: m.data.into_owned(),
-        };
-        match &self.summary {
-            Some(summary) => {
-                let wanted: Vec<u16> =
-                    summary.channels.iter().filter(|(_, c)| topics.contains(&c.topic.as_str())).map(|(id, _)| *id).collect();
-                let mut chunks: Vec<&mcap::records::ChunkIndex> = summary
-                    .chunk_indexes
-                    .iter()
-                    .filter(|c| c.message_index_offsets.keys().any(|id| wanted.contains(id)))
-                    .collect();
-                chunks.sort_by_key(|c| c.chunk_start_offset);
-                for chunk in chunks {
-                    for m in summary.stream_chunk(&self.bytes, chunk).map_err(|e| self.mcap_error(e))? {
-                        let m = m.map_err(|e| self.mcap_error(e))?;
-                        if keep(&m) {
-                            out.push(convert(m));
-                        }
-                    }
-                }
-            }
-            None => {
-                let stream = mcap::MessageStream::new(&self.bytes).map_err(|e| self.mcap_error(e))?;
-                for m in stream {
-                    // An unfinished file ends in a damaged record: keep what came before.
-                    let Ok(m) = m else { break };
-                    if keep(&m) {
-                        out.push(convert(m));
-                    }
-                }
-            }
+        for m in self.file.messages(&filter) {
+            let m = m?;
+            out.push(RecordedMessage {
+                topic: m.channel.topic.clone(),
+                sequence: m.sequence,
+                log_time_ns: m.log_time,
+                data: m.data.into_owned(),
+            });
         }
-        out.sort_by_key(|m| m.log_time_ns);
         Ok(out)
     }
 
     /// The first and the last message of `topic`. With a summary only the chunks that can
     /// hold them are read (the ones with the earliest start and the latest end time).
     pub fn first_and_last(&self, topic: &str) -> Result<(RecordedMessage, RecordedMessage), RecordingError> {
-        let missing = || RecordingError::Missing { path: self.path.clone(), what: format!("no {topic} message") };
-        let messages = match &self.summary {
+        let missing = || RecordingError::Missing { path: self.path().to_string(), what: format!("no {topic} message") };
+        let messages = match self.file.summary() {
             Some(summary) => {
                 let id = summary.channels.iter().find(|(_, c)| c.topic == topic).map(|(id, _)| *id).ok_or_else(missing)?;
                 let holding: Vec<&mcap::records::ChunkIndex> =
@@ -149,7 +121,7 @@ impl Recording {
                 let last = holding.iter().max_by_key(|c| (c.message_end_time, c.chunk_start_offset));
                 let mut out = Vec::new();
                 for chunk in first.into_iter().chain(last) {
-                    for m in summary.stream_chunk(&self.bytes, chunk).map_err(|e| self.mcap_error(e))? {
+                    for m in summary.stream_chunk(self.file.bytes(), chunk).map_err(|e| self.mcap_error(e))? {
                         let m = m.map_err(|e| self.mcap_error(e))?;
                         if m.channel.id == id {
                             out.push(RecordedMessage {
@@ -174,16 +146,13 @@ impl Recording {
 
     /// Metadata records by name (a finished file only).
     pub fn metadata(&self) -> Result<BTreeMap<String, BTreeMap<String, String>>, RecordingError> {
-        let summary = self.summary.as_ref().ok_or_else(|| RecordingError::Missing {
-            path: self.path.clone(),
-            what: "no summary: the file was not finished (try plunge-slice --recover)".into(),
-        })?;
-        let mut out = BTreeMap::new();
-        for index in &summary.metadata_indexes {
-            let m = mcap::read::metadata(&self.bytes, index).map_err(|e| self.mcap_error(e))?;
-            out.insert(m.name, m.metadata);
+        if !self.is_finished() {
+            return Err(RecordingError::Missing {
+                path: self.path().to_string(),
+                what: "no summary: the file was not finished (try plunge-slice --recover)".into(),
+            });
         }
-        Ok(out)
+        Ok(self.file.metadata().clone())
     }
 
     /// A number from metadata record `record`, key `key`.

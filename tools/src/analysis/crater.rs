@@ -1,17 +1,25 @@
 //! The bed's surface profile and the crater the impact leaves in it.
 
 /// Top (y + r) of the highest disc in each column one `column_m` wide across `[0, width_m)`;
-/// `NaN` for an empty column. `skip` excludes one disc (the projectile).
-pub fn surface_profile(x_m: &[f64], y_m: &[f64], radius_m: &[f64], width_m: f64, column_m: f64, skip: Option<usize>) -> Vec<f64> {
+/// `NaN` for an empty column. `skip` excludes one disc (the projectile). Coordinates come as
+/// recorded in frames (f32) or as f64.
+pub fn surface_profile<T: Copy + Into<f64>>(
+    x_m: &[T],
+    y_m: &[T],
+    radius_m: &[T],
+    width_m: f64,
+    column_m: f64,
+    skip: Option<usize>,
+) -> Vec<f64> {
     let columns = (width_m / column_m).ceil().max(1.0) as usize;
     let mut top = vec![f64::NAN; columns];
     for i in 0..x_m.len() {
         if Some(i) == skip {
             continue;
         }
-        let c = (x_m[i] / column_m).floor();
+        let c = (x_m[i].into() / column_m).floor();
         if c >= 0.0 && (c as usize) < columns {
-            let t = y_m[i] + radius_m[i];
+            let t = y_m[i].into() + radius_m[i].into();
             let slot = &mut top[c as usize];
             if slot.is_nan() || t > *slot {
                 *slot = t;

@@ -123,7 +123,7 @@ fn contact_events(c: &pb::ContactEvents<'_>) -> ContactEvents {
     ContactEvents { step: c.step(), time_s: c.time_s(), events }
 }
 
-fn projectile_state(s: &pb::ProjectileState<'_>) -> ProjectileState {
+pub(crate) fn projectile_state(s: &pb::ProjectileState<'_>) -> ProjectileState {
     ProjectileState {
         step: s.step(),
         time_s: s.time_s(),
@@ -141,7 +141,7 @@ fn projectile_state(s: &pb::ProjectileState<'_>) -> ProjectileState {
     }
 }
 
-fn energy(e: &pb::Energy<'_>) -> Energy {
+pub(crate) fn energy(e: &pb::Energy<'_>) -> Energy {
     Energy {
         step: e.step(),
         time_s: e.time_s(),

@@ -28,7 +28,7 @@
 mod bed_state;
 pub mod colour;
 pub mod csv;
-mod decode;
+pub(crate) mod decode;
 mod draw;
 pub mod decoded;
 mod error;
