@@ -14,6 +14,9 @@ pub enum RecordError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// A recording could not be read back.
+    #[error(transparent)]
+    Read(#[from] plunge_tools::recording::RecordingError),
     /// The writer thread stopped (its own error is reported by `finish`).
     #[error("the recording writer thread stopped early")]
     WriterGone,

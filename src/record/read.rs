@@ -9,16 +9,13 @@ use super::capture::{CheckpointData, RecordHeader};
 use super::error::RecordError;
 use crate::physics::{DiscSpec, EnergyLedger, Particles};
 
-/// The checkpoint at `step` (or the last one) of the recording at `path`.
+/// The checkpoint at `step` (or the last one) of the recording at `path`. Only the chunks
+/// holding `/checkpoint` are decompressed (through plunge-tools' reader), not the frames.
 pub fn read_checkpoint(path: &Path, step: Option<u64>) -> Result<CheckpointData, RecordError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io { path: name.clone(), source })?;
+    let recording = plunge_tools::recording::Recording::open(path)?;
     let mut found = None;
-    for message in mcap::MessageStream::new(&bytes)? {
-        let message = message?;
-        if message.channel.topic != topics::CHECKPOINT {
-            continue;
-        }
+    for message in recording.messages(&[topics::CHECKPOINT])? {
         let decode_error = |reason: String| RecordError::Decode {
             path: name.clone(),
             topic: topics::CHECKPOINT.into(),
