@@ -117,7 +117,57 @@ fn a_failed_sweep_job_is_reported_and_the_others_finish() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("projectile.diameter_m"), "the failure names the field: {stderr}");
     assert!(stderr.contains("1 of 2 jobs failed"), "{stderr}");
-    let runs: Vec<_> = std::fs::read_dir(dir.join("out/runs")).expect("runs").collect();
-    assert_eq!(runs.len(), 1, "the valid job still ran");
+    let names: Vec<String> = std::fs::read_dir(dir.join("out/runs"))
+        .expect("runs")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.iter().filter(|n| n.ends_with(".mcap")).count(), 1, "the valid job still ran: {names:?}");
+    assert!(names.iter().any(|n| n.ends_with(".mcap.failed")), "the failed job left its error: {names:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn status_reports_a_failed_task_and_only_missing_arrays_list_just_the_tasks_to_redo() {
+    let dir = temp_dir("sweep-status");
+    let out = dir.join("out");
+    let sweep = fixture("sweeps/small.toml");
+    // Scripts only (no Slurm needed): the manifest and both arrays.
+    let stdout = run_ok(plunge().arg("sweep").arg(&sweep).arg("--out").arg(&out).args(["--slurm", "--partition", "p1"]));
+    assert!(stdout.contains("sbatch --dependency=afterok:"), "{stdout}");
+    let beds = std::fs::read_to_string(out.join("slurm/beds.sbatch")).expect("beds script");
+    assert!(beds.contains("#SBATCH --array=0-1\n") && beds.contains("--bed-task \"$SLURM_ARRAY_TASK_ID\""), "{beds}");
+    assert!(beds.contains("#SBATCH --partition=p1\n"), "{beds}");
+    let impacts = std::fs::read_to_string(out.join("slurm/impacts.sbatch")).expect("impacts script");
+    assert!(impacts.contains("#SBATCH --array=0-3\n") && impacts.contains("--task \"$SLURM_ARRAY_TASK_ID\""), "{impacts}");
+    // Break task 2 in the manifest (a negative speed), then run every task as a batch array would.
+    let manifest_path = out.join("manifest.jsonl");
+    let manifest = std::fs::read_to_string(&manifest_path).expect("manifest");
+    let line = manifest.lines().nth(2).expect("line 2").to_string();
+    let broken = line.replace("\"impact_speed_m_per_s\":", "\"impact_speed_m_per_s\":-");
+    assert_ne!(broken, line);
+    std::fs::write(&manifest_path, manifest.replace(&line, &broken)).expect("edit manifest");
+    let task = |k: usize| plunge().arg("sweep").arg("--out").arg(&out).args(["--task", &k.to_string()]).output().expect("spawn");
+    for k in [0, 1, 3] {
+        assert!(task(k).status.success(), "task {k}");
+    }
+    let failed = task(2);
+    assert!(!failed.status.success(), "a task with a bad line fails with its exit status");
+    let status = |dir: &Path| plunge().arg("sweep").arg("--out").arg(dir).arg("--status").output().expect("spawn");
+    let report = status(&out);
+    assert!(!report.status.success(), "an incomplete sweep is a failed --status");
+    let text = String::from_utf8_lossy(&report.stdout);
+    assert!(text.contains("4 runs: 3 done, 1 failed, 0 missing; beds: 2 of 2 prepared"), "{text}");
+    assert!(text.contains("failed: task 2") && text.contains("projectile.impact_speed_m_per_s"), "{text}");
+    // Only the failed task is left to submit; the beds are done, so there is no bed array.
+    run_ok(plunge().arg("sweep").arg("--out").arg(&out).args(["--slurm", "--only-missing"]));
+    let impacts = std::fs::read_to_string(out.join("slurm/impacts.sbatch")).expect("impacts script");
+    assert!(impacts.contains("#SBATCH --array=2\n"), "{impacts}");
+    assert!(!out.join("slurm/beds.sbatch").exists(), "no stale bed array");
+    // Mended, the task completes and the sweep is complete.
+    std::fs::write(&manifest_path, manifest).expect("mend manifest");
+    assert!(task(2).status.success());
+    let report = status(&out);
+    assert!(report.status.success(), "{}", String::from_utf8_lossy(&report.stdout));
+    assert!(!out.join("runs").read_dir().expect("runs").any(|e| e.expect("entry").path().extension().is_some_and(|x| x == "failed")));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -7,7 +7,9 @@ mod resume;
 mod run;
 mod scene;
 mod scene_args;
+mod slurm;
 mod sweep;
+mod sweep_status;
 
 use clap::{Parser, Subcommand};
 
@@ -29,7 +31,8 @@ enum Command {
     Run(run::RunCmd),
     /// Continue an impact recording from one of its checkpoints (bit for bit).
     Resume(resume::ResumeCmd),
-    /// Run a sweep (speeds × diameters × densities × seeds) on a local pool, resumably.
+    /// Run a sweep (speeds × diameters × densities × seeds) on a local pool, resumably, or as
+    /// Slurm job arrays (--slurm); --status reports a sweep folder.
     Sweep(sweep::SweepCmd),
     /// Time the impact stepper on a bed for a fixed number of steps (no recording).
     Bench(bench::BenchCmd),

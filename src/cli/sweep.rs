@@ -1,5 +1,6 @@
-//! `plunge sweep`: run a sweep's jobs on a local pool (or one job with `--task`), reusing one
-//! bed per seed, skipping jobs already done, reporting failures without stopping the others.
+//! `plunge sweep`: run a sweep's jobs on a local pool (or one job with `--task`, one bed with
+//! `--bed-task`), reusing one bed per seed, skipping jobs already done, reporting failures
+//! without stopping the others; `--status` reports a sweep folder, `--slurm` writes batch arrays.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -7,30 +8,41 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use anyhow::Context;
-use plunge::run::sweep::{SweepFile, SweepJob};
+use plunge::run::sweep::{distinct_beds, failure_note, Manifest, SweepFile, SweepJob};
 use plunge::run::Impact;
 use plunge::scene::file::{ProjectileFile, SceneFile};
 use plunge::scene::{Scene, SceneError};
-use plunge_tools::recording::Recording;
 
 use super::record_args::RecordArgs;
 use super::run::{load_bed, record_and_analyse};
+use super::slurm::SlurmArgs;
+use super::sweep_status::{finished, run_state, RunState, SweepStatus};
 
 /// Run a sweep of impacts.
 #[derive(clap::Args, Debug)]
 pub struct SweepCmd {
     /// Sweep file (TOML): impact_speeds_m_per_s, projectile_diameters_m, seeds, … (see
-    /// fixtures/sweeps/).
-    sweep: PathBuf,
-    /// Output folder: manifest.jsonl, beds/, runs/.
+    /// fixtures/sweeps/); it (re)writes OUT/manifest.jsonl. Without it, the existing manifest of
+    /// OUT is used as it is (it may have been edited).
+    sweep: Option<PathBuf>,
+    /// Output folder: manifest.jsonl, beds/, runs/ (slurm/ with --slurm).
     #[arg(long, default_value = "sweep-out")]
     out: PathBuf,
     /// Parallel jobs [default: the number of cores].
     #[arg(long)]
     jobs: Option<usize>,
     /// Run only this line of the manifest (0-based), e.g. as one task of a batch array.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["bed_task", "status", "slurm"])]
     task: Option<usize>,
+    /// Prepare only the k-th distinct bed of the manifest (0-based), e.g. as one task of a batch array.
+    #[arg(long, conflicts_with_all = ["status", "slurm"])]
+    bed_task: Option<usize>,
+    /// Report the done / failed / missing runs of OUT from its manifest and recordings; exit
+    /// status 0 only when every run is done.
+    #[arg(long, conflicts_with = "slurm")]
+    status: bool,
+    #[command(flatten)]
+    slurm: SlurmArgs,
 }
 
 /// The scene of one job.
@@ -52,16 +64,6 @@ fn job_scene(job: &SweepJob) -> anyhow::Result<Scene> {
         p.density_kg_per_m3 = Some(rho);
     }
     Ok(Scene::try_from(file)?)
-}
-
-/// A recording that exists and was finished: a done job (a half-written one is redone).
-fn finished(path: &Path, needs_outcome: bool) -> bool {
-    let Ok(rec) = Recording::open(path) else { return false };
-    if !rec.is_finished() {
-        return false;
-    }
-    !needs_outcome
-        || rec.metadata().is_ok_and(|m| m.get("outcome").is_some_and(|o| o.contains_key("stop_reason")))
 }
 
 /// Prepares the bed of `job` unless it exists; concurrent preparers write to their own
@@ -86,7 +88,7 @@ fn ensure_bed(job: &SweepJob) -> anyhow::Result<()> {
 
 /// Runs one job (its bed first if needed); `Ok(false)` when it was already done.
 fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
-    if finished(&job.output, true) {
+    if run_state(job) == RunState::Done {
         return Ok(false);
     }
     ensure_bed(job)?;
@@ -99,34 +101,78 @@ fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
     Ok(true)
 }
 
+/// [`run_job`], leaving the error beside the run (for `--status`) when it fails and clearing an
+/// old one when it succeeds.
+fn run_job_noting_failure(job: &SweepJob) -> anyhow::Result<bool> {
+    let note = failure_note(job);
+    match run_job(job) {
+        Ok(ran) => {
+            if note.exists() {
+                std::fs::remove_file(&note).with_context(|| format!("cannot remove {}", note.display()))?;
+            }
+            Ok(ran)
+        }
+        Err(e) => {
+            if let Some(dir) = note.parent() {
+                let _ = std::fs::create_dir_all(dir);
+            }
+            if let Err(write) = std::fs::write(&note, format!("{e:#}\n")) {
+                eprintln!("warning: cannot write {}: {write}", note.display());
+            }
+            Err(e)
+        }
+    }
+}
+
 impl SweepCmd {
     pub fn run(self) -> anyhow::Result<()> {
-        let sweep = SweepFile::from_path(&self.sweep)?;
         std::fs::create_dir_all(&self.out).with_context(|| format!("cannot create {}", self.out.display()))?;
         let out = self.out.canonicalize()?;
-        let jobs = sweep.jobs(&out);
-        let manifest = out.join("manifest.jsonl");
-        let mut text = String::new();
-        for job in &jobs {
-            text += &serde_json::to_string(job)?;
-            text.push('\n');
-        }
-        std::fs::write(&manifest, text).with_context(|| format!("cannot write {}", manifest.display()))?;
+        let jobs = match &self.sweep {
+            Some(path) => {
+                let jobs = SweepFile::from_path(path)?.jobs(&out);
+                Manifest::write(&out, &jobs).with_context(|| format!("cannot write {}", Manifest::path(&out).display()))?;
+                jobs
+            }
+            None => Manifest::read(&out).context("no sweep file given, so the sweep folder's manifest is needed")?,
+        };
         if let Some(task) = self.task {
             let job = jobs.get(task).with_context(|| format!("--task {task}: the manifest has {} lines", jobs.len()))?;
-            let ran = run_job(job).with_context(|| format!("task {task} ({})", job.output.display()))?;
+            let ran = run_job_noting_failure(job).with_context(|| format!("task {task} ({})", job.output.display()))?;
             eprintln!("task {task}: {} {}", if ran { "done" } else { "already done" }, job.output.display());
             return Ok(());
         }
-        let workers = self.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-        eprintln!("{} jobs on {workers} workers; manifest {}", jobs.len(), manifest.display());
-        // Beds first, one per seed, so that no two workers pour the same bed.
-        let mut beds: Vec<&SweepJob> = Vec::new();
-        for job in &jobs {
-            if !beds.iter().any(|b| b.bed == job.bed) {
-                beds.push(job);
-            }
+        let beds = distinct_beds(&jobs);
+        if let Some(k) = self.bed_task {
+            let job = beds.get(k).with_context(|| format!("--bed-task {k}: the manifest has {} distinct beds", beds.len()))?;
+            ensure_bed(job).with_context(|| format!("bed task {k} ({})", job.bed.display()))?;
+            eprintln!("bed task {k}: done {}", job.bed.display());
+            return Ok(());
         }
+        if self.status || self.slurm.slurm {
+            let status = SweepStatus::of(&jobs);
+            if self.slurm.slurm {
+                let all_beds: Vec<usize> = (0..beds.len()).collect();
+                let all_runs: Vec<usize> = (0..jobs.len()).collect();
+                let (bed_tasks, run_tasks) = if self.slurm.only_missing {
+                    let missing_beds = all_beds.into_iter().filter(|&k| !finished(&beds[k].bed, false)).collect();
+                    (missing_beds, status.not_done())
+                } else {
+                    (all_beds, all_runs)
+                };
+                return self.slurm.write_and_submit(&out, &bed_tasks, &run_tasks);
+            }
+            print!("{}", status.report(&jobs));
+            anyhow::ensure!(status.complete(), "the sweep is not complete ({} runs to do)", status.not_done().len());
+            return Ok(());
+        }
+        self.run_locally(&jobs, &beds, &out)
+    }
+
+    /// Runs every job on a pool of local workers, the beds first.
+    fn run_locally(&self, jobs: &[SweepJob], beds: &[&SweepJob], out: &Path) -> anyhow::Result<()> {
+        let workers = self.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+        eprintln!("{} jobs on {workers} workers; manifest {}", jobs.len(), Manifest::path(out).display());
         let bar = indicatif::ProgressBar::new((beds.len() + jobs.len()) as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}")
@@ -153,12 +199,14 @@ impl SweepCmd {
             });
         };
         bar.set_message("beds");
-        pool(&beds, &|job| ensure_bed(job).map(|()| true));
+        pool(beds, &|job| ensure_bed(job).map(|()| true));
         bar.set_message("impacts");
         let all: Vec<&SweepJob> = jobs.iter().collect();
-        pool(&all, &run_job);
+        pool(&all, &run_job_noting_failure);
         bar.finish_with_message("done");
-        let failures = failures.into_inner().unwrap_or_default();
+        let mut failures = failures.into_inner().unwrap_or_default();
+        failures.sort_unstable();
+        failures.dedup();
         let mut stderr = std::io::stderr();
         if failures.is_empty() {
             writeln!(stderr, "all {} jobs done; analyse with: plunge-stats {}/runs/*.mcap", jobs.len(), out.display())?;

@@ -56,6 +56,16 @@ pub enum SweepError {
         /// What went wrong.
         message: String,
     },
+    /// An unreadable or malformed manifest line.
+    #[error("manifest {path}, line {line}: {message}")]
+    Manifest {
+        /// The manifest file.
+        path: String,
+        /// Line number (1-based).
+        line: usize,
+        /// What went wrong.
+        message: String,
+    },
     /// An empty or invalid list.
     #[error("sweep field `{field}`: {reason}")]
     Invalid {
@@ -127,4 +137,66 @@ impl SweepFile {
         }
         jobs
     }
+}
+
+/// The manifest of a sweep: one [`SweepJob`] per line (JSON), line `k` being task `k`. It is the
+/// source of truth of a sweep folder: tasks, status and batch arrays read it, and it may be edited.
+pub struct Manifest;
+
+impl Manifest {
+    /// The manifest's place in a sweep folder.
+    pub fn path(out: &Path) -> PathBuf {
+        out.join("manifest.jsonl")
+    }
+
+    /// Writes the manifest atomically (a temporary file renamed into place), so that concurrent
+    /// writers of the same sweep never leave a half-written manifest.
+    pub fn write(out: &Path, jobs: &[SweepJob]) -> std::io::Result<()> {
+        let mut text = String::new();
+        for job in jobs {
+            text += &serde_json::to_string(job).map_err(std::io::Error::other)?;
+            text.push('\n');
+        }
+        let path = Self::path(out);
+        let tmp = out.join(format!(".manifest.jsonl.{}.tmp", std::process::id()));
+        std::fs::write(&tmp, text)?;
+        std::fs::rename(&tmp, &path)
+    }
+
+    /// Reads the manifest of the sweep folder `out`; a bad line is named, and line `k` must be task `k`.
+    pub fn read(out: &Path) -> Result<Vec<SweepJob>, SweepError> {
+        let path = Self::path(out);
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| SweepError::Read { path: shown.clone(), message: e.to_string() })?;
+        let mut jobs = Vec::new();
+        for (k, line) in text.lines().enumerate() {
+            let bad = |message: String| SweepError::Manifest { path: shown.clone(), line: k + 1, message };
+            let job: SweepJob = serde_json::from_str(line).map_err(|e| bad(e.to_string()))?;
+            if job.task != k {
+                return Err(bad(format!("task is {}, expected {k} (line k is task k, counted from 0)", job.task)));
+            }
+            jobs.push(job);
+        }
+        Ok(jobs)
+    }
+}
+
+/// The distinct beds of a sweep, in manifest order, each as the first job that uses it: bed task `k`
+/// prepares the `k`-th of these.
+pub fn distinct_beds(jobs: &[SweepJob]) -> Vec<&SweepJob> {
+    let mut beds: Vec<&SweepJob> = Vec::new();
+    for job in jobs {
+        if !beds.iter().any(|b| b.bed == job.bed) {
+            beds.push(job);
+        }
+    }
+    beds
+}
+
+/// Where a failed job leaves its error message, beside the recording it did not finish.
+pub fn failure_note(job: &SweepJob) -> PathBuf {
+    let mut name = job.output.file_name().unwrap_or_default().to_os_string();
+    name.push(".failed");
+    job.output.with_file_name(name)
 }

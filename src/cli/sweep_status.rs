@@ -1,0 +1,114 @@
+//! The state of a sweep's runs and beds, from its manifest and its recordings alone (so it is the
+//! same for a local and a batch sweep): `plunge sweep --status`, and the done-check every task makes.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plunge::run::sweep::{distinct_beds, failure_note, SweepJob};
+use plunge_tools::recording::Recording;
+
+/// Where one run of a sweep stands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunState {
+    /// A finished recording with the run's outcome.
+    Done,
+    /// The run failed, or its recording was left unfinished (killed, timed out, or still running).
+    Failed(String),
+    /// Nothing written yet.
+    Missing,
+}
+
+/// A recording that exists and was finished (it has its summary); with `needs_outcome`, it must
+/// also carry a run's outcome (a half-written run is redone, a bed needs no outcome).
+pub fn finished(path: &Path, needs_outcome: bool) -> bool {
+    let Ok(rec) = Recording::open(path) else { return false };
+    rec.is_finished()
+        && (!needs_outcome
+            || rec.metadata().is_ok_and(|m| m.get("outcome").is_some_and(|o| o.contains_key("stop_reason"))))
+}
+
+/// The state of `job`'s run.
+pub fn run_state(job: &SweepJob) -> RunState {
+    if finished(&job.output, true) {
+        return RunState::Done;
+    }
+    if let Ok(note) = std::fs::read_to_string(failure_note(job)) {
+        return RunState::Failed(note.lines().next().unwrap_or("failed").to_string());
+    }
+    if !job.output.exists() {
+        return RunState::Missing;
+    }
+    let why = match Recording::open(&job.output) {
+        Ok(rec) if rec.is_finished() => rec
+            .metadata()
+            .ok()
+            .and_then(|m| m.get("outcome").and_then(|o| o.get("error")).cloned())
+            .unwrap_or_else(|| "finished recording without an outcome".into()),
+        _ => "unfinished recording (killed, timed out, or still running)".into(),
+    };
+    RunState::Failed(why)
+}
+
+/// Counts of a sweep's states and the report `--status` prints.
+pub struct SweepStatus {
+    /// Runs done.
+    pub done: usize,
+    /// Tasks (manifest lines) that failed, with the reason.
+    pub failed: Vec<(usize, String)>,
+    /// Tasks not started.
+    pub missing: Vec<usize>,
+    /// Beds prepared, of the distinct beds.
+    pub beds_done: usize,
+    /// Number of distinct beds.
+    pub beds: usize,
+}
+
+impl SweepStatus {
+    /// Reads the state of every job and bed of a manifest.
+    pub fn of(jobs: &[SweepJob]) -> Self {
+        let mut status = SweepStatus { done: 0, failed: Vec::new(), missing: Vec::new(), beds_done: 0, beds: 0 };
+        for job in jobs {
+            match run_state(job) {
+                RunState::Done => status.done += 1,
+                RunState::Failed(why) => status.failed.push((job.task, why)),
+                RunState::Missing => status.missing.push(job.task),
+            }
+        }
+        let beds = distinct_beds(jobs);
+        status.beds = beds.len();
+        status.beds_done = beds.iter().filter(|b| finished(&b.bed, false)).count();
+        status
+    }
+
+    /// Every run is done.
+    pub fn complete(&self) -> bool {
+        self.failed.is_empty() && self.missing.is_empty()
+    }
+
+    /// The tasks still to run (failed and missing), ascending.
+    pub fn not_done(&self) -> Vec<usize> {
+        let mut tasks: Vec<usize> = self.failed.iter().map(|(t, _)| *t).chain(self.missing.iter().copied()).collect();
+        tasks.sort_unstable();
+        tasks
+    }
+
+    /// The human-readable report: one summary line, then one line per failed task.
+    pub fn report(&self, jobs: &[SweepJob]) -> String {
+        let mut text = format!(
+            "{} runs: {} done, {} failed, {} missing; beds: {} of {} prepared\n",
+            jobs.len(),
+            self.done,
+            self.failed.len(),
+            self.missing.len(),
+            self.beds_done,
+            self.beds
+        );
+        for (task, why) in &self.failed {
+            let _ = writeln!(text, "failed: task {task} ({}): {why}", jobs[*task].output.display());
+        }
+        if !self.missing.is_empty() {
+            let _ = writeln!(text, "missing: tasks {}", super::slurm::array_spec(&self.missing));
+        }
+        text
+    }
+}
