@@ -1,6 +1,8 @@
 //! Command-line interface: clap-derive arguments and one file per subcommand.
 
+mod accuracy;
 mod bench;
+mod pool;
 mod prepare;
 mod record_args;
 mod resume;
@@ -36,6 +38,8 @@ enum Command {
     Sweep(sweep::SweepCmd),
     /// Time the impact stepper on a bed for a fixed number of steps (no recording).
     Bench(bench::BenchCmd),
+    /// Speed against error: ensemble depths at several dt and stiffnesses vs the scene's own dt.
+    Accuracy(accuracy::AccuracyCmd),
 }
 
 /// Runs the command line; errors go to stderr with a non-zero exit status.
@@ -52,6 +56,7 @@ pub fn main() -> std::process::ExitCode {
         Command::Resume(c) => c.run(),
         Command::Bench(c) => done(c.run()),
         Command::Sweep(c) => done(c.run()),
+        Command::Accuracy(c) => done(c.run()),
     };
     match result {
         Ok(code) => code,

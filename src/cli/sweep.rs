@@ -4,8 +4,6 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use anyhow::Context;
 use plunge::run::sweep::{distinct_beds, failure_note, Manifest, SweepFile, SweepJob};
@@ -13,6 +11,7 @@ use plunge::run::Impact;
 use plunge::scene::file::{ProjectileFile, SceneFile};
 use plunge::scene::{Scene, SceneError};
 
+use super::pool::{default_workers, run_pool};
 use super::record_args::RecordArgs;
 use super::run::{load_bed, record_and_analyse};
 use super::slurm::SlurmArgs;
@@ -171,40 +170,27 @@ impl SweepCmd {
 
     /// Runs every job on a pool of local workers, the beds first.
     fn run_locally(&self, jobs: &[SweepJob], beds: &[&SweepJob], out: &Path) -> anyhow::Result<()> {
-        let workers = self.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+        let workers = self.jobs.unwrap_or_else(default_workers).max(1);
         eprintln!("{} jobs on {workers} workers; manifest {}", jobs.len(), Manifest::path(out).display());
         let bar = indicatif::ProgressBar::new((beds.len() + jobs.len()) as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
-        let failures = Mutex::new(Vec::new());
-        let pool = |items: &[&SweepJob], work: &(dyn Fn(&SweepJob) -> anyhow::Result<bool> + Sync)| {
-            let next = AtomicUsize::new(0);
-            std::thread::scope(|s| {
-                for _ in 0..workers {
-                    s.spawn(|| loop {
-                        let k = next.fetch_add(1, Ordering::Relaxed);
-                        let Some(job) = items.get(k) else { break };
-                        if let Err(e) = work(job) {
-                            // Printed whether or not stderr is a terminal (a hidden bar drops println).
-                            bar.suspend(|| eprintln!("failed: task {} ({}): {e:#}", job.task, job.output.display()));
-                            if let Ok(mut f) = failures.lock() {
-                                f.push(job.task);
-                            }
-                        }
-                        bar.inc(1);
-                    });
-                }
-            });
+        let report = |job: &SweepJob, result: anyhow::Result<bool>| {
+            bar.inc(1);
+            result.map_err(|e| {
+                // Printed whether or not stderr is a terminal (a hidden bar drops println).
+                bar.suspend(|| eprintln!("failed: task {} ({}): {e:#}", job.task, job.output.display()));
+                job.task
+            })
         };
         bar.set_message("beds");
-        pool(beds, &|job| ensure_bed(job).map(|()| true));
+        let bed_results = run_pool(beds, workers, |job| report(job, ensure_bed(job).map(|()| true)));
         bar.set_message("impacts");
-        let all: Vec<&SweepJob> = jobs.iter().collect();
-        pool(&all, &run_job_noting_failure);
+        let run_results = run_pool(jobs, workers, |job| report(job, run_job_noting_failure(job)));
         bar.finish_with_message("done");
-        let mut failures = failures.into_inner().unwrap_or_default();
+        let mut failures: Vec<usize> = bed_results.into_iter().chain(run_results).filter_map(Result::err).collect();
         failures.sort_unstable();
         failures.dedup();
         let mut stderr = std::io::stderr();

@@ -27,23 +27,92 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Draws Figure 2 (`log_axes == false`) or Figure 3 (`true`) of `groups` into `path`.
-pub fn depth_vs_speed(groups: &[GroupStats], path: &Path, log_axes: bool) -> Result<(), PlotError> {
-    let error = |e: &dyn std::fmt::Display| PlotError { path: path.display().to_string(), message: e.to_string() };
-    let size = (900, 640);
-    let is_png = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    if is_png {
-        let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw(&root, groups, log_axes).map_err(|e| error(&e))?;
-        root.present().map_err(|e| error(&e))
-    } else {
-        let root = SVGBackend::new(path, size).into_drawing_area();
-        draw(&root, groups, log_axes).map_err(|e| error(&e))?;
-        root.present().map_err(|e| error(&e))
-    }
+/// Draws with `$draw(&root)` on an SVG or PNG backend chosen by `$path`'s extension.
+macro_rules! render {
+    ($path:expr, $draw:expr) => {{
+        let path: &Path = $path;
+        let error = |e: &dyn std::fmt::Display| PlotError { path: path.display().to_string(), message: e.to_string() };
+        let size = (900, 640);
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            ($draw)(&root).map_err(|e| error(&e))?;
+            root.present().map_err(|e| error(&e))
+        } else {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            ($draw)(&root).map_err(|e| error(&e))?;
+            root.present().map_err(|e| error(&e))
+        }
+    }};
 }
 
+/// Draws Figure 2 (`log_axes == false`) or Figure 3 (`true`) of `groups` into `path`.
+pub fn depth_vs_speed(groups: &[GroupStats], path: &Path, log_axes: bool) -> Result<(), PlotError> {
+    render!(path, |root| draw(root, groups, log_axes))
+}
+
+/// One labelled series of a [`loglog_curves`] plot; a `reference` is drawn as a thin line
+/// without markers (e.g. a tolerance or an ensemble's own spread).
+pub struct Curve {
+    /// Legend text.
+    pub label: String,
+    /// (x, y) points, both > 0.
+    pub points: Vec<(f64, f64)>,
+    /// Draw as a reference line.
+    pub reference: bool,
+}
+
+/// Draws `curves` in log-log axes into `path` (SVG or PNG by extension); points with a
+/// coordinate ≤ 0 are left out (they have no place on log axes).
+pub fn loglog_curves(path: &Path, caption: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Result<(), PlotError> {
+    render!(path, |root| draw_loglog(root, caption, x_desc, y_desc, curves))
+}
+
+
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw_loglog<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    caption: &str,
+    x_desc: &str,
+    y_desc: &str,
+    curves: &[Curve],
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let positive = |c: &Curve| c.points.iter().copied().filter(|(x, y)| *x > 0.0 && *y > 0.0).collect::<Vec<_>>();
+    let all: Vec<(f64, f64)> = curves.iter().flat_map(positive).collect();
+    let range = |values: Vec<f64>| {
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(0.0, f64::max);
+        if lo.is_finite() && hi > lo { (lo / 1.5)..(hi * 1.5) } else { 0.1..10.0 }
+    };
+    let xs = range(all.iter().map(|p| p.0).collect());
+    let ys = range(all.iter().map(|p| p.1).collect());
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", 22))
+        .margin(20)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xs.log_scale(), ys.log_scale())?;
+    chart.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw()?;
+    for (k, curve) in curves.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        let points = positive(curve);
+        if curve.reference {
+            chart
+                .draw_series(LineSeries::new(points, colour.mix(0.6).stroke_width(1)))?
+                .label(curve.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.mix(0.6)));
+        } else {
+            chart.draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?;
+            chart
+                .draw_series(points.iter().map(|(x, y)| Circle::new((*x, *y), 4, colour.filled())))?
+                .label(curve.label.clone())
+                .legend(move |(x, y)| Circle::new((x, y), 4, colour.filled()));
+        }
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    Ok(())
+}
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats], log_axes: bool) -> DrawResult<DB> {
     root.fill(&WHITE)?;
