@@ -32,3 +32,5 @@ with open(sys.argv[1], "rb") as f:
     assert "/contacts" not in topics and "/projectile/state" in topics, topics
     print(f"sliced recording: OK: {summary.statistics.message_count} messages, topics {sorted(topics)}")
 PY
+# Sweeps on a real single-node Slurm (installs slurm-wlm and munge if missing; needs root).
+tests/slurm/run.sh

@@ -139,7 +139,7 @@ impl SlurmArgs {
                 continue;
             }
             std::fs::write(&path, self.script(array, out, &plunge)).with_context(|| format!("cannot write {}", path.display()))?;
-            println!("wrote {} ({} tasks)", path.display(), array.tasks.len());
+            println!("wrote {} ({} task{})", path.display(), array.tasks.len(), if array.tasks.len() == 1 { "" } else { "s" });
             scripts.push((array.name, path));
         }
         if scripts.is_empty() {
