@@ -21,6 +21,10 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Threads of each simulation's stepper (forces and integration); results are bit for bit
+    /// the same for any number. Sweeps and benchmarks also run several simulations at once (--jobs).
+    #[arg(long, global = true, default_value_t = 1)]
+    threads: usize,
 }
 
 #[derive(Subcommand, Debug)]
@@ -45,6 +49,10 @@ enum Command {
 /// Runs the command line; errors go to stderr with a non-zero exit status.
 pub fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.max(1)).build_global() {
+        eprintln!("error: cannot start {} threads: {e}", cli.threads);
+        return std::process::ExitCode::FAILURE;
+    }
     if let Err(e) = ctrlc::set_handler(|| run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)) {
         eprintln!("warning: cannot install the Ctrl-C handler: {e}");
     }

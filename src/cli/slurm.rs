@@ -107,7 +107,7 @@ impl SlurmArgs {
         }
         let _ = writeln!(
             s,
-            "exec {} sweep --out {} {} \"$SLURM_ARRAY_TASK_ID\"",
+            "exec {} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\" sweep --out {} {} \"$SLURM_ARRAY_TASK_ID\"",
             shell_quote(&plunge.display().to_string()),
             shell_quote(&out.display().to_string()),
             array.task_flag

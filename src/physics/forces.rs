@@ -7,7 +7,8 @@
 use glam::DVec2;
 
 use super::contacts::{wall_body, ContactEvent, ContactEventKind, ContactMemory, ContactSet, PartnerList};
-use super::law::{ContactLaw, ContactOptions, ContactState, ContactTally};
+use super::law::{ContactForce, ContactLaw, ContactOptions, ContactState, ContactTally};
+use super::parallel::ParallelForces;
 use super::particles::Particles;
 use super::walls::Wall;
 
@@ -36,17 +37,22 @@ pub struct ForceContext<'a> {
 }
 
 /// Clears the accumulators and evaluates every contact once; returns the step's tally.
-/// With `EVENTS`, contact begins and ends are appended to `events`.
+/// With `EVENTS`, contact begins and ends are appended to `events`. With `parallel`, the
+/// bed–bed pairs are evaluated on the rayon pool; the result is bit for bit the serial one.
 pub fn evaluate<const EVENTS: bool>(
     particles: &mut Particles,
     contacts: &mut ContactSet,
     ctx: &ForceContext<'_>,
     events: &mut Vec<ContactEvent>,
+    parallel: Option<&mut ParallelForces>,
 ) -> ContactTally {
     particles.contact_force_n.fill(DVec2::ZERO);
     particles.contact_torque_n_m.fill(0.0);
     let mut tally = ContactTally::default();
-    bed_pairs::<EVENTS>(particles, contacts, ctx, &mut tally, events);
+    match parallel {
+        Some(forces) => forces.bed_pairs::<EVENTS>(particles, &mut contacts.bed, ctx, &mut tally, events),
+        None => bed_pairs::<EVENTS>(particles, contacts, ctx, &mut tally, events),
+    }
     if let Some(p) = particles.projectile() {
         let before = tally.contact_count;
         body_pairs::<EVENTS>(particles, p, &mut contacts.projectile, ctx, &mut tally, events);
@@ -57,6 +63,10 @@ pub fn evaluate<const EVENTS: bool>(
     }
     tally
 }
+
+/// Bed rows per block of the bed–bed loop: the energy tally is summed per block and the
+/// blocks in order, serial or parallel alike, so that both give the same bits.
+pub(super) const ROWS_PER_BLOCK: usize = 256;
 
 /// Geometry of disc `j` against disc `i` if they overlap (normal i→j).
 #[inline(always)]
@@ -81,10 +91,16 @@ fn disc_contact(p: &Particles, i: usize, j: usize) -> Option<ContactState> {
     })
 }
 
+/// The force on `j` of a contact with `normal` (i→j) and components `normal_n`, `tangential_n`.
+#[inline(always)]
+pub(super) fn pair_force(normal: DVec2, normal_n: f64, tangential_n: f64) -> DVec2 {
+    normal * normal_n + normal.perp() * tangential_n
+}
+
 /// Applies a contact force on `j` (and its reaction on `i`), with the friction torques.
 #[inline(always)]
 fn apply_pair(p: &mut Particles, i: usize, j: usize, normal: DVec2, normal_n: f64, tangential_n: f64) {
-    let force = normal * normal_n + normal.perp() * tangential_n;
+    let force = pair_force(normal, normal_n, tangential_n);
     p.contact_force_n[j] += force;
     p.contact_force_n[i] -= force;
     p.contact_torque_n_m[i] -= tangential_n * p.radius_m[i];
@@ -130,8 +146,41 @@ fn disc_event(p: &Particles, kind: ContactEventKind, i: usize, j: usize, peak_no
     }
 }
 
-/// Evaluates one disc–disc candidate: force, tally and (with `EVENTS`) its events.
+/// Evaluates one disc–disc candidate: its force if touching (normal i→j and components),
+/// tally and (with `EVENTS`) its events; applies nothing.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn disc_pair_force<const EVENTS: bool>(
+    p: &Particles,
+    i: usize,
+    j: usize,
+    memory: &mut ContactMemory,
+    law: &ContactLaw,
+    ctx: &ForceContext<'_>,
+    tally: &mut ContactTally,
+    events: &mut Vec<ContactEvent>,
+) -> Option<(DVec2, ContactForce)> {
+    match disc_contact(p, i, j) {
+        Some(c) => {
+            let f = law.force(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
+            if EVENTS {
+                touched(memory, f.normal_n, |n| disc_event(p, ContactEventKind::Begin, i, j, n), events);
+            }
+            Some((c.normal, f))
+        }
+        None => {
+            law.release(&mut memory.spring_m, tally);
+            if EVENTS {
+                parted(memory, |n| disc_event(p, ContactEventKind::End, i, j, n), events);
+            }
+            None
+        }
+    }
+}
+
+/// [`disc_pair_force`], applied to both discs.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn disc_pair<const EVENTS: bool>(
     p: &mut Particles,
     i: usize,
@@ -142,20 +191,8 @@ fn disc_pair<const EVENTS: bool>(
     tally: &mut ContactTally,
     events: &mut Vec<ContactEvent>,
 ) {
-    match disc_contact(p, i, j) {
-        Some(c) => {
-            let f = law.force(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
-            apply_pair(p, i, j, c.normal, f.normal_n, f.tangential_n);
-            if EVENTS {
-                touched(memory, f.normal_n, |n| disc_event(p, ContactEventKind::Begin, i, j, n), events);
-            }
-        }
-        None => {
-            law.release(&mut memory.spring_m, tally);
-            if EVENTS {
-                parted(memory, |n| disc_event(p, ContactEventKind::End, i, j, n), events);
-            }
-        }
+    if let Some((normal, f)) = disc_pair_force::<EVENTS>(p, i, j, memory, law, ctx, tally, events) {
+        apply_pair(p, i, j, normal, f.normal_n, f.tangential_n);
     }
 }
 
@@ -168,11 +205,16 @@ fn bed_pairs<const EVENTS: bool>(
 ) {
     let list = &mut contacts.bed;
     let law = &ctx.laws.bed_bed;
-    for i in 0..list.first.len() - 1 {
-        for k in list.first[i] as usize..list.first[i + 1] as usize {
-            let j = list.second[k] as usize;
-            disc_pair::<EVENTS>(p, i, j, &mut list.memory[k], law, ctx, tally, events);
+    let rows = list.first.len() - 1;
+    for start in (0..rows).step_by(ROWS_PER_BLOCK) {
+        let mut block = ContactTally::default();
+        for i in start..(start + ROWS_PER_BLOCK).min(rows) {
+            for k in list.first[i] as usize..list.first[i + 1] as usize {
+                let j = list.second[k] as usize;
+                disc_pair::<EVENTS>(p, i, j, &mut list.memory[k], law, ctx, &mut block, events);
+            }
         }
+        tally.merge(&block);
     }
 }
 

@@ -7,6 +7,7 @@ pub mod error;
 pub mod forces;
 pub mod law;
 pub mod neighbours;
+pub mod parallel;
 pub mod particles;
 pub mod sink;
 pub mod stepper;

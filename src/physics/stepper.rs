@@ -6,8 +6,13 @@
 //! 3. contact forces at the new positions, with the half-step velocities in the dashpot and
 //!    the slip (so damping is first-order accurate in dt, as in LAMMPS);
 //! 4. second half kick, energy ledger, finite-state and blow-up checks, then the sink.
+//!
+//! On a rayon pool of more than one thread, forces and integration run in parallel. Every sum
+//! is taken in chunks of a fixed size and the chunks in order, serial or parallel alike, so a
+//! run is bit for bit the same on any number of threads.
 
 use glam::DVec2;
+use rayon::prelude::*;
 
 use super::contacts::{ContactEvent, ContactSet};
 use super::energy::EnergyLedger;
@@ -15,6 +20,7 @@ use super::error::StepError;
 use super::forces::{evaluate, ForceContext, PairLaws};
 use super::law::{ContactOptions, ContactTally};
 use super::neighbours::NeighbourBuilder;
+use super::parallel::ParallelForces;
 use super::particles::Particles;
 use super::sink::{StepSink, StepView};
 use super::walls::Wall;
@@ -73,13 +79,32 @@ pub struct Stepper {
     events: Vec<ContactEvent>,
     blow_up_scale_j: f64,
     energy_floor_j: f64,
+    parallel: ParallelForces,
+    /// Whether `parallel` indexes the current pair list.
+    parallel_indexed: bool,
+}
+
+/// Discs per chunk of the integration sums (kinetic, rotational and gravitational energy).
+const DISCS_PER_CHUNK: usize = 1024;
+
+/// Whether to run in parallel: on a rayon pool of more than one thread.
+fn parallel() -> bool {
+    rayon::current_num_threads() > 1
 }
 
 impl Stepper {
     /// A stepper for `config`.
     pub fn new(config: StepperConfig) -> Self {
         let neighbours = NeighbourBuilder::new(config.skin_m);
-        Self { config, neighbours, events: Vec::new(), blow_up_scale_j: 0.0, energy_floor_j: 0.0 }
+        Self {
+            config,
+            neighbours,
+            events: Vec::new(),
+            blow_up_scale_j: 0.0,
+            energy_floor_j: 0.0,
+            parallel: ParallelForces::default(),
+            parallel_indexed: false,
+        }
     }
 
     /// The configuration.
@@ -95,9 +120,8 @@ impl Stepper {
     /// Builds the neighbour lists and evaluates the forces of the current state without
     /// advancing any spring, and fills the ledger (its dissipation counters are kept).
     pub fn prime(&mut self, world: &mut World) {
-        self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
-        let ctx = force_context(&self.config, 0.0);
-        world.tally = evaluate::<false>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events);
+        self.rebuild(world);
+        world.tally = self.evaluate_forces::<false>(world, 0.0);
         self.events.clear();
         self.reset_guards(world);
         let p = &world.particles;
@@ -119,9 +143,31 @@ impl Stepper {
     /// the neighbour lists, keeping the springs, and evaluates nothing, so the next step is
     /// bit for bit the step the uninterrupted run took.
     pub fn resume(&mut self, world: &mut World) {
-        self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
+        self.rebuild(world);
         self.reset_guards(world);
         self.blow_up_scale_j = world.ledger.active_j();
+    }
+
+    fn rebuild(&mut self, world: &mut World) {
+        self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
+        self.parallel_indexed = false;
+    }
+
+    /// Evaluates the forces of `world` for a step of `dt_s` (zero: springs not advanced), in
+    /// parallel on a pool of more than one thread; contact events go to `self.events`.
+    fn evaluate_forces<const EVENTS: bool>(&mut self, world: &mut World, dt_s: f64) -> ContactTally {
+        let config = &self.config;
+        let ctx = ForceContext { walls: &config.walls, laws: &config.laws, options: config.options, dt_s };
+        let parallel = if parallel() {
+            if !self.parallel_indexed {
+                self.parallel.index(&world.contacts.bed);
+                self.parallel_indexed = true;
+            }
+            Some(&mut self.parallel)
+        } else {
+            None
+        };
+        evaluate::<EVENTS>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events, parallel)
     }
 
     fn reset_guards(&mut self, world: &World) {
@@ -138,14 +184,13 @@ impl Stepper {
         let total_before_j = world.ledger.total_j();
         let (gravitational_j, moved_far) = self.kick_and_drift(&mut world.particles);
         if moved_far {
-            self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
+            self.rebuild(world);
         }
         self.events.clear();
-        let ctx = force_context(&self.config, dt);
         world.tally = if S::CONTACT_EVENTS {
-            evaluate::<true>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events)
+            self.evaluate_forces::<true>(world, dt)
         } else {
-            evaluate::<false>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events)
+            self.evaluate_forces::<false>(world, dt)
         };
         let (kinetic_j, rotational_j) = self.kick(&mut world.particles);
         world.step += 1;
@@ -178,36 +223,76 @@ impl Stepper {
         let g = self.config.gravity_m_per_s2;
         let reference = self.neighbours.reference_m();
         let trigger_m2 = self.neighbours.trigger_m2();
-        let mut gravitational_j = 0.0;
-        let mut moved_far = false;
-        for i in 0..p.len() {
-            let v = p.velocity_m_per_s[i] + (p.contact_force_n[i] * p.inv_mass_per_kg[i] + g) * half_dt;
-            p.velocity_m_per_s[i] = v;
-            let x = p.position_m[i] + v * dt;
-            p.position_m[i] = x;
-            let w = p.omega_rad_per_s[i] + p.contact_torque_n_m[i] * p.inv_inertia[i] * half_dt;
-            p.omega_rad_per_s[i] = w;
-            p.angle_rad[i] += w * dt;
-            gravitational_j -= p.mass_kg[i] * g.dot(x);
-            moved_far |= (x - reference[i]).length_squared() > trigger_m2;
-        }
-        (gravitational_j, moved_far)
+        let Particles { position_m, velocity_m_per_s, omega_rad_per_s, angle_rad, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, .. } = p;
+        let chunk = |c: usize, (x, (v, (w, a))): (&mut [DVec2], (&mut [DVec2], (&mut [f64], &mut [f64])))| {
+            let mut gravitational_j = 0.0;
+            let mut moved_far = false;
+            for k in 0..x.len() {
+                let i = c * DISCS_PER_CHUNK + k;
+                v[k] += (contact_force_n[i] * inv_mass_per_kg[i] + g) * half_dt;
+                x[k] += v[k] * dt;
+                w[k] += contact_torque_n_m[i] * inv_inertia[i] * half_dt;
+                a[k] += w[k] * dt;
+                gravitational_j -= mass_kg[i] * g.dot(x[k]);
+                moved_far |= (x[k] - reference[i]).length_squared() > trigger_m2;
+            }
+            (gravitational_j, moved_far)
+        };
+        let partials: Vec<(f64, bool)> = if parallel() {
+            position_m
+                .par_chunks_mut(DISCS_PER_CHUNK)
+                .zip(velocity_m_per_s.par_chunks_mut(DISCS_PER_CHUNK).zip(
+                    omega_rad_per_s.par_chunks_mut(DISCS_PER_CHUNK).zip(angle_rad.par_chunks_mut(DISCS_PER_CHUNK)),
+                ))
+                .enumerate()
+                .map(|(c, slices)| chunk(c, slices))
+                .collect()
+        } else {
+            position_m
+                .chunks_mut(DISCS_PER_CHUNK)
+                .zip(velocity_m_per_s.chunks_mut(DISCS_PER_CHUNK).zip(
+                    omega_rad_per_s.chunks_mut(DISCS_PER_CHUNK).zip(angle_rad.chunks_mut(DISCS_PER_CHUNK)),
+                ))
+                .enumerate()
+                .map(|(c, slices)| chunk(c, slices))
+                .collect()
+        };
+        partials.iter().fold((0.0, false), |(e, far), (pe, pf)| (e + pe, far | pf))
     }
 
     /// Second half kick; returns the kinetic and rotational energies.
     fn kick(&self, p: &mut Particles) -> (f64, f64) {
         let half_dt = 0.5 * self.config.dt_s;
         let g = self.config.gravity_m_per_s2;
-        let mut kinetic2 = 0.0;
-        let mut rotational2 = 0.0;
-        for i in 0..p.len() {
-            let v = p.velocity_m_per_s[i] + (p.contact_force_n[i] * p.inv_mass_per_kg[i] + g) * half_dt;
-            p.velocity_m_per_s[i] = v;
-            let w = p.omega_rad_per_s[i] + p.contact_torque_n_m[i] * p.inv_inertia[i] * half_dt;
-            p.omega_rad_per_s[i] = w;
-            kinetic2 += p.mass_kg[i] * v.length_squared();
-            rotational2 += w * w / p.inv_inertia[i];
-        }
+        let Particles { velocity_m_per_s, omega_rad_per_s, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, .. } = p;
+        let chunk = |c: usize, (v, w): (&mut [DVec2], &mut [f64])| {
+            let mut kinetic2 = 0.0;
+            let mut rotational2 = 0.0;
+            for k in 0..v.len() {
+                let i = c * DISCS_PER_CHUNK + k;
+                v[k] += (contact_force_n[i] * inv_mass_per_kg[i] + g) * half_dt;
+                w[k] += contact_torque_n_m[i] * inv_inertia[i] * half_dt;
+                kinetic2 += mass_kg[i] * v[k].length_squared();
+                rotational2 += w[k] * w[k] / inv_inertia[i];
+            }
+            (kinetic2, rotational2)
+        };
+        let partials: Vec<(f64, f64)> = if parallel() {
+            velocity_m_per_s
+                .par_chunks_mut(DISCS_PER_CHUNK)
+                .zip(omega_rad_per_s.par_chunks_mut(DISCS_PER_CHUNK))
+                .enumerate()
+                .map(|(c, slices)| chunk(c, slices))
+                .collect()
+        } else {
+            velocity_m_per_s
+                .chunks_mut(DISCS_PER_CHUNK)
+                .zip(omega_rad_per_s.chunks_mut(DISCS_PER_CHUNK))
+                .enumerate()
+                .map(|(c, slices)| chunk(c, slices))
+                .collect()
+        };
+        let (kinetic2, rotational2) = partials.iter().fold((0.0, 0.0), |(k, r), (pk, pr)| (k + pk, r + pr));
         (0.5 * kinetic2, 0.5 * rotational2)
     }
 
@@ -239,8 +324,4 @@ impl Stepper {
         }
         Ok(())
     }
-}
-
-fn force_context(config: &StepperConfig, dt_s: f64) -> ForceContext<'_> {
-    ForceContext { walls: &config.walls, laws: &config.laws, options: config.options, dt_s }
 }
