@@ -407,3 +407,47 @@ fn neighbour_lists_find_every_contact_of_a_fast_projectile() {
     assert!(start.stepper.rebuilds() > 5, "the lists were rebuilt only {} times", start.stepper.rebuilds());
     assert!(projectile_contacts >= 3, "the projectile touched at most {projectile_contacts} grains");
 }
+
+/// A damped gas of spinning discs falling in a box under gravity, with friction coefficient
+/// `mu` everywhere; returns the final world.
+fn falling_gas(mu: f64) -> World {
+    let law = ContactLaw { friction_coefficient: mu, ..bed_law() };
+    let wall = ContactLaw { friction_coefficient: mu, ..wall_law() };
+    let d = PairDerived::new(&law, (mass(), RADIUS_M), Some((mass(), RADIUS_M)), false);
+    let discs: Vec<DiscSpec> = (0..40)
+        .map(|k| {
+            let (i, j) = ((k % 5) as f64, (k / 5) as f64);
+            let angle = 2.399963 * k as f64;
+            DiscSpec { omega_rad_per_s: 50.0 * angle.sin(), ..disc(1e-3 + 1.5e-3 * i, 1e-3 + 1.2e-3 * j, 0.2 * angle.cos(), 0.2 * angle.sin()) }
+        })
+        .collect();
+    let walls = Wall::open_box(8e-3).to_vec();
+    let mut h = Harness::new(&discs, laws(law, wall), walls, DVec2::new(0.0, -9.81), d.contact_time_s / 50.0, ContactOptions::default());
+    // 80 ms: the discs have fallen (≈ 45 ms from the top row) and pile up on the floor.
+    while h.time_s() < 0.08 {
+        h.step();
+    }
+    h.world
+}
+
+#[test]
+fn frictionless_scene_runs_the_kernel_without_friction_and_matches_the_general_one() {
+    // μ = 0 compiles the kernel without tangential springs and torques; a vanishing μ takes
+    // the general kernel, whose tangential forces (~1e-300 N) change no bit of the motion.
+    let special = falling_gas(0.0);
+    let general = falling_gas(1e-300);
+    let p = &special.particles;
+    assert_eq!(p.position_m, general.particles.position_m, "positions");
+    assert_eq!(p.velocity_m_per_s, general.particles.velocity_m_per_s, "velocities");
+    assert!(special.tally.contact_count > 20, "a settled, touching gas ({} contacts)", special.tally.contact_count);
+    // Nothing exerts torque: every disc keeps its initial spin, and no spring was stored.
+    for k in 0..p.len() {
+        let angle = 2.399963 * k as f64;
+        assert_eq!(p.omega_rad_per_s[k], 50.0 * angle.sin(), "disc {k} spin");
+        assert_eq!(p.contact_torque_n_m[k], 0.0);
+    }
+    assert!(special.contacts.springs(None).is_empty(), "no tangential springs without friction");
+    assert_eq!(special.ledger.dissipated_friction_j, 0.0);
+    // Rest under gravity with friction for comparison: the general kernel does store springs.
+    assert!(!falling_gas(0.1).contacts.springs(None).is_empty());
+}

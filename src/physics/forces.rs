@@ -2,7 +2,8 @@
 //! accumulated into the particles' contact force and torque, with contact events on request.
 //!
 //! Each loop is compiled twice through `EVENTS`: without events the peak-force memory is
-//! never touched, so a run that records no contacts pays nothing for them.
+//! never touched, so a run that records no contacts pays nothing for them; and twice through
+//! `FRICTION`: a pair type without friction has no tangential spring, slider or torque.
 
 use glam::DVec2;
 
@@ -21,6 +22,14 @@ pub struct PairLaws {
     pub projectile_bed: ContactLaw,
     /// Any disc against a wall.
     pub wall: ContactLaw,
+}
+
+impl PairLaws {
+    /// Whether any contact can exert a torque (some law has friction); without, discs keep
+    /// their spin and the stepper skips the angular kicks.
+    pub fn exert_torque(&self) -> bool {
+        self.bed_bed.has_friction() || self.projectile_bed.has_friction() || self.wall.has_friction()
+    }
 }
 
 /// Everything a force evaluation reads besides the state.
@@ -49,17 +58,28 @@ pub fn evaluate<const EVENTS: bool>(
     particles.contact_force_n.fill(DVec2::ZERO);
     particles.contact_torque_n_m.fill(0.0);
     let mut tally = ContactTally::default();
+    // Each pair type's loop is compiled with or without the tangential spring, as its law needs.
+    macro_rules! with_friction {
+        ($law:expr, $($call:ident)::+, $args:tt) => {
+            if $law.has_friction() {
+                $($call)::+::<EVENTS, true> $args
+            } else {
+                $($call)::+::<EVENTS, false> $args
+            }
+        };
+    }
     match parallel {
-        Some(forces) => forces.bed_pairs::<EVENTS>(particles, &mut contacts.bed, ctx, &mut tally, events),
-        None => bed_pairs::<EVENTS>(particles, contacts, ctx, &mut tally, events),
+        Some(forces) => with_friction!(ctx.laws.bed_bed, ParallelForces::bed_pairs, (forces, particles, &mut contacts.bed, ctx, &mut tally, events)),
+        None => with_friction!(ctx.laws.bed_bed, bed_pairs, (particles, contacts, ctx, &mut tally, events)),
     }
     if let Some(p) = particles.projectile() {
         let before = tally.contact_count;
-        body_pairs::<EVENTS>(particles, p, &mut contacts.projectile, ctx, &mut tally, events);
+        let list = &mut contacts.projectile;
+        with_friction!(ctx.laws.projectile_bed, body_pairs, (particles, p, list, ctx, &mut tally, events));
         tally.projectile_contact_count = tally.contact_count - before;
     }
     for (w, (wall, list)) in ctx.walls.iter().zip(contacts.walls.iter_mut()).enumerate() {
-        wall_contacts::<EVENTS>(particles, w, wall, list, ctx, &mut tally, events);
+        with_friction!(ctx.laws.wall, wall_contacts, (particles, w, wall, list, ctx, &mut tally, events));
     }
     tally
 }
@@ -99,12 +119,14 @@ pub(super) fn pair_force(normal: DVec2, normal_n: f64, tangential_n: f64) -> DVe
 
 /// Applies a contact force on `j` (and its reaction on `i`), with the friction torques.
 #[inline(always)]
-fn apply_pair(p: &mut Particles, i: usize, j: usize, normal: DVec2, normal_n: f64, tangential_n: f64) {
+fn apply_pair<const FRICTION: bool>(p: &mut Particles, i: usize, j: usize, normal: DVec2, normal_n: f64, tangential_n: f64) {
     let force = pair_force(normal, normal_n, tangential_n);
     p.contact_force_n[j] += force;
     p.contact_force_n[i] -= force;
-    p.contact_torque_n_m[i] -= tangential_n * p.radius_m[i];
-    p.contact_torque_n_m[j] -= tangential_n * p.radius_m[j];
+    if FRICTION {
+        p.contact_torque_n_m[i] -= tangential_n * p.radius_m[i];
+        p.contact_torque_n_m[j] -= tangential_n * p.radius_m[j];
+    }
 }
 
 /// Updates the peak force of a touching contact, emitting a begin event on its first step.
@@ -150,7 +172,7 @@ fn disc_event(p: &Particles, kind: ContactEventKind, i: usize, j: usize, peak_no
 /// tally and (with `EVENTS`) its events; applies nothing.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn disc_pair_force<const EVENTS: bool>(
+pub(super) fn disc_pair_force<const EVENTS: bool, const FRICTION: bool>(
     p: &Particles,
     i: usize,
     j: usize,
@@ -162,7 +184,7 @@ pub(super) fn disc_pair_force<const EVENTS: bool>(
 ) -> Option<(DVec2, ContactForce)> {
     match disc_contact(p, i, j) {
         Some(c) => {
-            let f = law.force(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
+            let f = law.force::<FRICTION>(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
             if EVENTS {
                 touched(memory, f.normal_n, |n| disc_event(p, ContactEventKind::Begin, i, j, n), events);
             }
@@ -181,7 +203,7 @@ pub(super) fn disc_pair_force<const EVENTS: bool>(
 /// [`disc_pair_force`], applied to both discs.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn disc_pair<const EVENTS: bool>(
+fn disc_pair<const EVENTS: bool, const FRICTION: bool>(
     p: &mut Particles,
     i: usize,
     j: usize,
@@ -191,12 +213,12 @@ fn disc_pair<const EVENTS: bool>(
     tally: &mut ContactTally,
     events: &mut Vec<ContactEvent>,
 ) {
-    if let Some((normal, f)) = disc_pair_force::<EVENTS>(p, i, j, memory, law, ctx, tally, events) {
-        apply_pair(p, i, j, normal, f.normal_n, f.tangential_n);
+    if let Some((normal, f)) = disc_pair_force::<EVENTS, FRICTION>(p, i, j, memory, law, ctx, tally, events) {
+        apply_pair::<FRICTION>(p, i, j, normal, f.normal_n, f.tangential_n);
     }
 }
 
-fn bed_pairs<const EVENTS: bool>(
+fn bed_pairs<const EVENTS: bool, const FRICTION: bool>(
     p: &mut Particles,
     contacts: &mut ContactSet,
     ctx: &ForceContext<'_>,
@@ -211,14 +233,14 @@ fn bed_pairs<const EVENTS: bool>(
         for i in start..(start + ROWS_PER_BLOCK).min(rows) {
             for k in list.first[i] as usize..list.first[i + 1] as usize {
                 let j = list.second[k] as usize;
-                disc_pair::<EVENTS>(p, i, j, &mut list.memory[k], law, ctx, &mut block, events);
+                disc_pair::<EVENTS, FRICTION>(p, i, j, &mut list.memory[k], law, ctx, &mut block, events);
             }
         }
         tally.merge(&block);
     }
 }
 
-fn body_pairs<const EVENTS: bool>(
+fn body_pairs<const EVENTS: bool, const FRICTION: bool>(
     p: &mut Particles,
     body: usize,
     list: &mut PartnerList,
@@ -228,11 +250,11 @@ fn body_pairs<const EVENTS: bool>(
 ) {
     let law = &ctx.laws.projectile_bed;
     for (j, memory) in list.index.iter().zip(list.memory.iter_mut()) {
-        disc_pair::<EVENTS>(p, body, *j as usize, memory, law, ctx, tally, events);
+        disc_pair::<EVENTS, FRICTION>(p, body, *j as usize, memory, law, ctx, tally, events);
     }
 }
 
-fn wall_contacts<const EVENTS: bool>(
+fn wall_contacts<const EVENTS: bool, const FRICTION: bool>(
     p: &mut Particles,
     wall_index: usize,
     wall: &Wall,
@@ -271,11 +293,13 @@ fn wall_contacts<const EVENTS: bool>(
             slip_velocity_m_per_s: v.dot(tangent) - p.omega_rad_per_s[j] * p.radius_m[j],
             inv_smaller_radius_per_m: p.inv_radius_per_m[j],
         };
-        let f = law.force(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
+        let f = law.force::<FRICTION>(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
         if EVENTS {
             touched(memory, f.normal_n, |n| event(ContactEventKind::Begin, n), events);
         }
         p.contact_force_n[j] += normal * f.normal_n + tangent * f.tangential_n;
-        p.contact_torque_n_m[j] -= f.tangential_n * p.radius_m[j];
+        if FRICTION {
+            p.contact_torque_n_m[j] -= f.tangential_n * p.radius_m[j];
+        }
     }
 }

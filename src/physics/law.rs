@@ -119,10 +119,17 @@ pub struct ContactForce {
 }
 
 impl ContactLaw {
+    /// Whether the law has a tangential force (μ > 0 and k_t > 0). Without one, the kernel is
+    /// compiled without the tangential spring ([`ContactLaw::force`] with `FRICTION = false`).
+    pub fn has_friction(&self) -> bool {
+        self.friction_coefficient > 0.0 && self.tangential_stiffness_n_per_m > 0.0
+    }
+
     /// Evaluates the law for a touching contact, advancing the tangential `spring_m` by one
-    /// step of `dt_s` and booking energy into `tally`.
+    /// step of `dt_s` and booking energy into `tally`. With `FRICTION = false` (for a law
+    /// without [`ContactLaw::has_friction`]) there is no tangential force and the spring stays 0.
     #[inline(always)]
-    pub fn force(
+    pub fn force<const FRICTION: bool>(
         &self,
         options: ContactOptions,
         contact: &ContactState,
@@ -140,6 +147,13 @@ impl ContactLaw {
         tally.dissipated_normal_j -=
             (normal_n - elastic_normal_n) * contact.normal_velocity_m_per_s * dt_s;
 
+        tally.max_overlap_ratio =
+            tally.max_overlap_ratio.max(contact.overlap_m * contact.inv_smaller_radius_per_m);
+        tally.contact_count += 1;
+        if !FRICTION {
+            tally.elastic_j += 0.5 * elastic_normal_n * contact.overlap_m;
+            return ContactForce { normal_n, tangential_n: 0.0 };
+        }
         let kt = self.tangential_stiffness_n_per_m;
         let mut spring = *spring_m + contact.slip_velocity_m_per_s * dt_s;
         let mut tangential_n = -kt * spring;
@@ -159,9 +173,6 @@ impl ContactLaw {
 
         tally.elastic_j +=
             0.5 * (elastic_normal_n * contact.overlap_m + kt * spring * spring);
-        tally.max_overlap_ratio =
-            tally.max_overlap_ratio.max(contact.overlap_m * contact.inv_smaller_radius_per_m);
-        tally.contact_count += 1;
         ContactForce { normal_n, tangential_n }
     }
 

@@ -63,7 +63,7 @@ impl ParallelForces {
 
     /// Evaluates every bed–bed pair into the discs' force and torque accumulators (which must
     /// hold zeros), merging into `tally` and `events` in the serial order.
-    pub fn bed_pairs<const EVENTS: bool>(
+    pub fn bed_pairs<const EVENTS: bool, const FRICTION: bool>(
         &mut self,
         p: &mut Particles,
         list: &mut PairList,
@@ -99,7 +99,7 @@ impl ParallelForces {
                     for k in first[i] as usize..first[i + 1] as usize {
                         let j = second[k] as usize;
                         let slot = k - base;
-                        results[slot] = match disc_pair_force::<EVENTS>(discs, i, j, &mut memory[slot], law, ctx, &mut block, &mut block_events) {
+                        results[slot] = match disc_pair_force::<EVENTS, FRICTION>(discs, i, j, &mut memory[slot], law, ctx, &mut block, &mut block_events) {
                             Some((normal, f)) => PairResult {
                                 force_n: pair_force(normal, f.normal_n, f.tangential_n),
                                 tangential_n: f.tangential_n,
@@ -130,13 +130,17 @@ impl ParallelForces {
                         let r = results[k as usize];
                         if r.touching {
                             *f += r.force_n;
-                            *t -= r.tangential_n * radius[i];
+                            if FRICTION {
+                                *t -= r.tangential_n * radius[i];
+                            }
                         }
                     }
                     for r in &results[first[i] as usize..first[i + 1] as usize] {
                         if r.touching {
                             *f -= r.force_n;
-                            *t -= r.tangential_n * radius[i];
+                            if FRICTION {
+                                *t -= r.tangential_n * radius[i];
+                            }
                         }
                     }
                 }

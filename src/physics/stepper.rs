@@ -223,6 +223,8 @@ impl Stepper {
         let g = self.config.gravity_m_per_s2;
         let reference = self.neighbours.reference_m();
         let trigger_m2 = self.neighbours.trigger_m2();
+        // A loop invariant: without torques the angular kick is skipped (it would add zeros).
+        let rotation = self.config.laws.exert_torque();
         let Particles { position_m, velocity_m_per_s, omega_rad_per_s, angle_rad, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, .. } = p;
         let chunk = |c: usize, (x, (v, (w, a))): (&mut [DVec2], (&mut [DVec2], (&mut [f64], &mut [f64])))| {
             let mut gravitational_j = 0.0;
@@ -231,7 +233,9 @@ impl Stepper {
                 let i = c * DISCS_PER_CHUNK + k;
                 v[k] += (contact_force_n[i] * inv_mass_per_kg[i] + g) * half_dt;
                 x[k] += v[k] * dt;
-                w[k] += contact_torque_n_m[i] * inv_inertia[i] * half_dt;
+                if rotation {
+                    w[k] += contact_torque_n_m[i] * inv_inertia[i] * half_dt;
+                }
                 a[k] += w[k] * dt;
                 gravitational_j -= mass_kg[i] * g.dot(x[k]);
                 moved_far |= (x[k] - reference[i]).length_squared() > trigger_m2;
@@ -264,6 +268,7 @@ impl Stepper {
     fn kick(&self, p: &mut Particles) -> (f64, f64) {
         let half_dt = 0.5 * self.config.dt_s;
         let g = self.config.gravity_m_per_s2;
+        let rotation = self.config.laws.exert_torque();
         let Particles { velocity_m_per_s, omega_rad_per_s, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, .. } = p;
         let chunk = |c: usize, (v, w): (&mut [DVec2], &mut [f64])| {
             let mut kinetic2 = 0.0;
@@ -271,7 +276,9 @@ impl Stepper {
             for k in 0..v.len() {
                 let i = c * DISCS_PER_CHUNK + k;
                 v[k] += (contact_force_n[i] * inv_mass_per_kg[i] + g) * half_dt;
-                w[k] += contact_torque_n_m[i] * inv_inertia[i] * half_dt;
+                if rotation {
+                    w[k] += contact_torque_n_m[i] * inv_inertia[i] * half_dt;
+                }
                 kinetic2 += mass_kg[i] * v[k].length_squared();
                 rotational2 += w[k] * w[k] / inv_inertia[i];
             }
