@@ -50,8 +50,19 @@ pub fn write(mut out: impl Write, discs: &[DiscSpec]) -> std::io::Result<()> {
 /// Reads a bed CSV; masses are `density_kg_per_m3 · π r² · thickness_m`. Blank lines and
 /// lines starting with `#` are skipped; the first other line is skipped if it is [`HEADER`].
 pub fn read(input: impl BufRead, density_kg_per_m3: f64, thickness_m: f64) -> Result<Vec<DiscSpec>, BedCsvError> {
+    read_numbered(input, density_kg_per_m3, thickness_m).map(|(discs, _)| discs)
+}
+
+/// Reads a bed CSV as [`read`] does, with the 1-based line number of each disc (for messages
+/// that point into the file).
+pub fn read_numbered(
+    input: impl BufRead,
+    density_kg_per_m3: f64,
+    thickness_m: f64,
+) -> Result<(Vec<DiscSpec>, Vec<usize>), BedCsvError> {
     let names: Vec<&'static str> = HEADER.split(',').collect();
     let mut discs = Vec::new();
+    let mut lines = Vec::new();
     let mut first_data_line = true;
     for (index, line) in input.lines().enumerate() {
         let line = line?;
@@ -91,6 +102,7 @@ pub fn read(input: impl BufRead, density_kg_per_m3: f64, thickness_m: f64) -> Re
             *slot = value;
         }
         let radius_m = v[2];
+        lines.push(line_no);
         discs.push(DiscSpec {
             position_m: DVec2::new(v[0], v[1]),
             velocity_m_per_s: DVec2::new(v[3], v[4]),
@@ -103,5 +115,5 @@ pub fn read(input: impl BufRead, density_kg_per_m3: f64, thickness_m: f64) -> Re
     if discs.is_empty() {
         return Err(BedCsvError::Empty);
     }
-    Ok(discs)
+    Ok((discs, lines))
 }

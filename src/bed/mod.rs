@@ -1,6 +1,8 @@
-//! Beds: pouring discs into the box, settling them under gravity, and bed files.
+//! Beds: pouring discs into the box, settling them under gravity, bed files, and the overlap
+//! check of a bed from a file.
 
 pub mod csv;
+pub mod overlap;
 pub mod pour;
 pub mod settle;
 

@@ -188,9 +188,16 @@ pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, record: &Reco
     match bed {
         Some(path) if is_csv(path) => {
             let file = std::fs::File::open(path).with_context(|| format!("cannot open bed {}", path.display()))?;
-            let discs =
-                plunge::bed::csv::read(std::io::BufReader::new(file), scene.bed.density_kg_per_m3, scene.thickness_m)
-                    .with_context(|| format!("bed {}", path.display()))?;
+            let (discs, lines) = plunge::bed::csv::read_numbered(
+                std::io::BufReader::new(file),
+                scene.bed.density_kg_per_m3,
+                scene.thickness_m,
+            )
+            .with_context(|| format!("bed {}", path.display()))?;
+            // A bed from another code may overlap more than a bed at rest can: refused, with
+            // the offending pairs, rather than thrown apart at the first step.
+            plunge::bed::overlap::check(&discs, &scene.walls(), Some(&lines))
+                .with_context(|| format!("bed {}", path.display()))?;
             Ok((BedState { discs, springs: Vec::new() }, path.to_path_buf()))
         }
         Some(path) => {

@@ -13,6 +13,13 @@ use serde::Serialize;
 
 use crate::physics::ContactLaw;
 
+/// Fraction of the isolated pair's critical step that a packing takes without gaining energy.
+/// A disc of a dense packing has several contacts, so its fastest mode is faster than a lone
+/// pair's (√3 for the top mode of a triangular lattice of central springs). Measured on the
+/// small bed at rest (tests/hard_cases.rs): 0.5 × the pair limit stays quiet for 40 ms, 0.55 ×
+/// already gains energy. 0.4 leaves a margin; the paper's dt is 0.006 × the pair limit.
+pub const PACKING_STABILITY_FACTOR: f64 = 0.4;
+
 /// Damped-oscillator quantities of one pair type.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct PairDerived {

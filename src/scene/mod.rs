@@ -10,7 +10,7 @@ mod validate;
 use glam::DVec2;
 use serde::Serialize;
 
-pub use derived::PairDerived;
+pub use derived::{PairDerived, PACKING_STABILITY_FACTOR};
 pub use error::SceneError;
 pub use file::{SceneFile, WallName};
 
@@ -141,9 +141,10 @@ impl DerivedPairs {
         self.named().iter().map(|(_, d)| d.contact_time_s).fold(f64::INFINITY, f64::min)
     }
 
-    /// Smallest critical step over all pair types (s).
+    /// The largest accepted step (s): [`PACKING_STABILITY_FACTOR`] × the smallest critical step
+    /// of an isolated pair over all pair types.
     pub fn stability_limit_s(&self) -> f64 {
-        self.named().iter().map(|(_, d)| d.critical_dt_s).fold(f64::INFINITY, f64::min)
+        PACKING_STABILITY_FACTOR * self.named().iter().map(|(_, d)| d.critical_dt_s).fold(f64::INFINITY, f64::min)
     }
 }
 
