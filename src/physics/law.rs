@@ -147,11 +147,11 @@ impl ContactLaw {
         tally.dissipated_normal_j -=
             (normal_n - elastic_normal_n) * contact.normal_velocity_m_per_s * dt_s;
 
-        tally.max_overlap_ratio =
-            tally.max_overlap_ratio.max(contact.overlap_m * contact.inv_smaller_radius_per_m);
-        tally.contact_count += 1;
         if !FRICTION {
             tally.elastic_j += 0.5 * elastic_normal_n * contact.overlap_m;
+            tally.max_overlap_ratio =
+                tally.max_overlap_ratio.max(contact.overlap_m * contact.inv_smaller_radius_per_m);
+            tally.contact_count += 1;
             return ContactForce { normal_n, tangential_n: 0.0 };
         }
         let kt = self.tangential_stiffness_n_per_m;
@@ -173,6 +173,9 @@ impl ContactLaw {
 
         tally.elastic_j +=
             0.5 * (elastic_normal_n * contact.overlap_m + kt * spring * spring);
+        tally.max_overlap_ratio =
+            tally.max_overlap_ratio.max(contact.overlap_m * contact.inv_smaller_radius_per_m);
+        tally.contact_count += 1;
         ContactForce { normal_n, tangential_n }
     }
 

@@ -229,16 +229,20 @@ impl Stepper {
         let chunk = |c: usize, (x, (v, (w, a))): (&mut [DVec2], (&mut [DVec2], (&mut [f64], &mut [f64])))| {
             let mut gravitational_j = 0.0;
             let mut moved_far = false;
-            for k in 0..x.len() {
-                let i = c * DISCS_PER_CHUNK + k;
-                v[k] += (contact_force_n[i] * inv_mass_per_kg[i] + g) * half_dt;
+            // Every slice cut to the chunk's length, so that the loop needs no bounds checks.
+            let (n, start) = (x.len(), c * DISCS_PER_CHUNK);
+            let (v, w, a) = (&mut v[..n], &mut w[..n], &mut a[..n]);
+            let (f, t) = (&contact_force_n[start..][..n], &contact_torque_n_m[start..][..n]);
+            let (inv_m, inv_i, m, x0) = (&inv_mass_per_kg[start..][..n], &inv_inertia[start..][..n], &mass_kg[start..][..n], &reference[start..][..n]);
+            for k in 0..n {
+                v[k] += (f[k] * inv_m[k] + g) * half_dt;
                 x[k] += v[k] * dt;
                 if rotation {
-                    w[k] += contact_torque_n_m[i] * inv_inertia[i] * half_dt;
+                    w[k] += t[k] * inv_i[k] * half_dt;
                 }
                 a[k] += w[k] * dt;
-                gravitational_j -= mass_kg[i] * g.dot(x[k]);
-                moved_far |= (x[k] - reference[i]).length_squared() > trigger_m2;
+                gravitational_j -= m[k] * g.dot(x[k]);
+                moved_far |= (x[k] - x0[k]).length_squared() > trigger_m2;
             }
             (gravitational_j, moved_far)
         };
@@ -273,14 +277,17 @@ impl Stepper {
         let chunk = |c: usize, (v, w): (&mut [DVec2], &mut [f64])| {
             let mut kinetic2 = 0.0;
             let mut rotational2 = 0.0;
-            for k in 0..v.len() {
-                let i = c * DISCS_PER_CHUNK + k;
-                v[k] += (contact_force_n[i] * inv_mass_per_kg[i] + g) * half_dt;
+            let (n, start) = (v.len(), c * DISCS_PER_CHUNK);
+            let w = &mut w[..n];
+            let (f, t) = (&contact_force_n[start..][..n], &contact_torque_n_m[start..][..n]);
+            let (inv_m, inv_i, m) = (&inv_mass_per_kg[start..][..n], &inv_inertia[start..][..n], &mass_kg[start..][..n]);
+            for k in 0..n {
+                v[k] += (f[k] * inv_m[k] + g) * half_dt;
                 if rotation {
-                    w[k] += contact_torque_n_m[i] * inv_inertia[i] * half_dt;
+                    w[k] += t[k] * inv_i[k] * half_dt;
                 }
-                kinetic2 += mass_kg[i] * v[k].length_squared();
-                rotational2 += w[k] * w[k] / inv_inertia[i];
+                kinetic2 += m[k] * v[k].length_squared();
+                rotational2 += w[k] * w[k] / inv_i[k];
             }
             (kinetic2, rotational2)
         };
