@@ -54,3 +54,54 @@ fn one_and_two_threads_give_byte_identical_beds_and_recordings() {
     assert!(run1 == run2, "recordings differ between 1 and 2 threads");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Collects every step's contact events.
+#[derive(Default)]
+struct Events(Vec<plunge::physics::ContactEvent>);
+
+impl plunge::physics::StepSink for Events {
+    type Error = std::convert::Infallible;
+    const CONTACT_EVENTS: bool = true;
+
+    fn end_step(&mut self, view: &plunge::physics::StepView<'_>) -> Result<(), Self::Error> {
+        self.0.extend_from_slice(view.contact_events);
+        Ok(())
+    }
+}
+
+/// `steps` steps of the 65 m/s impact on `bed`, parallel from the first disc on, on a pool of
+/// `threads` threads: the final world and every contact event.
+fn impact_on_threads(scene: &plunge::scene::Scene, bed: &plunge::bed::BedState, threads: usize, steps: u64) -> (plunge::physics::World, Events) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+    pool.install(|| {
+        let mut impact = plunge::run::Impact::launch(scene, bed);
+        let config = plunge::physics::StepperConfig { parallel_min_discs: 0, ..impact.stepper.config().clone() };
+        impact.stepper = plunge::physics::Stepper::new(config);
+        impact.stepper.resume(&mut impact.world);
+        let mut events = Events::default();
+        for _ in 0..steps {
+            impact.stepper.step(&mut impact.world, &mut events).expect("step");
+        }
+        (impact.world, events)
+    })
+}
+
+#[test]
+fn parallel_stepping_on_1_and_2_threads_gives_the_same_bits() {
+    // The CLI test above runs a bed below the parallel threshold; this one forces the
+    // parallel path on a bed of 2300 discs: 9 blocks of 256 rows, 3 integration chunks.
+    let dir = temp_dir().with_extension("library");
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(dir.join("scene.toml"), SCENE).expect("scene");
+    plunge(&dir, 1, &["prepare", "--scene", "scene.toml", "-o", "bed.mcap"]);
+    let scene = plunge::scene::Scene::from_path(&dir.join("scene.toml")).expect("scene");
+    let checkpoint = plunge::record::read::read_checkpoint(&dir.join("bed.mcap"), None).expect("bed");
+    let p = &checkpoint.particles;
+    let bed = plunge::bed::BedState { discs: (0..p.len()).map(|i| p.disc(i)).collect(), springs: checkpoint.springs.clone() };
+    let (one, events_one) = impact_on_threads(&scene, &bed, 1, 4000);
+    let (two, events_two) = impact_on_threads(&scene, &bed, 2, 4000);
+    assert!(events_one.0.len() > 100, "a real impact ({} contact events)", events_one.0.len());
+    assert!(one == two, "worlds differ between 1 and 2 threads");
+    assert!(events_one.0 == events_two.0, "contact events differ between 1 and 2 threads");
+    std::fs::remove_dir_all(&dir).ok();
+}

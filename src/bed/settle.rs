@@ -69,6 +69,7 @@ pub fn stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
         laws: scene.laws,
         options: scene.options,
         walls: scene.walls(),
+        parallel_min_discs: crate::physics::stepper::PARALLEL_MIN_DISCS,
     }
 }
 

@@ -6,11 +6,12 @@
 //! `FRICTION`: a pair type without friction has no tangential spring, slider or torque.
 
 use glam::DVec2;
+use rayon::prelude::*;
 
 use super::contacts::{wall_body, ContactEvent, ContactEventKind, ContactMemory, ContactSet, PartnerList};
-use super::law::{ContactForce, ContactLaw, ContactOptions, ContactState, ContactTally};
-use super::parallel::ParallelForces;
-use super::particles::Particles;
+use super::bed_blocks::BedBlocks;
+use super::law::{ContactLaw, ContactOptions, ContactState, ContactTally};
+use super::particles::{Accumulators, Kinematics, Particles};
 use super::walls::Wall;
 
 /// The contact laws of the three pair types.
@@ -46,17 +47,24 @@ pub struct ForceContext<'a> {
 }
 
 /// Clears the accumulators and evaluates every contact once; returns the step's tally.
-/// With `EVENTS`, contact begins and ends are appended to `events`. With `parallel`, the
-/// bed–bed pairs are evaluated on the rayon pool; the result is bit for bit the serial one.
+/// With `EVENTS`, contact begins and ends are appended to `events`. The bed–bed pairs run in
+/// the canonical order of `blocks` (indexed for the current pair list), on the rayon pool with
+/// `parallel`; the result is bit for bit the same either way.
 pub fn evaluate<const EVENTS: bool>(
     particles: &mut Particles,
     contacts: &mut ContactSet,
     ctx: &ForceContext<'_>,
     events: &mut Vec<ContactEvent>,
-    parallel: Option<&mut ParallelForces>,
+    blocks: &BedBlocks,
+    parallel: bool,
 ) -> ContactTally {
-    particles.contact_force_n.fill(DVec2::ZERO);
-    particles.contact_torque_n_m.fill(0.0);
+    if parallel {
+        particles.contact_force_n.par_iter_mut().for_each(|f| *f = DVec2::ZERO);
+        particles.contact_torque_n_m.par_iter_mut().for_each(|t| *t = 0.0);
+    } else {
+        particles.contact_force_n.fill(DVec2::ZERO);
+        particles.contact_torque_n_m.fill(0.0);
+    }
     let mut tally = ContactTally::default();
     // Each pair type's loop is compiled with or without the tangential spring, as its law needs.
     macro_rules! with_friction {
@@ -68,10 +76,7 @@ pub fn evaluate<const EVENTS: bool>(
             }
         };
     }
-    match parallel {
-        Some(forces) => with_friction!(ctx.laws.bed_bed, ParallelForces::bed_pairs, (forces, particles, &mut contacts.bed, ctx, &mut tally, events)),
-        None => with_friction!(ctx.laws.bed_bed, bed_pairs, (particles, contacts, ctx, &mut tally, events)),
-    }
+    with_friction!(ctx.laws.bed_bed, BedBlocks::bed_pairs, (blocks, particles, &mut contacts.bed, ctx, &mut tally, events, parallel));
     if let Some(p) = particles.projectile() {
         let before = tally.contact_count;
         let list = &mut contacts.projectile;
@@ -84,13 +89,9 @@ pub fn evaluate<const EVENTS: bool>(
     tally
 }
 
-/// Bed rows per block of the bed–bed loop: the energy tally is summed per block and the
-/// blocks in order, serial or parallel alike, so that both give the same bits.
-pub(super) const ROWS_PER_BLOCK: usize = 256;
-
 /// Geometry of disc `j` against disc `i` if they overlap (normal i→j).
 #[inline(always)]
-fn disc_contact(p: &Particles, i: usize, j: usize) -> Option<ContactState> {
+fn disc_contact(p: &Kinematics<'_>, i: usize, j: usize) -> Option<ContactState> {
     let d = p.position_m[j] - p.position_m[i];
     let reach = p.radius_m[i] + p.radius_m[j];
     let dist2 = d.length_squared();
@@ -111,21 +112,24 @@ fn disc_contact(p: &Particles, i: usize, j: usize) -> Option<ContactState> {
     })
 }
 
-/// The force on `j` of a contact with `normal` (i→j) and components `normal_n`, `tangential_n`.
-#[inline(always)]
-pub(super) fn pair_force(normal: DVec2, normal_n: f64, tangential_n: f64) -> DVec2 {
-    normal * normal_n + normal.perp() * tangential_n
-}
-
 /// Applies a contact force on `j` (and its reaction on `i`), with the friction torques.
 #[inline(always)]
-fn apply_pair<const FRICTION: bool>(p: &mut Particles, i: usize, j: usize, normal: DVec2, normal_n: f64, tangential_n: f64) {
-    let force = pair_force(normal, normal_n, tangential_n);
-    p.contact_force_n[j] += force;
-    p.contact_force_n[i] -= force;
+fn apply_pair<const FRICTION: bool>(
+    p: &Kinematics<'_>,
+    acc: &mut Accumulators<'_>,
+    i: usize,
+    j: usize,
+    normal: DVec2,
+    normal_n: f64,
+    tangential_n: f64,
+) {
+    let force = normal * normal_n + normal.perp() * tangential_n;
+    let (a, b) = (i - acc.first, j - acc.first);
+    acc.force_n[b] += force;
+    acc.force_n[a] -= force;
     if FRICTION {
-        p.contact_torque_n_m[i] -= tangential_n * p.radius_m[i];
-        p.contact_torque_n_m[j] -= tangential_n * p.radius_m[j];
+        acc.torque_n_m[a] -= tangential_n * p.radius_m[i];
+        acc.torque_n_m[b] -= tangential_n * p.radius_m[j];
     }
 }
 
@@ -153,7 +157,7 @@ fn parted(memory: &mut ContactMemory, event: impl FnOnce(f64) -> ContactEvent, e
 }
 
 /// A disc–disc event from the current geometry (normal i→j, point on i's surface).
-fn disc_event(p: &Particles, kind: ContactEventKind, i: usize, j: usize, peak_normal_force_n: f64) -> ContactEvent {
+fn disc_event(p: &Kinematics<'_>, kind: ContactEventKind, i: usize, j: usize, peak_normal_force_n: f64) -> ContactEvent {
     let d = p.position_m[j] - p.position_m[i];
     let dist = d.length();
     let normal = if dist > 0.0 { d / dist } else { DVec2::Y };
@@ -168,12 +172,13 @@ fn disc_event(p: &Particles, kind: ContactEventKind, i: usize, j: usize, peak_no
     }
 }
 
-/// Evaluates one disc–disc candidate: its force if touching (normal i→j and components),
-/// tally and (with `EVENTS`) its events; applies nothing.
+/// Evaluates one disc–disc candidate into `acc` (which must hold both discs): force,
+/// tally and (with `EVENTS`) its events.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn disc_pair_force<const EVENTS: bool, const FRICTION: bool>(
-    p: &Particles,
+pub(super) fn disc_pair<const EVENTS: bool, const FRICTION: bool>(
+    p: &Kinematics<'_>,
+    acc: &mut Accumulators<'_>,
     i: usize,
     j: usize,
     memory: &mut ContactMemory,
@@ -181,62 +186,21 @@ pub(super) fn disc_pair_force<const EVENTS: bool, const FRICTION: bool>(
     ctx: &ForceContext<'_>,
     tally: &mut ContactTally,
     events: &mut Vec<ContactEvent>,
-) -> Option<(DVec2, ContactForce)> {
+) {
     match disc_contact(p, i, j) {
         Some(c) => {
             let f = law.force::<FRICTION>(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
+            apply_pair::<FRICTION>(p, acc, i, j, c.normal, f.normal_n, f.tangential_n);
             if EVENTS {
                 touched(memory, f.normal_n, |n| disc_event(p, ContactEventKind::Begin, i, j, n), events);
             }
-            Some((c.normal, f))
         }
         None => {
             law.release(&mut memory.spring_m, tally);
             if EVENTS {
                 parted(memory, |n| disc_event(p, ContactEventKind::End, i, j, n), events);
             }
-            None
         }
-    }
-}
-
-/// [`disc_pair_force`], applied to both discs.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn disc_pair<const EVENTS: bool, const FRICTION: bool>(
-    p: &mut Particles,
-    i: usize,
-    j: usize,
-    memory: &mut ContactMemory,
-    law: &ContactLaw,
-    ctx: &ForceContext<'_>,
-    tally: &mut ContactTally,
-    events: &mut Vec<ContactEvent>,
-) {
-    if let Some((normal, f)) = disc_pair_force::<EVENTS, FRICTION>(p, i, j, memory, law, ctx, tally, events) {
-        apply_pair::<FRICTION>(p, i, j, normal, f.normal_n, f.tangential_n);
-    }
-}
-
-fn bed_pairs<const EVENTS: bool, const FRICTION: bool>(
-    p: &mut Particles,
-    contacts: &mut ContactSet,
-    ctx: &ForceContext<'_>,
-    tally: &mut ContactTally,
-    events: &mut Vec<ContactEvent>,
-) {
-    let list = &mut contacts.bed;
-    let law = &ctx.laws.bed_bed;
-    let rows = list.first.len() - 1;
-    for start in (0..rows).step_by(ROWS_PER_BLOCK) {
-        let mut block = ContactTally::default();
-        for i in start..(start + ROWS_PER_BLOCK).min(rows) {
-            for k in list.first[i] as usize..list.first[i + 1] as usize {
-                let j = list.second[k] as usize;
-                disc_pair::<EVENTS, FRICTION>(p, i, j, &mut list.memory[k], law, ctx, &mut block, events);
-            }
-        }
-        tally.merge(&block);
     }
 }
 
@@ -249,8 +213,9 @@ fn body_pairs<const EVENTS: bool, const FRICTION: bool>(
     events: &mut Vec<ContactEvent>,
 ) {
     let law = &ctx.laws.projectile_bed;
+    let (kinematics, mut acc) = p.kernel_views();
     for (j, memory) in list.index.iter().zip(list.memory.iter_mut()) {
-        disc_pair::<EVENTS, FRICTION>(p, body, *j as usize, memory, law, ctx, tally, events);
+        disc_pair::<EVENTS, FRICTION>(&kinematics, &mut acc, body, *j as usize, memory, law, ctx, tally, events);
     }
 }
 

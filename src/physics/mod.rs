@@ -1,13 +1,13 @@
 //! 2D discrete-element physics: discs, walls, the Cundall–Strack contact law, neighbour
 //! lists and the velocity-Verlet stepper. Knows nothing of scene files or recordings.
 
+pub mod bed_blocks;
 pub mod contacts;
 pub mod energy;
 pub mod error;
 pub mod forces;
 pub mod law;
 pub mod neighbours;
-pub mod parallel;
 pub mod particles;
 pub mod sink;
 pub mod stepper;

@@ -115,3 +115,46 @@ impl Particles {
         1.0 / self.inv_inertia[index]
     }
 }
+
+/// The read-only kinematics of the discs that a contact kernel reads.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics<'a> {
+    /// Centre positions (m).
+    pub position_m: &'a [DVec2],
+    /// Centre velocities (m/s).
+    pub velocity_m_per_s: &'a [DVec2],
+    /// Angular velocities (rad/s).
+    pub omega_rad_per_s: &'a [f64],
+    /// Radii (m).
+    pub radius_m: &'a [f64],
+    /// 1 / radius (1/m).
+    pub inv_radius_per_m: &'a [f64],
+}
+
+/// Force and torque accumulators of the discs `first..first + force_n.len()`, which a
+/// contact kernel writes (a part of them, so that several kernels can run side by side).
+#[derive(Debug)]
+pub struct Accumulators<'a> {
+    /// Index of the first disc.
+    pub first: usize,
+    /// Contact forces (N).
+    pub force_n: &'a mut [DVec2],
+    /// Contact torques (N·m).
+    pub torque_n_m: &'a mut [f64],
+}
+
+impl Particles {
+    /// The kinematics to read and every disc's accumulators to write, borrowed side by side.
+    pub fn kernel_views(&mut self) -> (Kinematics<'_>, Accumulators<'_>) {
+        (
+            Kinematics {
+                position_m: &self.position_m,
+                velocity_m_per_s: &self.velocity_m_per_s,
+                omega_rad_per_s: &self.omega_rad_per_s,
+                radius_m: &self.radius_m,
+                inv_radius_per_m: &self.inv_radius_per_m,
+            },
+            Accumulators { first: 0, force_n: &mut self.contact_force_n, torque_n_m: &mut self.contact_torque_n_m },
+        )
+    }
+}

@@ -7,20 +7,21 @@
 //!    the slip (so damping is first-order accurate in dt, as in LAMMPS);
 //! 4. second half kick, energy ledger, finite-state and blow-up checks, then the sink.
 //!
-//! On a rayon pool of more than one thread, forces and integration run in parallel. Every sum
-//! is taken in chunks of a fixed size and the chunks in order, serial or parallel alike, so a
-//! run is bit for bit the same on any number of threads.
+//! On a rayon pool of more than one thread, forces and integration of large beds run in
+//! parallel. Every sum is taken in chunks of a fixed size and the chunks in order, and the
+//! bed–bed forces in the fixed block order of [`BedBlocks`], serial or parallel alike, so a run
+//! is bit for bit the same on any number of threads.
 
 use glam::DVec2;
 use rayon::prelude::*;
 
+use super::bed_blocks::BedBlocks;
 use super::contacts::{ContactEvent, ContactSet};
 use super::energy::EnergyLedger;
 use super::error::StepError;
 use super::forces::{evaluate, ForceContext, PairLaws};
 use super::law::{ContactOptions, ContactTally};
 use super::neighbours::NeighbourBuilder;
-use super::parallel::ParallelForces;
 use super::particles::Particles;
 use super::sink::{StepSink, StepView};
 use super::walls::Wall;
@@ -40,6 +41,9 @@ pub struct StepperConfig {
     pub options: ContactOptions,
     /// Walls, in the order of [`ContactSet::walls`].
     pub walls: Vec<Wall>,
+    /// Fewest discs stepped in parallel (on a rayon pool of more than one thread); the result
+    /// is the same either way, only the speed differs. [`PARALLEL_MIN_DISCS`] by default.
+    pub parallel_min_discs: usize,
 }
 
 /// The evolving state of a simulation: particles, contacts, clock and ledger.
@@ -79,18 +83,16 @@ pub struct Stepper {
     events: Vec<ContactEvent>,
     blow_up_scale_j: f64,
     energy_floor_j: f64,
-    parallel: ParallelForces,
-    /// Whether `parallel` indexes the current pair list.
-    parallel_indexed: bool,
+    /// Block layout of the current bed pair list.
+    blocks: BedBlocks,
 }
 
 /// Discs per chunk of the integration sums (kinetic, rotational and gravitational energy).
 const DISCS_PER_CHUNK: usize = 1024;
 
-/// Whether to run in parallel: on a rayon pool of more than one thread.
-fn parallel() -> bool {
-    rayon::current_num_threads() > 1
-}
+/// Fewest discs for which parallel stepping pays: below, waking the pool's threads four times
+/// a step costs more than it saves (benches/speedups.sh).
+pub const PARALLEL_MIN_DISCS: usize = 20_000;
 
 impl Stepper {
     /// A stepper for `config`.
@@ -102,8 +104,7 @@ impl Stepper {
             events: Vec::new(),
             blow_up_scale_j: 0.0,
             energy_floor_j: 0.0,
-            parallel: ParallelForces::default(),
-            parallel_indexed: false,
+            blocks: BedBlocks::default(),
         }
     }
 
@@ -150,7 +151,7 @@ impl Stepper {
 
     fn rebuild(&mut self, world: &mut World) {
         self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
-        self.parallel_indexed = false;
+        self.blocks.index(&world.contacts.bed);
     }
 
     /// Evaluates the forces of `world` for a step of `dt_s` (zero: springs not advanced), in
@@ -158,16 +159,13 @@ impl Stepper {
     fn evaluate_forces<const EVENTS: bool>(&mut self, world: &mut World, dt_s: f64) -> ContactTally {
         let config = &self.config;
         let ctx = ForceContext { walls: &config.walls, laws: &config.laws, options: config.options, dt_s };
-        let parallel = if parallel() {
-            if !self.parallel_indexed {
-                self.parallel.index(&world.contacts.bed);
-                self.parallel_indexed = true;
-            }
-            Some(&mut self.parallel)
-        } else {
-            None
-        };
-        evaluate::<EVENTS>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events, parallel)
+        let parallel = self.parallel(world.particles.len());
+        evaluate::<EVENTS>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events, &self.blocks, parallel)
+    }
+
+    /// Whether to step `discs` discs in parallel: enough of them, on a pool of more than one thread.
+    fn parallel(&self, discs: usize) -> bool {
+        discs >= self.config.parallel_min_discs && rayon::current_num_threads() > 1
     }
 
     fn reset_guards(&mut self, world: &World) {
@@ -246,7 +244,7 @@ impl Stepper {
             }
             (gravitational_j, moved_far)
         };
-        let partials: Vec<(f64, bool)> = if parallel() {
+        let partials: Vec<(f64, bool)> = if self.parallel(position_m.len()) {
             position_m
                 .par_chunks_mut(DISCS_PER_CHUNK)
                 .zip(velocity_m_per_s.par_chunks_mut(DISCS_PER_CHUNK).zip(
@@ -291,7 +289,7 @@ impl Stepper {
             }
             (kinetic2, rotational2)
         };
-        let partials: Vec<(f64, f64)> = if parallel() {
+        let partials: Vec<(f64, f64)> = if self.parallel(velocity_m_per_s.len()) {
             velocity_m_per_s
                 .par_chunks_mut(DISCS_PER_CHUNK)
                 .zip(omega_rad_per_s.par_chunks_mut(DISCS_PER_CHUNK))

@@ -1,0 +1,140 @@
+//! The canonical order of the bed–bed force loop, the same serial or parallel, so that a run
+//! is bit for bit the same on any number of threads.
+//!
+//! Bed discs are indexed roughly row by row (the pour sorts them), so a pair (i, j > i) spans
+//! few indices. The rows are cut into blocks of B rows, B at least the span of nearly every
+//! pair; a block's pairs then only touch the discs of that block and the next. So all even
+//! blocks can add their forces side by side, then all odd blocks; the few pairs that span more
+//! than B go last, one by one. Each disc thus receives its contributions in one fixed order
+//! (its even block, its odd block, the far pairs), energy tallies are summed per block and the
+//! blocks in that order, and events are listed in it — whether the blocks of a phase run on one
+//! thread or several.
+
+use rayon::prelude::*;
+
+use super::contacts::{ContactEvent, ContactMemory, PairList};
+use super::forces::{disc_pair, ForceContext};
+use super::law::ContactTally;
+use super::particles::{Accumulators, Particles};
+
+/// Fewest rows per block.
+const MIN_ROWS_PER_BLOCK: usize = 256;
+/// Fraction of the pairs whose span sets the block size; the rest are far pairs.
+const SPAN_QUANTILE: f64 = 0.999;
+
+/// The block layout of the current pair list (rebuilt with it by [`BedBlocks::index`]).
+#[derive(Clone, Debug, Default)]
+pub struct BedBlocks {
+    rows: usize,
+    pairs: usize,
+    rows_per_block: usize,
+    /// Pairs spanning more than a block, as (row, pair index), ascending.
+    far: Vec<(u32, u32)>,
+}
+
+impl BedBlocks {
+    /// Lays out the blocks of a freshly built pair list (call after every neighbour rebuild).
+    pub fn index(&mut self, list: &PairList) {
+        let rows = list.first.len().saturating_sub(1);
+        let span = |i: usize, k: usize| list.second[k] as usize - i;
+        let mut spans: Vec<usize> = (0..rows).flat_map(|i| (list.first[i] as usize..list.first[i + 1] as usize).map(move |k| (i, k))).map(|(i, k)| span(i, k)).collect();
+        let typical = if spans.is_empty() {
+            0
+        } else {
+            let q = ((spans.len() - 1) as f64 * SPAN_QUANTILE) as usize;
+            *spans.select_nth_unstable(q).1
+        };
+        let b = typical.max(MIN_ROWS_PER_BLOCK);
+        self.far.clear();
+        for i in 0..rows {
+            for k in list.first[i] as usize..list.first[i + 1] as usize {
+                if span(i, k) > b {
+                    self.far.push((i as u32, k as u32));
+                }
+            }
+        }
+        self.rows = rows;
+        self.pairs = list.second.len();
+        self.rows_per_block = b;
+    }
+
+    /// Evaluates every bed–bed pair into the discs' accumulators (which must hold zeros),
+    /// tallies and events in the canonical order; with `parallel`, each phase's blocks run on
+    /// the rayon pool.
+    #[allow(clippy::too_many_arguments)]
+    pub fn bed_pairs<const EVENTS: bool, const FRICTION: bool>(
+        &self,
+        particles: &mut Particles,
+        list: &mut PairList,
+        ctx: &ForceContext<'_>,
+        tally: &mut ContactTally,
+        events: &mut Vec<ContactEvent>,
+        parallel: bool,
+    ) {
+        let rows = list.first.len() - 1;
+        assert!(rows == self.rows && list.second.len() == self.pairs, "BedBlocks::index after every rebuild");
+        let b = self.rows_per_block;
+        let blocks = rows.div_ceil(b);
+        let law = &ctx.laws.bed_bed;
+        let (kinematics, mut acc) = particles.kernel_views();
+        let (first, second) = (&list.first, &list.second);
+        // Block `index`'s near pairs (span ≤ b), with `memory` its rows' pair memory.
+        let run = |index: usize, memory: &mut [ContactMemory], acc: &mut Accumulators<'_>, tally: &mut ContactTally, events: &mut Vec<ContactEvent>| {
+            let start = index * b;
+            let base = first[start] as usize;
+            for i in start..(start + b).min(rows) {
+                for k in first[i] as usize..first[i + 1] as usize {
+                    let j = second[k] as usize;
+                    if j - i <= b {
+                        disc_pair::<EVENTS, FRICTION>(&kinematics, acc, i, j, &mut memory[k - base], law, ctx, tally, events);
+                    }
+                }
+            }
+        };
+        let mut memories: Vec<&mut [ContactMemory]> = Vec::with_capacity(blocks);
+        let mut rest = &mut list.memory[..];
+        for index in 0..blocks {
+            let len = (first[((index + 1) * b).min(rows)] - first[index * b]) as usize;
+            let (m, tail) = rest.split_at_mut(len);
+            memories.push(m);
+            rest = tail;
+        }
+        for parity in [0, 1] {
+            let phase = memories.iter_mut().enumerate().skip(parity).step_by(2).map(|(index, m)| (index, &mut **m));
+            if parallel {
+                // Block `index` of this phase writes discs [index·b, (index + 2)·b): disjoint.
+                let start = (parity * b).min(rows);
+                let force = acc.force_n[start..rows].par_chunks_mut(2 * b);
+                let torque = acc.torque_n_m[start..rows].par_chunks_mut(2 * b);
+                let phase: Vec<(usize, &mut [ContactMemory])> = phase.collect();
+                let results: Vec<(ContactTally, Vec<ContactEvent>)> = phase
+                    .into_par_iter()
+                    .zip(force.zip(torque))
+                    .map(|((index, memory), (force_n, torque_n_m))| {
+                        let mut acc = Accumulators { first: index * b, force_n, torque_n_m };
+                        let (mut t, mut e) = (ContactTally::default(), Vec::new());
+                        run(index, memory, &mut acc, &mut t, &mut e);
+                        (t, e)
+                    })
+                    .collect();
+                for (t, e) in &results {
+                    tally.merge(t);
+                    events.extend_from_slice(e);
+                }
+            } else {
+                for (index, memory) in phase {
+                    let mut t = ContactTally::default();
+                    run(index, memory, &mut acc, &mut t, events);
+                    tally.merge(&t);
+                }
+            }
+        }
+        drop(memories);
+        let mut t = ContactTally::default();
+        for &(i, k) in &self.far {
+            let j = list.second[k as usize] as usize;
+            disc_pair::<EVENTS, FRICTION>(&kinematics, &mut acc, i as usize, j, &mut list.memory[k as usize], law, ctx, &mut t, events);
+        }
+        tally.merge(&t);
+    }
+}
