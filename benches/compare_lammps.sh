@@ -16,6 +16,6 @@ ours=$("$plunge" bench --bed "$work/bed.csv" --steps "$steps" --impact-speed-m-p
 theirs=$("$root/benches/lammps/run_lammps.sh" "$work/bed.csv" "$steps" "$speed")
 echo "$ours"
 echo "$theirs"
-p=$(echo "$ours" | sed -n 's/^plunge_steps_per_s=//p')
+p=$(echo "$ours" | sed -n 's/.*plunge_steps_per_s=\([0-9.]*\).*/\1/p')
 l=$(echo "$theirs" | sed -n 's/^lammps_steps_per_s=//p')
 python3 -c "print(f'ratio_plunge_over_lammps={$p/$l:.2f}')"

@@ -23,9 +23,11 @@
 //! blow-up error; `prepare` may stop with one disc still rolling. (A third, the accepted
 //! limit heating a bed at rest, led to the packing factor of the accepted limit and passes.)
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Command;
 use std::sync::OnceLock;
 
 use glam::DVec2;
@@ -33,6 +35,7 @@ use plunge::bed::overlap::{self, Overlap, Partner, MAX_OVERLAP_RATIO};
 use plunge::physics::{DiscSpec, Stepper, Wall, World};
 use plunge::record::{Recorder, RecorderOptions, ViewerGeometry};
 use plunge::scene::Scene;
+use common::{describe, output, plunge_cmd, run_ok, TempDir};
 use plunge_schemas::{foxglove as fg, plunge as pb, topics};
 use plunge_tools::recording::Recording;
 
@@ -79,67 +82,6 @@ fn scene_of(text: &str) -> Scene {
     Scene::from_toml(text, "test scene").unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
-/// A scratch folder, removed when the test passes and kept (and named) when it fails.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let path = std::env::temp_dir().join(format!("plunge-hard-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&path);
-        std::fs::create_dir_all(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        Self(path)
-    }
-
-    fn path(&self) -> &Path {
-        &self.0
-    }
-
-    fn join(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
-    fn write(&self, name: &str, text: &str) -> PathBuf {
-        let path = self.join(name);
-        std::fs::write(&path, text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        path
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            eprintln!("kept {} for inspection", self.0.display());
-        } else {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
-
-fn plunge_cmd(dir: &Path) -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_plunge"));
-    cmd.current_dir(dir).stdin(Stdio::null());
-    cmd
-}
-
-fn describe(what: &str, out: &Output) -> String {
-    format!(
-        "{what}: {}\n--- stdout\n{}\n--- stderr\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
-fn output(what: &str, cmd: &mut Command) -> Output {
-    cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start plunge: {e}"))
-}
-
-/// Runs a CLI command that must succeed; returns its output.
-fn run_ok(what: &str, cmd: &mut Command) -> Output {
-    let out = output(what, cmd);
-    assert!(out.status.success(), "{}", describe(what, &out));
-    out
-}
 
 /// Runs a CLI command that must fail with exit status 1; returns its `error:` line.
 fn run_error(what: &str, cmd: &mut Command) -> String {

@@ -10,6 +10,8 @@
 //! 5. Bad state: an unstable step fails with a message naming the step and a disc, and the
 //!    recording is complete with an ERROR log and an `outcome` error.
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -30,6 +32,7 @@ use plunge::record::{
 };
 use plunge::run::Impact;
 use plunge::scene::{Scene, WallName};
+use common::{describe, plunge_cmd, run_ok, TempDir};
 use plunge_schemas::{foxglove as fg, plunge as pb, topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
 // ---------------------------------------------------------------------------------------
@@ -68,63 +71,6 @@ fn short_scene_toml() -> String {
     scene_toml(|t| set(t, "stop", "time_cap_s", SHORT_TIME_CAP_S))
 }
 
-/// A scratch folder, removed when the test passes and kept (and named) when it fails.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let path = std::env::temp_dir().join(format!("plunge-recording-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&path);
-        std::fs::create_dir_all(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        Self(path)
-    }
-
-    fn path(&self) -> &Path {
-        &self.0
-    }
-
-    fn join(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
-    fn write(&self, name: &str, text: &str) -> PathBuf {
-        let path = self.join(name);
-        std::fs::write(&path, text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        path
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            eprintln!("kept {} for inspection", self.0.display());
-        } else {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
-
-fn plunge_cmd(dir: &Path) -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_plunge"));
-    cmd.current_dir(dir).stdin(Stdio::null());
-    cmd
-}
-
-fn describe(what: &str, out: &Output) -> String {
-    format!(
-        "{what}: {}\n--- stdout\n{}\n--- stderr\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
-/// Runs a CLI command that must succeed; returns its output.
-fn run_ok(what: &str, cmd: &mut Command) -> Output {
-    let out = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start plunge: {e}"));
-    assert!(out.status.success(), "{}", describe(what, &out));
-    out
-}
 
 /// `plunge prepare --scene SCENE -o bed.mcap` in `dir` (relative paths, so that the
 /// recordings name the same files wherever the folder is).

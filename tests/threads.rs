@@ -19,8 +19,8 @@ steps_per_contact = 10
 time_cap_s = 0.0003
 "#;
 
-fn temp_dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("plunge-threads-test-{}", std::process::id()));
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("plunge-threads-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
@@ -39,7 +39,7 @@ fn plunge(dir: &Path, threads: usize, args: &[&str]) {
 
 #[test]
 fn one_and_two_threads_give_byte_identical_beds_and_recordings() {
-    let dir = temp_dir();
+    let dir = temp_dir("cli");
     std::fs::write(dir.join("scene.toml"), SCENE).expect("scene");
     for threads in [1, 2] {
         let bed = format!("bed{threads}.mcap");
@@ -90,8 +90,7 @@ fn impact_on_threads(scene: &plunge::scene::Scene, bed: &plunge::bed::BedState, 
 fn parallel_stepping_on_1_and_2_threads_gives_the_same_bits() {
     // The CLI test above runs a bed below the parallel threshold; this one forces the
     // parallel path on a bed of 2300 discs: 9 blocks of 256 rows, 3 integration chunks.
-    let dir = temp_dir().with_extension("library");
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = temp_dir("library");
     std::fs::write(dir.join("scene.toml"), SCENE).expect("scene");
     plunge(&dir, 1, &["prepare", "--scene", "scene.toml", "-o", "bed.mcap"]);
     let scene = plunge::scene::Scene::from_path(&dir.join("scene.toml")).expect("scene");

@@ -99,11 +99,21 @@ pub fn record_impact(
 /// the recording; returns the online summary and the offline statistics.
 pub fn record_and_analyse(
     scene: &Scene,
-    mut impact: Impact,
+    impact: Impact,
     path: &Path,
     record: &RecordArgs,
     bed_path: &Path,
 ) -> anyhow::Result<(RunSummary, plunge_tools::analysis::RunStats)> {
+    let online = record_run(scene, impact, path, record, bed_path)?;
+    // The summary is the offline analysis of the file just written: the same numbers as
+    // `plunge-stats` gives for it, by construction.
+    let stats = plunge_tools::analysis::analyse(&plunge_tools::recording::Recording::open(path)?)?;
+    Ok((online, stats))
+}
+
+/// Runs `impact` recorded at `path`, finishing the file whatever happens; returns the
+/// online summary.
+pub fn record_run(scene: &Scene, mut impact: Impact, path: &Path, record: &RecordArgs, bed_path: &Path) -> anyhow::Result<RunSummary> {
     let dt = scene.time.dt_s;
     let options = record.options(RecorderOptions::impact())?;
     let mut run = run_metadata("impact", scene, &scene.time, Some(bed_path), &options);
@@ -130,11 +140,7 @@ pub fn record_and_analyse(
         }
     }
     recorder.finish(&impact.world, dt)?;
-    let online = result?;
-    // The summary is the offline analysis of the file just written: the same numbers as
-    // `plunge-stats` gives for it, by construction.
-    let stats = plunge_tools::analysis::analyse(&plunge_tools::recording::Recording::open(path)?)?;
-    Ok((online, stats))
+    Ok(result?)
 }
 
 fn timing(s: &RunSummary) -> serde_json::Value {

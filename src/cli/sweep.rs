@@ -13,7 +13,7 @@ use plunge::scene::{Scene, SceneError};
 
 use super::pool::{default_workers, run_pool};
 use super::record_args::RecordArgs;
-use super::run::{load_bed, record_and_analyse};
+use super::run::{load_bed, record_run};
 use super::slurm::SlurmArgs;
 use super::sweep_status::{finished, run_state, RunState, SweepStatus};
 
@@ -96,7 +96,8 @@ fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
     if let Some(dir) = job.output.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    record_and_analyse(&scene, Impact::launch(&scene, &bed), &job.output, &RecordArgs::default(), &bed_path)?;
+    // No analysis here: plunge-stats reads the recordings afterwards.
+    record_run(&scene, Impact::launch(&scene, &bed), &job.output, &RecordArgs::default(), &bed_path)?;
     Ok(true)
 }
 

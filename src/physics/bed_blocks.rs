@@ -14,8 +14,8 @@ use rayon::prelude::*;
 
 use super::contacts::{ContactEvent, ContactMemory, PairList};
 use super::forces::{disc_pair, ForceContext};
-use super::law::ContactTally;
-use super::particles::{Accumulators, Particles};
+use super::law::{ContactLaw, ContactTally};
+use super::particles::{Accumulators, Kinematics, Particles};
 
 /// Fewest rows per block.
 const MIN_ROWS_PER_BLOCK: usize = 256;
@@ -78,18 +78,9 @@ impl BedBlocks {
         let law = &ctx.laws.bed_bed;
         let (kinematics, mut acc) = particles.kernel_views();
         let (first, second) = (&list.first, &list.second);
-        // Block `index`'s near pairs (span ≤ b), with `memory` its rows' pair memory.
         let run = |index: usize, memory: &mut [ContactMemory], acc: &mut Accumulators<'_>, tally: &mut ContactTally, events: &mut Vec<ContactEvent>| {
-            let start = index * b;
-            let base = first[start] as usize;
-            for i in start..(start + b).min(rows) {
-                for k in first[i] as usize..first[i + 1] as usize {
-                    let j = second[k] as usize;
-                    if j - i <= b {
-                        disc_pair::<EVENTS, FRICTION>(&kinematics, acc, i, j, &mut memory[k - base], law, ctx, tally, events);
-                    }
-                }
-            }
+            let rows_of_block = index * b..((index + 1) * b).min(rows);
+            near_pairs::<EVENTS, FRICTION>(kinematics, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
         };
         let mut memories: Vec<&mut [ContactMemory]> = Vec::with_capacity(blocks);
         let mut rest = &mut list.memory[..];
@@ -136,5 +127,33 @@ impl BedBlocks {
             disc_pair::<EVENTS, FRICTION>(&kinematics, &mut acc, i as usize, j, &mut list.memory[k as usize], law, ctx, &mut t, events);
         }
         tally.merge(&t);
+    }
+}
+
+/// The pairs of the bed rows `rows` that span at most `b` discs, with `memory` the rows' pair
+/// memory. Everything it reads comes by value, so that the stores into `acc` cannot make the
+/// compiler reload it.
+#[allow(clippy::too_many_arguments)]
+fn near_pairs<const EVENTS: bool, const FRICTION: bool>(
+    kinematics: Kinematics<'_>,
+    acc: &mut Accumulators<'_>,
+    rows: std::ops::Range<usize>,
+    first: &[u32],
+    second: &[u32],
+    b: usize,
+    memory: &mut [ContactMemory],
+    law: ContactLaw,
+    ctx: ForceContext<'_>,
+    tally: &mut ContactTally,
+    events: &mut Vec<ContactEvent>,
+) {
+    let base = first[rows.start] as usize;
+    for i in rows {
+        for k in first[i] as usize..first[i + 1] as usize {
+            let j = second[k] as usize;
+            if j - i <= b {
+                disc_pair::<EVENTS, FRICTION>(&kinematics, acc, i, j, &mut memory[k - base], &law, &ctx, tally, events);
+            }
+        }
     }
 }

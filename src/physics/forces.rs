@@ -6,7 +6,6 @@
 //! `FRICTION`: a pair type without friction has no tangential spring, slider or torque.
 
 use glam::DVec2;
-use rayon::prelude::*;
 
 use super::contacts::{wall_body, ContactEvent, ContactEventKind, ContactMemory, ContactSet, PartnerList};
 use super::bed_blocks::BedBlocks;
@@ -58,13 +57,8 @@ pub fn evaluate<const EVENTS: bool>(
     blocks: &BedBlocks,
     parallel: bool,
 ) -> ContactTally {
-    if parallel {
-        particles.contact_force_n.par_iter_mut().for_each(|f| *f = DVec2::ZERO);
-        particles.contact_torque_n_m.par_iter_mut().for_each(|t| *t = 0.0);
-    } else {
-        particles.contact_force_n.fill(DVec2::ZERO);
-        particles.contact_torque_n_m.fill(0.0);
-    }
+    particles.contact_force_n.fill(DVec2::ZERO);
+    particles.contact_torque_n_m.fill(0.0);
     let mut tally = ContactTally::default();
     // Each pair type's loop is compiled with or without the tangential spring, as its law needs.
     macro_rules! with_friction {

@@ -1,0 +1,74 @@
+//! Helpers shared by the integration tests that drive the `plunge` command line.
+#![allow(dead_code)] // each test crate uses its own subset
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+/// A scratch folder, removed when the test passes and kept (and named) when it fails.
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    /// A fresh folder `plunge-test-<pid>-<name>` in the system's temporary folder.
+    pub fn new(name: &str) -> Self {
+        let path = std::env::temp_dir().join(format!("plunge-test-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        Self(path)
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+
+    /// A path inside the folder.
+    pub fn join(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+
+    /// Writes `text` into the folder's file `name`; returns its path.
+    pub fn write(&self, name: &str, text: &str) -> PathBuf {
+        let path = self.join(name);
+        std::fs::write(&path, text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        path
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept {} for inspection", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// The `plunge` binary, run in `dir` with no stdin.
+pub fn plunge_cmd(dir: &Path) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_plunge"));
+    cmd.current_dir(dir).stdin(Stdio::null());
+    cmd
+}
+
+/// A command's status and outputs, for failure messages.
+pub fn describe(what: &str, out: &Output) -> String {
+    format!(
+        "{what}: {}\n--- stdout\n{}\n--- stderr\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+/// Runs a command; panics only if it cannot start.
+pub fn output(what: &str, cmd: &mut Command) -> Output {
+    cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start plunge: {e}"))
+}
+
+/// Runs a CLI command that must succeed; returns its output.
+pub fn run_ok(what: &str, cmd: &mut Command) -> Output {
+    let out = output(what, cmd);
+    assert!(out.status.success(), "{}", describe(what, &out));
+    out
+}
