@@ -1,11 +1,13 @@
-//! Parallel stepping is deterministic: a bed prepared and an impact recorded on 1 and on 2
-//! threads are the same files, byte for byte.
+//! Parallel stepping is deterministic: a bed prepared and an impact recorded with `--threads`
+//! 1 and 2 are the same files, byte for byte; and the parallel path, forced on a pool of 2
+//! threads, gives the serial path's world and contact events bit for bit.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// A bed large enough for the parallel paths to split it: 2300 discs are 9 blocks of the
-/// force loop (256 rows), 5 chunks of its gather (512 discs) and 3 of the integration (1024).
+/// A bed of 2300 discs: 9 blocks of the force loop (256 rows) and 3 chunks of the
+/// integration (1024 discs). Below `PARALLEL_MIN_DISCS`, so the CLI steps it serially whatever
+/// `--threads` says; the library test below forces the parallel path on it.
 const SCENE: &str = r#"
 [bed]
 count = 2300

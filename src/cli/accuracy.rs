@@ -16,6 +16,7 @@ use plunge_tools::stats::t95;
 use serde::Serialize;
 
 use super::pool::{default_workers, run_pool};
+use super::prepare::prepare_and_write;
 use super::record_args::RecordArgs;
 use super::run::{load_bed, INTERRUPTED};
 
@@ -35,7 +36,8 @@ pub struct AccuracyCmd {
     #[arg(long, value_delimiter = ',', default_value = "200,100,50,25,10")]
     steps_per_contact: Vec<f64>,
     /// Contact-stiffness factors f to compare: k_n and k_t × f, c_n × √f (same damping ratio
-    /// and restitution), each at N = --stiffness-steps-per-contact.
+    /// and restitution) for bed–bed (also projectile–bed) and wall contacts, each at
+    /// N = --stiffness-steps-per-contact, on beds settled with those contacts.
     #[arg(long, value_delimiter = ',', default_value = "4,16")]
     stiffness_factors: Vec<f64>,
     /// N = t_c,min/dt of the stiffness settings.
@@ -56,6 +58,9 @@ struct Setting {
     /// A time-step setting (a candidate for the default N), not a physics change.
     is_time_step: bool,
     file: SceneFile,
+    /// Which beds it runs on: settings with other contacts have beds settled with them
+    /// (`bed-<tag>seed<N>.mcap`), the others share the base beds (empty tag).
+    bed_tag: String,
 }
 
 /// One run's result.
@@ -102,7 +107,8 @@ fn mean_ci(x: &[f64]) -> (f64, f64) {
     let n = x.len();
     let mean = x.iter().sum::<f64>() / n as f64;
     if n < 2 {
-        return (mean, 0.0);
+        // No spread from one run: nothing can be "inside" it.
+        return (mean, f64::NAN);
     }
     let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
     (mean, t95(n - 1) * (var / n as f64).sqrt())
@@ -123,12 +129,14 @@ impl AccuracyCmd {
             label: format!("reference (dt = {:.4e} s)", base.time.dt_s),
             is_time_step: true,
             file: with_time(TimeFile { dt_s: Some(base.time.dt_s), ..TimeFile::default() }),
+            bed_tag: String::new(),
         }];
         for &n in &self.steps_per_contact {
             settings.push(Setting {
                 label: format!("N = {n}"),
                 is_time_step: true,
                 file: with_time(TimeFile { steps_per_contact: Some(n), ..TimeFile::default() }),
+                bed_tag: String::new(),
             });
         }
         for &f in &self.stiffness_factors {
@@ -148,6 +156,7 @@ impl AccuracyCmd {
                 label: format!("k × {f}, N = {}", self.stiffness_steps_per_contact),
                 is_time_step: false,
                 file: stiff,
+                bed_tag: format!("k{f}-"),
             });
         }
         settings
@@ -176,18 +185,32 @@ impl AccuracyCmd {
         let beds_dir = self.out.join("beds");
         std::fs::create_dir_all(&beds_dir).with_context(|| format!("cannot create {}", beds_dir.display()))?;
         let workers = self.jobs.unwrap_or_else(default_workers).max(1);
-        let bed_path = |seed: u64| beds_dir.join(format!("bed-seed{seed}.mcap"));
-        eprintln!("preparing or loading {} beds…", self.seeds.len());
-        let beds = run_pool(&self.seeds, workers, |&seed| -> anyhow::Result<_> {
-            let mut f = base_file.clone();
+        // One bed per seed and contact law: a bed settled with softer springs would start
+        // pre-stressed under stiffer ones.
+        let mut tags: Vec<&Setting> = Vec::new();
+        for s in &settings {
+            if !tags.iter().any(|t| t.bed_tag == s.bed_tag) {
+                tags.push(s);
+            }
+        }
+        let bed_items: Vec<(usize, u64)> = (0..tags.len()).flat_map(|t| self.seeds.iter().map(move |&seed| (t, seed))).collect();
+        eprintln!("preparing or loading {} beds…", bed_items.len());
+        let beds = run_pool(&bed_items, workers, |&(t, seed)| -> anyhow::Result<_> {
+            let mut f = tags[t].file.clone();
             f.seed = Some(seed);
             let scene = Scene::try_from(f)?;
-            let path = bed_path(seed);
-            let bed = if path.exists() { Some(path.as_path()) } else { None };
-            let (state, _) = load_bed(&scene, bed, &beds_dir, &RecordArgs::default())?;
-            Ok(state)
+            let path = beds_dir.join(format!("bed-{}seed{seed}.mcap", tags[t].bed_tag));
+            if path.exists() {
+                Ok(load_bed(&scene, Some(&path), &beds_dir, &RecordArgs::default())?.0)
+            } else {
+                Ok(prepare_and_write(&scene, &path, &RecordArgs::default(), false)?.state())
+            }
         });
         let beds = beds.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
+        let bed_of = |setting: &Setting, b: usize| {
+            let t = tags.iter().position(|t| t.bed_tag == setting.bed_tag).expect("every tag has beds");
+            &beds[t * self.seeds.len() + b]
+        };
         let mut work = Vec::new();
         for s in 0..settings.len() {
             for &speed in &self.impact_speeds_m_per_s {
@@ -200,7 +223,8 @@ impl AccuracyCmd {
         let results = run_pool(&work, workers, |&(s, speed, b, seed)| -> anyhow::Result<RunResult> {
             let setting = &settings[s];
             let scene = scene_of(setting, seed, speed)?;
-            let summary: RunSummary = Impact::launch(&scene, &beds[b]).run(&mut (), &INTERRUPTED)?;
+            let summary: RunSummary = Impact::launch(&scene, bed_of(setting, b)).run(&mut (), &INTERRUPTED)?;
+            anyhow::ensure!(summary.stop_reason != StopReason::Interrupted, "interrupted (Ctrl-C)");
             bar.inc(1);
             Ok(RunResult {
                 setting: setting.label.clone(),

@@ -21,8 +21,9 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
-    /// Threads of each simulation's stepper (forces and integration); results are bit for bit
-    /// the same for any number. Sweeps and benchmarks also run several simulations at once (--jobs).
+    /// Threads of the pool that steps beds of ≥ 20,000 discs in parallel (smaller beds stay
+    /// serial); results are bit for bit the same for any number. The pool is shared by the
+    /// simulations a sweep or benchmark runs at once (their --jobs).
     #[arg(long, global = true, default_value_t = 1)]
     threads: usize,
 }

@@ -92,7 +92,8 @@ impl SlurmArgs {
         let _ = writeln!(s, "# {} (written by `plunge sweep --slurm`; edit freely).", array.purpose);
         let _ = writeln!(s, "#SBATCH --job-name=plunge-{}", array.name);
         let _ = writeln!(s, "#SBATCH --array={}", array_spec(array.tasks));
-        let _ = writeln!(s, "#SBATCH --output={}/{}-%A_%a.log", logs.display(), array.name);
+        // Slurm expands %-patterns in the path: a literal % of the folder is written %%.
+        let _ = writeln!(s, "#SBATCH --output={}/{}-%A_%a.log", logs.display().to_string().replace('%', "%%"), array.name);
         let _ = writeln!(s, "#SBATCH --time={}", self.time_limit);
         let _ = writeln!(s, "#SBATCH --mem={}M", self.mem_mib);
         let _ = writeln!(s, "#SBATCH --cpus-per-task={}", self.cpus_per_task);

@@ -13,7 +13,7 @@ use plunge::scene::{Scene, SceneError};
 
 use super::pool::{default_workers, run_pool};
 use super::record_args::RecordArgs;
-use super::run::{load_bed, record_run};
+use super::run::{load_bed, record_run, INTERRUPTED};
 use super::slurm::SlurmArgs;
 use super::sweep_status::{finished, run_state, RunState, SweepStatus};
 
@@ -71,6 +71,7 @@ fn ensure_bed(job: &SweepJob) -> anyhow::Result<()> {
     if finished(&job.bed, false) {
         return Ok(());
     }
+    not_interrupted()?;
     let scene = job_scene(job)?;
     let dir = job.bed.parent().context("bed path has no folder")?;
     std::fs::create_dir_all(dir)?;
@@ -85,11 +86,18 @@ fn ensure_bed(job: &SweepJob) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Refuses to start more work after Ctrl-C.
+fn not_interrupted() -> anyhow::Result<()> {
+    anyhow::ensure!(!INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed), "interrupted (Ctrl-C): not started");
+    Ok(())
+}
+
 /// Runs one job (its bed first if needed); `Ok(false)` when it was already done.
 fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
     if run_state(job) == RunState::Done {
         return Ok(false);
     }
+    not_interrupted()?;
     ensure_bed(job)?;
     let scene = job_scene(job)?;
     let (bed, bed_path) = load_bed(&scene, Some(&job.bed), Path::new("."), &RecordArgs::default())?;

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use plunge::run::sweep::{distinct_beds, failure_note, SweepJob};
+use plunge::run::StopReason;
 use plunge_tools::recording::Recording;
 
 /// Where one run of a sweep stands.
@@ -19,12 +20,14 @@ pub enum RunState {
 }
 
 /// A recording that exists and was finished (it has its summary); with `needs_outcome`, it must
-/// also carry a run's outcome (a half-written run is redone, a bed needs no outcome).
+/// also carry the outcome of a run that ended by a stop rule (a half-written or interrupted run
+/// is redone; a bed needs no outcome).
 pub fn finished(path: &Path, needs_outcome: bool) -> bool {
     let Ok(rec) = Recording::open(path) else { return false };
-    rec.is_finished()
-        && (!needs_outcome
-            || rec.metadata().is_ok_and(|m| m.get("outcome").is_some_and(|o| o.contains_key("stop_reason"))))
+    let ended = |o: &std::collections::BTreeMap<String, String>| {
+        o.get("stop_reason").and_then(|r| StopReason::parse(r)).is_some_and(|r| r != StopReason::Interrupted)
+    };
+    rec.is_finished() && (!needs_outcome || rec.metadata().is_ok_and(|m| m.get("outcome").is_some_and(ended)))
 }
 
 /// The state of `job`'s run.
@@ -42,7 +45,10 @@ pub fn run_state(job: &SweepJob) -> RunState {
         Ok(rec) if rec.is_finished() => rec
             .metadata()
             .ok()
-            .and_then(|m| m.get("outcome").and_then(|o| o.get("error")).cloned())
+            .and_then(|m| {
+                let o = m.get("outcome")?;
+                o.get("error").cloned().or_else(|| o.get("stop_reason").map(|r| format!("stopped: {r}")))
+            })
             .unwrap_or_else(|| "finished recording without an outcome".into()),
         _ => "unfinished recording (killed, timed out, or still running)".into(),
     };

@@ -174,8 +174,6 @@ impl Stepper {
         self.energy_floor_j = (0..p.len()).map(|i| p.mass_kg[i] * g * p.radius_m[i]).sum::<f64>();
     }
 
-
-
     /// Advances `world` by one step and shows it to `sink`.
     pub fn step<S: StepSink>(&mut self, world: &mut World, sink: &mut S) -> Result<(), StepError<S::Error>> {
         let dt = self.config.dt_s;

@@ -6,7 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$PWD
-bin=$repo/${1:-${CARGO_TARGET_DIR:-target}}/release
+target=${1:-${CARGO_TARGET_DIR:-target}}
+[[ $target == /* ]] || target=$repo/$target
+bin=$target/release
 work=$(mktemp -d /tmp/plunge-slurm.XXXXXX)
 chmod 755 "$work"   # munged (user munge) must reach its socket folder below
 cleanup() { tests/slurm/cluster.sh stop "$work/cluster" >/dev/null || true; rm -rf "$work"; }

@@ -51,7 +51,8 @@ pub fn depth_vs_speed(groups: &[GroupStats], path: &Path, log_axes: bool) -> Res
 }
 
 /// One labelled series of a [`loglog_curves`] plot; a `reference` is drawn as a thin line
-/// without markers (e.g. a tolerance or an ensemble's own spread).
+/// without markers in the colour of the curve before it (e.g. that curve's tolerance or
+/// spread).
 pub struct Curve {
     /// Legend text.
     pub label: String,
@@ -94,8 +95,13 @@ fn draw_loglog<DB: DrawingBackend>(
         .y_label_area_size(70)
         .build_cartesian_2d(xs.log_scale(), ys.log_scale())?;
     chart.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw()?;
-    for (k, curve) in curves.iter().enumerate() {
-        let colour = COLOURS[k % COLOURS.len()];
+    let mut series: usize = 0;
+    for curve in curves {
+        // A reference line takes the colour of the curve before it.
+        if !curve.reference {
+            series += 1;
+        }
+        let colour = COLOURS[series.saturating_sub(1) % COLOURS.len()];
         let points = positive(curve);
         if curve.reference {
             chart
