@@ -26,7 +26,7 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::sync::OnceLock;
 
@@ -35,40 +35,13 @@ use plunge::bed::overlap::{self, Overlap, Partner, MAX_OVERLAP_RATIO};
 use plunge::physics::{DiscSpec, Stepper, Wall, World};
 use plunge::record::{Recorder, RecorderOptions, ViewerGeometry};
 use plunge::scene::Scene;
-use common::{describe, output, plunge_cmd, run_ok, TempDir};
+use common::{describe, output, plunge_cmd, run_ok, scene_toml, section, set, TempDir};
 use plunge_schemas::{foxglove as fg, plunge as pb, topics};
 use plunge_tools::recording::Recording;
 
 // ---------------------------------------------------------------------------------------
 // Helpers: scenes, temporary folders, the CLI (the patterns of tests/recording.rs).
 // ---------------------------------------------------------------------------------------
-
-fn small_scene_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/small.toml")
-}
-
-/// The small scene's TOML with `edit` applied (tables are created as needed).
-fn scene_toml(edit: impl FnOnce(&mut toml::Table)) -> String {
-    let path = small_scene_path();
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut table: toml::Table = text.parse().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    edit(&mut table);
-    toml::to_string(&table).expect("a TOML table serialises")
-}
-
-/// The table at dotted `path` (`"contact.bed_bed"`), created as needed.
-fn section<'a>(t: &'a mut toml::Table, path: &str) -> &'a mut toml::Table {
-    path.split('.').fold(t, |t, name| {
-        t.entry(name.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-            .as_table_mut()
-            .unwrap_or_else(|| panic!("[{name}] is not a table"))
-    })
-}
-
-fn set(t: &mut toml::Table, table: &str, key: &str, value: impl Into<toml::Value>) {
-    section(t, table).insert(key.to_string(), value.into());
-}
 
 /// Sets a given `time.dt_s`, replacing the fixture's `time.steps_per_contact`.
 fn set_dt(t: &mut toml::Table, dt_s: f64, allow_unstable: bool) {

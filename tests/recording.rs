@@ -13,7 +13,7 @@
 mod common;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -32,7 +32,7 @@ use plunge::record::{
 };
 use plunge::run::Impact;
 use plunge::scene::{Scene, WallName};
-use common::{describe, plunge_cmd, run_ok, TempDir};
+use common::{describe, plunge_cmd, run_ok, scene_toml, section, set, TempDir};
 use plunge_schemas::{foxglove as fg, plunge as pb, topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
 // ---------------------------------------------------------------------------------------
@@ -41,30 +41,6 @@ use plunge_schemas::{foxglove as fg, plunge as pb, topics, MESSAGE_ENCODING, SCH
 
 /// Simulated time of the short runs (s): a few hundred impact steps on the small scene.
 const SHORT_TIME_CAP_S: f64 = 5e-4;
-
-fn small_scene_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/small.toml")
-}
-
-/// The small scene's TOML with `edit` applied (tables are created as needed).
-fn scene_toml(edit: impl FnOnce(&mut toml::Table)) -> String {
-    let path = small_scene_path();
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut table: toml::Table = text.parse().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    edit(&mut table);
-    toml::to_string(&table).expect("a TOML table serialises")
-}
-
-fn section<'a>(t: &'a mut toml::Table, name: &str) -> &'a mut toml::Table {
-    t.entry(name.to_string())
-        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-        .as_table_mut()
-        .unwrap_or_else(|| panic!("[{name}] is not a table"))
-}
-
-fn set(t: &mut toml::Table, table: &str, key: &str, value: impl Into<toml::Value>) {
-    section(t, table).insert(key.to_string(), value.into());
-}
 
 /// The small scene with a short time cap.
 fn short_scene_toml() -> String {

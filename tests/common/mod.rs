@@ -72,3 +72,32 @@ pub fn run_ok(what: &str, cmd: &mut Command) -> Output {
     assert!(out.status.success(), "{}", describe(what, &out));
     out
 }
+
+/// The small scene fixture (60 discs).
+pub fn small_scene_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/small.toml")
+}
+
+/// The small scene's TOML with `edit` applied (tables are created as needed).
+pub fn scene_toml(edit: impl FnOnce(&mut toml::Table)) -> String {
+    let path = small_scene_path();
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut table: toml::Table = text.parse().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    edit(&mut table);
+    toml::to_string(&table).expect("a TOML table serialises")
+}
+
+/// The table at dotted `path` (`"contact.bed_bed"`), created as needed.
+pub fn section<'a>(t: &'a mut toml::Table, path: &str) -> &'a mut toml::Table {
+    path.split('.').fold(t, |t, name| {
+        t.entry(name.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .unwrap_or_else(|| panic!("[{name}] is not a table"))
+    })
+}
+
+/// Sets `table.key = value` (the table at a dotted path, created as needed).
+pub fn set(t: &mut toml::Table, table: &str, key: &str, value: impl Into<toml::Value>) {
+    section(t, table).insert(key.to_string(), value.into());
+}
