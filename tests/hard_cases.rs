@@ -302,7 +302,7 @@ fn impact_at_65_m_per_s_stays_finite_and_is_flagged_iff_overlap_exceeds_the_thre
         assert!(warnings.iter().all(|w| w.contains("max overlap") && w.contains("validity")), "{what}: {warnings:?}");
     }
     // The paper's contacts at 65 m/s: the projectile sinks into grains by about two radii
-    // (README: 2.16 on the paper bed), far beyond the 0.1 of the documented threshold.
+    // (README: 2.28 on the paper bed), far beyond the 0.1 of the documented threshold.
     assert!(ratio > 1.0 && ratio > 10.0 * default_threshold, "max overlap ratio {ratio}");
     let flags: Vec<bool> = runs.iter().map(|(t, _, _)| ratio > *t).collect();
     assert_eq!(flags, [true, false, true], "the three thresholds straddle the ratio");
