@@ -9,6 +9,7 @@
 //! - [`replay`]: `plunge-replay`, decoded streams, bed state at a time, pictures.
 
 pub mod analysis;
+pub mod command_line;
 pub mod plot;
 pub mod recording;
 pub mod replay;

@@ -104,13 +104,9 @@ fn run(args: &Args) -> anyhow::Result<SliceReport> {
 }
 
 fn main() -> ExitCode {
-    let args = match Args::try_parse() {
+    let args: Args = match plunge_tools::command_line::parse_args() {
         Ok(args) => args,
-        Err(e) => {
-            // --help and --version print to stdout and succeed; usage errors fail with 1.
-            let _ = e.print();
-            return if e.use_stderr() { ExitCode::FAILURE } else { ExitCode::SUCCESS };
-        }
+        Err(code) => return code,
     };
     match run(&args) {
         Ok(report) => {
