@@ -168,6 +168,16 @@ impl Stepper {
         discs >= self.config.parallel_min_discs && rayon::current_num_threads() > 1
     }
 
+    /// The fewest integration chunks one rayon job takes: 1 in parallel, all of them (one job,
+    /// run on the calling thread, no other thread woken) otherwise.
+    fn chunks_per_job(&self, discs: usize) -> usize {
+        if self.parallel(discs) {
+            1
+        } else {
+            usize::MAX
+        }
+    }
+
     fn reset_guards(&mut self, world: &World) {
         let p = &world.particles;
         let g = self.config.gravity_m_per_s2.length();
@@ -242,25 +252,16 @@ impl Stepper {
             }
             (gravitational_j, moved_far)
         };
-        let partials: Vec<(f64, bool)> = if self.parallel(position_m.len()) {
-            position_m
-                .par_chunks_mut(DISCS_PER_CHUNK)
-                .zip(velocity_m_per_s.par_chunks_mut(DISCS_PER_CHUNK).zip(
-                    omega_rad_per_s.par_chunks_mut(DISCS_PER_CHUNK).zip(angle_rad.par_chunks_mut(DISCS_PER_CHUNK)),
-                ))
-                .enumerate()
-                .map(|(c, slices)| chunk(c, slices))
-                .collect()
-        } else {
-            position_m
-                .chunks_mut(DISCS_PER_CHUNK)
-                .zip(velocity_m_per_s.chunks_mut(DISCS_PER_CHUNK).zip(
-                    omega_rad_per_s.chunks_mut(DISCS_PER_CHUNK).zip(angle_rad.chunks_mut(DISCS_PER_CHUNK)),
-                ))
-                .enumerate()
-                .map(|(c, slices)| chunk(c, slices))
-                .collect()
-        };
+        let min_len = self.chunks_per_job(position_m.len());
+        let partials: Vec<(f64, bool)> = position_m
+            .par_chunks_mut(DISCS_PER_CHUNK)
+            .zip(velocity_m_per_s.par_chunks_mut(DISCS_PER_CHUNK).zip(
+                omega_rad_per_s.par_chunks_mut(DISCS_PER_CHUNK).zip(angle_rad.par_chunks_mut(DISCS_PER_CHUNK)),
+            ))
+            .enumerate()
+            .with_min_len(min_len)
+            .map(|(c, slices)| chunk(c, slices))
+            .collect();
         partials.iter().fold((0.0, false), |(e, far), (pe, pf)| (e + pe, far | pf))
     }
 
@@ -287,21 +288,14 @@ impl Stepper {
             }
             (kinetic2, rotational2)
         };
-        let partials: Vec<(f64, f64)> = if self.parallel(velocity_m_per_s.len()) {
-            velocity_m_per_s
-                .par_chunks_mut(DISCS_PER_CHUNK)
-                .zip(omega_rad_per_s.par_chunks_mut(DISCS_PER_CHUNK))
-                .enumerate()
-                .map(|(c, slices)| chunk(c, slices))
-                .collect()
-        } else {
-            velocity_m_per_s
-                .chunks_mut(DISCS_PER_CHUNK)
-                .zip(omega_rad_per_s.chunks_mut(DISCS_PER_CHUNK))
-                .enumerate()
-                .map(|(c, slices)| chunk(c, slices))
-                .collect()
-        };
+        let min_len = self.chunks_per_job(velocity_m_per_s.len());
+        let partials: Vec<(f64, f64)> = velocity_m_per_s
+            .par_chunks_mut(DISCS_PER_CHUNK)
+            .zip(omega_rad_per_s.par_chunks_mut(DISCS_PER_CHUNK))
+            .enumerate()
+            .with_min_len(min_len)
+            .map(|(c, slices)| chunk(c, slices))
+            .collect();
         let (kinetic2, rotational2) = partials.iter().fold((0.0, 0.0), |(k, r), (pk, pr)| (k + pk, r + pr));
         (0.5 * kinetic2, 0.5 * rotational2)
     }
