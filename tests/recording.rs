@@ -19,7 +19,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use mcap::{Message, Summary};
-use plunge::bed::settle::stepper_config;
+use plunge::run::impact::impact_stepper_config;
 use plunge::bed::{prepare, BedState};
 use plunge::physics::contacts::wall_body;
 use plunge::physics::{
@@ -747,10 +747,29 @@ fn cli_same_scene_and_seed_give_identical_files() {
 
 #[test]
 fn restart_from_a_mid_run_checkpoint_is_bit_for_bit() {
-    let dir = TempDir::new("restart");
-    let text = short_scene_toml();
-    dir.write("scene.toml", &text);
-    let scene = Scene::from_toml(&text, "scene.toml").expect("valid scene");
+    restart_is_bit_for_bit("restart", &short_scene_toml());
+}
+
+#[test]
+fn restart_with_sleeping_discs_is_bit_for_bit() {
+    let text = scene_toml(|t| {
+        set(t, "stop", "time_cap_s", SHORT_TIME_CAP_S);
+        set(t, "sleep", "enabled", true);
+        set(t, "sleep", "calm_time_s", 2e-5);
+        // The bed falls asleep while the projectile flies 2 mm at 5 m/s, then is hit.
+        set(t, "projectile", "impact_speed_m_per_s", 5.0);
+        set(t, "projectile", "start_gap_m", 2e-3);
+    });
+    let asleep = restart_is_bit_for_bit("restart-sleep", &text);
+    assert!(asleep > 0, "no disc asleep at any checkpoint");
+}
+
+/// Records `text`'s impact with a checkpoint every 100 steps and restarts from each; returns
+/// the most discs asleep at a checkpoint.
+fn restart_is_bit_for_bit(name: &str, text: &str) -> usize {
+    let dir = TempDir::new(name);
+    dir.write("scene.toml", text);
+    let scene = Scene::from_toml(text, "scene.toml").expect("valid scene");
     let dt = scene.time.dt_s;
     let every = 100u64;
     cli_prepare(dir.path(), "scene.toml");
@@ -771,28 +790,28 @@ fn restart_from_a_mid_run_checkpoint_is_bit_for_bit() {
     let (_, toml_bytes) = attached.get("scene.toml").expect("scene.toml attachment");
     let attached_scene = Scene::from_toml(std::str::from_utf8(toml_bytes).expect("UTF-8"), "attached scene.toml")
         .expect("valid attached scene");
-    assert_eq!(
-        stepper_config(&attached_scene, attached_scene.time.dt_s),
-        stepper_config(&scene, dt),
-        "attached scene's physics"
-    );
+    assert_eq!(impact_stepper_config(&attached_scene), impact_stepper_config(&scene), "attached scene's physics");
 
     let final_checkpoint = read_checkpoint(&path, None).expect("final checkpoint");
     assert_eq!(final_checkpoint.header.step, last, "final checkpoint step");
     let wall_count = scene.walls().len();
+    let mut most_asleep = 0;
     for k in (every..last).step_by(every as usize) {
         let checkpoint = read_checkpoint(&path, Some(k)).unwrap_or_else(|e| panic!("checkpoint {k}: {e}"));
         assert_eq!(checkpoint.header.step, k);
         assert!(same_bits(checkpoint.dt_s, dt), "checkpoint {k}: dt");
+        most_asleep = most_asleep.max(checkpoint.particles.asleep.iter().filter(|a| **a).count());
         let mut world = checkpoint.into_world(wall_count);
-        let mut stepper = Stepper::new(stepper_config(&scene, dt));
+        let mut stepper = Stepper::new(impact_stepper_config(&scene));
         stepper.resume(&mut world);
         while world.step < last {
             stepper.step(&mut world, &mut ()).unwrap_or_else(|e| panic!("restart from {k}: {e}"));
         }
         let diffs = state_diffs(&world, &final_checkpoint);
         assert!(diffs.is_empty(), "restart from step {k} ends at step {last} with differences: {diffs:#?}");
+        assert!(world.particles.asleep == final_checkpoint.particles.asleep, "restart from step {k}: other discs asleep at the end");
     }
+    most_asleep
 }
 
 // ---------------------------------------------------------------------------------------

@@ -88,21 +88,37 @@ fn impact_on_threads(scene: &plunge::scene::Scene, bed: &plunge::bed::BedState, 
     })
 }
 
-#[test]
-fn parallel_stepping_on_1_and_2_threads_gives_the_same_bits() {
-    // The CLI test above runs a bed below the parallel threshold; this one forces the
-    // parallel path on a bed of 2300 discs: 9 blocks of 256 rows, 3 integration chunks.
-    let dir = temp_dir("library");
-    std::fs::write(dir.join("scene.toml"), SCENE).expect("scene");
+/// Prepares `scene_text`'s bed and asserts that `steps` steps of its impact give the same world
+/// and contact events on the serial and the forced parallel path; returns the final world.
+fn assert_parallel_matches_serial(name: &str, scene_text: &str, steps: u64) -> plunge::physics::World {
+    let dir = temp_dir(name);
+    std::fs::write(dir.join("scene.toml"), scene_text).expect("scene");
     plunge(&dir, 1, &["prepare", "--scene", "scene.toml", "-o", "bed.mcap"]);
     let scene = plunge::scene::Scene::from_path(&dir.join("scene.toml")).expect("scene");
     let checkpoint = plunge::record::read::read_checkpoint(&dir.join("bed.mcap"), None).expect("bed");
     let p = &checkpoint.particles;
     let bed = plunge::bed::BedState { discs: (0..p.len()).map(|i| p.disc(i)).collect(), springs: checkpoint.springs.clone() };
-    let (one, events_one) = impact_on_threads(&scene, &bed, 1, 4000);
-    let (two, events_two) = impact_on_threads(&scene, &bed, 2, 4000);
+    let (one, events_one) = impact_on_threads(&scene, &bed, 1, steps);
+    let (two, events_two) = impact_on_threads(&scene, &bed, 2, steps);
     assert!(events_one.0.len() > 100, "a real impact ({} contact events)", events_one.0.len());
     assert!(one == two, "worlds differ between 1 and 2 threads");
     assert!(events_one.0 == events_two.0, "contact events differ between 1 and 2 threads");
     std::fs::remove_dir_all(&dir).ok();
+    one
+}
+
+#[test]
+fn parallel_stepping_on_1_and_2_threads_gives_the_same_bits() {
+    // The CLI test above runs a bed below the parallel threshold; this one forces the
+    // parallel path on a bed of 2300 discs: 9 blocks of 256 rows, 3 integration chunks.
+    assert_parallel_matches_serial("library", SCENE, 4000);
+}
+
+#[test]
+fn parallel_stepping_with_sleeping_discs_gives_the_same_bits() {
+    // A slower impact from 0.5 mm up: the bed falls asleep before the projectile arrives
+    // (step ~80), then the impact wakes discs (after some 1000 steps, the whole bed).
+    let slow = SCENE.replace("impact_speed_m_per_s = 65.0", "impact_speed_m_per_s = 5.0\nstart_gap_m = 0.5e-3");
+    let world = assert_parallel_matches_serial("sleep", &format!("{slow}\n[sleep]\nenabled = true\ncalm_time_s = 2e-5\n"), 400);
+    assert!(world.sleep.asleep_count() > 0, "no disc asleep at the end");
 }

@@ -232,6 +232,7 @@ fn energy_round_trip() {
         balance_error_j: -1.0e-12,
         max_overlap_ratio: 0.01,
         contact_count: 1234,
+        slept_j: 2.0e-9,
     };
     let root = plunge::Energy::create(&mut fbb, &args);
     plunge::finish_energy_buffer(&mut fbb, root);
@@ -248,7 +249,7 @@ fn energy_round_trip() {
         (e.balance_error_j(), e.max_overlap_ratio()),
         (-1.0e-12, 0.01)
     );
-    assert_eq!(e.contact_count(), 1234);
+    assert_eq!((e.contact_count(), e.slept_j()), (1234, 2.0e-9));
 }
 
 #[test]
@@ -291,6 +292,9 @@ fn checkpoint_round_trip_is_bit_exact() {
         elastic_j: 0.4,
         dissipated_normal_j: 0.5,
         dissipated_friction_j: 0.6,
+        asleep: Some(fbb.create_vector(&[true, false, true, false, false])),
+        calm_steps: Some(fbb.create_vector(&[0u32, 7, 0, u32::MAX, 1])),
+        slept_j: 0.7,
     };
     let root = plunge::Checkpoint::create(&mut fbb, &args);
     plunge::finish_checkpoint_buffer(&mut fbb, root);
@@ -334,6 +338,9 @@ fn checkpoint_round_trip_is_bit_exact() {
         ),
         (0.4, 0.5, 0.6)
     );
+    let asleep: Vec<bool> = c.asleep().expect("asleep").iter().collect();
+    let calm: Vec<u32> = c.calm_steps().expect("calm_steps").iter().collect();
+    assert_eq!((asleep, calm, c.slept_j()), (vec![true, false, true, false, false], vec![0, 7, 0, u32::MAX, 1], 0.7));
 }
 
 #[test]

@@ -70,6 +70,7 @@ pub fn stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
         options: scene.options,
         walls: scene.walls(),
         parallel_min_discs: crate::physics::stepper::PARALLEL_MIN_DISCS,
+        sleep: None,
     }
 }
 

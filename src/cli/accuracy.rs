@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use plunge::run::{Impact, RunSummary, StopReason};
-use plunge::scene::file::{LawFile, ProjectileFile, SceneFile, TimeFile};
+use plunge::scene::file::{LawFile, ProjectileFile, SceneFile, SleepFile, TimeFile};
 use plunge::scene::{Scene, SceneError};
 use plunge_tools::plot::{loglog_curves, Curve};
 use plunge_tools::stats::t95;
@@ -43,6 +43,10 @@ pub struct AccuracyCmd {
     /// N = t_c,min/dt of the stiffness settings.
     #[arg(long, default_value_t = 100.0)]
     stiffness_steps_per_contact: f64,
+    /// Time steps N = t_c,min/dt at which to run with sleeping discs on (the scene's `[sleep]`
+    /// thresholds), each compared with the same N without sleeping (dimensionless).
+    #[arg(long, value_delimiter = ',', default_value = "200,50")]
+    sleep_steps_per_contact: Vec<f64>,
     /// Output folder: beds/ (prepared when missing, reused otherwise), accuracy.json,
     /// accuracy.md, accuracy-error-vs-time.svg.
     #[arg(long, default_value = "accuracy-out")]
@@ -61,6 +65,8 @@ struct Setting {
     /// Which beds it runs on: settings with other contacts have beds settled with them
     /// (`bed-<tag>seed<N>.mcap`), the others share the base beds (empty tag).
     bed_tag: String,
+    /// For a speed-up: the label of the same setting without it.
+    without: Option<String>,
 }
 
 /// One run's result.
@@ -78,12 +84,15 @@ struct RunResult {
     wall_time_s: f64,
     max_overlap_ratio: f64,
     energy_balance_error: f64,
+    mean_asleep_fraction: f64,
 }
 
 /// One row of the table: a setting at one speed, against the reference at that speed.
 #[derive(Clone, Debug, Serialize)]
 struct Row {
     setting: String,
+    /// The setting it is compared with: the reference, or the same setting without a speed-up.
+    compared_with: String,
     impact_speed_m_per_s: f64,
     steps_per_contact: f64,
     runs: usize,
@@ -99,7 +108,11 @@ struct Row {
     not_arrested: usize,
     final_depth_relative_error: Option<f64>,
     mean_wall_time_s: f64,
+    /// Mean wall time of the compared-with runs at this speed / this setting's.
+    speed_up: f64,
     mean_max_overlap_ratio: f64,
+    /// Mean fraction of the bed asleep over a run.
+    mean_asleep_fraction: f64,
 }
 
 /// Mean and 95 % CI half-width (Student t) of `x`.
@@ -112,6 +125,48 @@ fn mean_ci(x: &[f64]) -> (f64, f64) {
     }
     let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
     (mean, t95(n - 1) * (var / n as f64).sqrt())
+}
+
+/// The runs of `label` at `speed` against those of `against` (the same beds, in order).
+fn compare(results: &[RunResult], label: &str, against: &str, speed: f64) -> Row {
+    let of = |label: &str| -> Vec<&RunResult> { results.iter().filter(|r| r.setting == label && r.impact_speed_m_per_s == speed).collect() };
+    let (runs, reference) = (of(label), of(against));
+    let depths: Vec<f64> = runs.iter().map(|r| r.max_depth_m).collect();
+    let (ref_mean, ref_ci) = mean_ci(&reference.iter().map(|r| r.max_depth_m).collect::<Vec<_>>());
+    let (mean, ci) = mean_ci(&depths);
+    let paired: Vec<f64> = runs.iter().zip(&reference).map(|(r, q)| (r.max_depth_m - q.max_depth_m) / ref_mean).collect();
+    let (_, paired_ci) = mean_ci(&paired);
+    let both_capped: Vec<(f64, f64)> = runs
+        .iter()
+        .zip(&reference)
+        .filter(|(r, q)| !r.arrested && !q.arrested)
+        .map(|(r, q)| (r.final_depth_m, q.final_depth_m))
+        .collect();
+    let final_error = (!both_capped.is_empty()).then(|| {
+        let m = both_capped.iter().map(|p| p.0).sum::<f64>();
+        let q = both_capped.iter().map(|p| p.1).sum::<f64>();
+        (m - q) / q
+    });
+    let n = runs.len() as f64;
+    let mean_of = |runs: &[&RunResult], f: fn(&RunResult) -> f64| runs.iter().map(|r| f(r)).sum::<f64>() / runs.len() as f64;
+    Row {
+        setting: label.to_string(),
+        compared_with: against.to_string(),
+        impact_speed_m_per_s: speed,
+        steps_per_contact: runs.first().map_or(f64::NAN, |r| r.steps_per_contact),
+        runs: runs.len(),
+        mean_max_depth_m: mean,
+        ci95_max_depth_m: ci,
+        relative_error: (mean - ref_mean) / ref_mean,
+        paired_ci95_relative: paired_ci,
+        inside_reference_ci: (mean - ref_mean).abs() <= ref_ci,
+        not_arrested: runs.iter().filter(|r| !r.arrested).count(),
+        final_depth_relative_error: final_error,
+        mean_wall_time_s: runs.iter().map(|r| r.wall_time_s).sum::<f64>() / n,
+        speed_up: mean_of(&reference, |r| r.wall_time_s) / mean_of(&runs, |r| r.wall_time_s),
+        mean_max_overlap_ratio: runs.iter().map(|r| r.max_overlap_ratio).sum::<f64>() / n,
+        mean_asleep_fraction: mean_of(&runs, |r| r.mean_asleep_fraction),
+    }
 }
 
 impl AccuracyCmd {
@@ -130,6 +185,7 @@ impl AccuracyCmd {
             is_time_step: true,
             file: with_time(TimeFile { dt_s: Some(base.time.dt_s), ..TimeFile::default() }),
             bed_tag: String::new(),
+            without: None,
         }];
         for &n in &self.steps_per_contact {
             settings.push(Setting {
@@ -137,6 +193,7 @@ impl AccuracyCmd {
                 is_time_step: true,
                 file: with_time(TimeFile { steps_per_contact: Some(n), ..TimeFile::default() }),
                 bed_tag: String::new(),
+                without: None,
             });
         }
         for &f in &self.stiffness_factors {
@@ -157,6 +214,18 @@ impl AccuracyCmd {
                 is_time_step: false,
                 file: stiff,
                 bed_tag: format!("k{f}-"),
+                without: None,
+            });
+        }
+        for &n in &self.sleep_steps_per_contact {
+            let mut f = with_time(TimeFile { steps_per_contact: Some(n), ..TimeFile::default() });
+            f.sleep.get_or_insert_with(SleepFile::default).enabled = Some(true);
+            settings.push(Setting {
+                label: format!("sleeping, N = {n}"),
+                is_time_step: false,
+                file: f,
+                bed_tag: String::new(),
+                without: Some(format!("N = {n}")),
             });
         }
         settings
@@ -181,6 +250,13 @@ impl AccuracyCmd {
         // Validate every setting before any work.
         for s in &settings {
             scene_of(s, self.seeds[0], self.impact_speeds_m_per_s[0])?;
+            if let Some(without) = &s.without {
+                anyhow::ensure!(
+                    settings.iter().any(|t| &t.label == without),
+                    "setting {} needs {without} to compare with: add it to --steps-per-contact",
+                    s.label
+                );
+            }
         }
         let beds_dir = self.out.join("beds");
         std::fs::create_dir_all(&beds_dir).with_context(|| format!("cannot create {}", beds_dir.display()))?;
@@ -239,68 +315,38 @@ impl AccuracyCmd {
                 wall_time_s: summary.wall_time_s,
                 max_overlap_ratio: summary.max_overlap_ratio,
                 energy_balance_error: summary.energy_balance_error,
+                mean_asleep_fraction: summary.mean_asleep_fraction,
             })
         });
         bar.finish_and_clear();
         let results = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
         let rows = self.rows(&settings, &results);
+        let speed_ups = self.speed_up_rows(&settings, &results);
         let chosen = choose(&settings, &rows);
-        self.write_outputs(&base, &settings, &results, &rows, chosen.as_deref())
+        self.write_outputs(&base, &settings, &results, &rows, &speed_ups, chosen.as_deref())
     }
 
     /// The table: each setting at each speed against the reference at that speed.
     fn rows(&self, settings: &[Setting], results: &[RunResult]) -> Vec<Row> {
-        let of = |label: &str, speed: f64| -> Vec<&RunResult> {
-            results.iter().filter(|r| r.setting == label && r.impact_speed_m_per_s == speed).collect()
-        };
-        let mut rows = Vec::new();
-        for setting in settings {
-            for &speed in &self.impact_speeds_m_per_s {
-                let reference = of(&settings[0].label, speed);
-                let runs = of(&setting.label, speed);
-                let depths: Vec<f64> = runs.iter().map(|r| r.max_depth_m).collect();
-                let (ref_mean, ref_ci) = mean_ci(&reference.iter().map(|r| r.max_depth_m).collect::<Vec<_>>());
-                let (mean, ci) = mean_ci(&depths);
-                let paired: Vec<f64> = runs
-                    .iter()
-                    .zip(&reference)
-                    .map(|(r, q)| (r.max_depth_m - q.max_depth_m) / ref_mean)
-                    .collect();
-                let (_, paired_ci) = mean_ci(&paired);
-                let both_capped: Vec<(f64, f64)> = runs
-                    .iter()
-                    .zip(&reference)
-                    .filter(|(r, q)| !r.arrested && !q.arrested)
-                    .map(|(r, q)| (r.final_depth_m, q.final_depth_m))
-                    .collect();
-                let final_error = (!both_capped.is_empty()).then(|| {
-                    let m = both_capped.iter().map(|p| p.0).sum::<f64>();
-                    let q = both_capped.iter().map(|p| p.1).sum::<f64>();
-                    (m - q) / q
-                });
-                let n = runs.len() as f64;
-                rows.push(Row {
-                    setting: setting.label.clone(),
-                    impact_speed_m_per_s: speed,
-                    steps_per_contact: runs.first().map_or(f64::NAN, |r| r.steps_per_contact),
-                    runs: runs.len(),
-                    mean_max_depth_m: mean,
-                    ci95_max_depth_m: ci,
-                    relative_error: (mean - ref_mean) / ref_mean,
-                    paired_ci95_relative: paired_ci,
-                    inside_reference_ci: (mean - ref_mean).abs() <= ref_ci,
-                    not_arrested: runs.iter().filter(|r| !r.arrested).count(),
-                    final_depth_relative_error: final_error,
-                    mean_wall_time_s: runs.iter().map(|r| r.wall_time_s).sum::<f64>() / n,
-                    mean_max_overlap_ratio: runs.iter().map(|r| r.max_overlap_ratio).sum::<f64>() / n,
-                });
-            }
-        }
-        rows
+        let reference = &settings[0].label;
+        settings
+            .iter()
+            .flat_map(|s| self.impact_speeds_m_per_s.iter().map(move |&speed| compare(results, &s.label, reference, speed)))
+            .collect()
     }
 
-    fn write_outputs(&self, base: &Scene, settings: &[Setting], results: &[RunResult], rows: &[Row], chosen: Option<&str>) -> anyhow::Result<()> {
-        let json = serde_json::json!({ "runs": results, "rows": rows, "chosen": chosen });
+    /// Each speed-up at each speed against the same setting without it.
+    fn speed_up_rows(&self, settings: &[Setting], results: &[RunResult]) -> Vec<Row> {
+        settings
+            .iter()
+            .filter_map(|s| s.without.as_ref().map(|without| (s, without)))
+            .flat_map(|(s, without)| self.impact_speeds_m_per_s.iter().map(move |&speed| compare(results, &s.label, without, speed)))
+            .collect()
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn write_outputs(&self, base: &Scene, settings: &[Setting], results: &[RunResult], rows: &[Row], speed_ups: &[Row], chosen: Option<&str>) -> anyhow::Result<()> {
+        let json = serde_json::json!({ "runs": results, "rows": rows, "speed_ups": speed_ups, "chosen": chosen });
         let json_path = self.out.join("accuracy.json");
         std::fs::write(&json_path, serde_json::to_string_pretty(&json)?).with_context(|| format!("cannot write {}", json_path.display()))?;
         let wall = |label: &str| {
@@ -342,6 +388,29 @@ impl AccuracyCmd {
             "\nChosen N for `dt = auto` (fastest time-step setting within 1 % and inside the reference CI at every speed): {}",
             chosen.unwrap_or("none")
         );
+        if !speed_ups.is_empty() {
+            md += "\nSpeed-ups on and off: each against the same setting without it, on the same beds. \"default\" means |error| ≤ 0.5 % and inside the other's 95 % CI, the issue's condition for turning a speed-up on by default.\n\n";
+            md += "| speed-up | v0 (m/s) | mean max depth (mm) ± 95 % CI | without it (mm) | error | paired 95 % CI | default | bed asleep (mean) | wall time per run (s) | speed-up |\n";
+            md += "|---|---|---|---|---|---|---|---|---|---|\n";
+            for r in speed_ups {
+                let without = rows.iter().find(|w| w.setting == r.compared_with && w.impact_speed_m_per_s == r.impact_speed_m_per_s);
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {:.3} ± {:.3} | {:.3} | {:+.2} % | ± {:.2} % | {} | {:.1} % | {:.3} | {:.2}× |",
+                    r.setting,
+                    r.impact_speed_m_per_s,
+                    r.mean_max_depth_m * 1e3,
+                    r.ci95_max_depth_m * 1e3,
+                    without.map_or(f64::NAN, |w| w.mean_max_depth_m * 1e3),
+                    r.relative_error * 100.0,
+                    r.paired_ci95_relative * 100.0,
+                    if r.relative_error.abs() <= 0.005 && r.inside_reference_ci { "yes" } else { "no" },
+                    r.mean_asleep_fraction * 100.0,
+                    r.mean_wall_time_s,
+                    r.speed_up,
+                );
+            }
+        }
         let md_path = self.out.join("accuracy.md");
         std::fs::write(&md_path, &md).with_context(|| format!("cannot write {}", md_path.display()))?;
         print!("{md}");

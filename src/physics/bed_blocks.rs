@@ -60,9 +60,9 @@ impl BedBlocks {
 
     /// Evaluates every bed–bed pair into the discs' accumulators (which must hold zeros),
     /// tallies and events in the canonical order; with `parallel`, each phase's blocks run on
-    /// the rayon pool.
+    /// the rayon pool. With `SLEEP`, pairs of two sleeping discs are skipped.
     #[allow(clippy::too_many_arguments)]
-    pub fn bed_pairs<const EVENTS: bool, const FRICTION: bool>(
+    pub fn bed_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool>(
         &self,
         particles: &mut Particles,
         list: &mut PairList,
@@ -76,11 +76,11 @@ impl BedBlocks {
         let b = self.rows_per_block;
         let blocks = rows.div_ceil(b);
         let law = &ctx.laws.bed_bed;
-        let (kinematics, mut acc) = particles.kernel_views();
+        let (kinematics, asleep, mut acc) = particles.kernel_views();
         let (first, second) = (&list.first, &list.second);
         let run = |index: usize, memory: &mut [ContactMemory], acc: &mut Accumulators<'_>, tally: &mut ContactTally, events: &mut Vec<ContactEvent>| {
             let rows_of_block = index * b..((index + 1) * b).min(rows);
-            near_pairs::<EVENTS, FRICTION>(kinematics, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
+            near_pairs::<EVENTS, FRICTION, SLEEP>(kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
         };
         let mut memories: Vec<&mut [ContactMemory]> = Vec::with_capacity(blocks);
         let mut rest = &mut list.memory[..];
@@ -124,18 +124,22 @@ impl BedBlocks {
         let mut t = ContactTally::default();
         for &(i, k) in &self.far {
             let j = list.second[k as usize] as usize;
+            if SLEEP && asleep[i as usize] && asleep[j] {
+                continue;
+            }
             disc_pair::<EVENTS, FRICTION>(&kinematics, &mut acc, i as usize, j, &mut list.memory[k as usize], law, ctx, &mut t, events);
         }
         tally.merge(&t);
     }
 }
 
-/// The pairs of the bed rows `rows` that span at most `b` discs, with `memory` the rows' pair
-/// memory. Everything it reads comes by value, so that the stores into `acc` cannot make the
+/// The pairs of the bed rows `rows` that span at most `b` discs (with `SLEEP`, but for those
+/// of two sleeping discs), with `memory` the rows' pair memory. Everything it reads comes by value, so that the stores into `acc` cannot make the
 /// compiler reload it.
 #[allow(clippy::too_many_arguments)]
-fn near_pairs<const EVENTS: bool, const FRICTION: bool>(
+fn near_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool>(
     kinematics: Kinematics<'_>,
+    asleep: &[bool],
     acc: &mut Accumulators<'_>,
     rows: std::ops::Range<usize>,
     first: &[u32],
@@ -151,7 +155,7 @@ fn near_pairs<const EVENTS: bool, const FRICTION: bool>(
     for i in rows {
         for k in first[i] as usize..first[i + 1] as usize {
             let j = second[k] as usize;
-            if j - i <= b {
+            if j - i <= b && !(SLEEP && asleep[i] && asleep[j]) {
                 disc_pair::<EVENTS, FRICTION>(&kinematics, acc, i, j, &mut memory[k - base], &law, &ctx, tally, events);
             }
         }

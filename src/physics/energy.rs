@@ -16,6 +16,8 @@ pub struct EnergyLedger {
     pub dissipated_normal_j: f64,
     /// Energy dissipated by Coulomb sliding (and springs released at separation) so far (J).
     pub dissipated_friction_j: f64,
+    /// Kinetic energy taken from discs as they fell asleep, so far (J; zero without sleeping).
+    pub slept_j: f64,
 }
 
 impl EnergyLedger {
@@ -26,7 +28,7 @@ impl EnergyLedger {
 
     /// Mechanical energy plus everything dissipated: constant for an exact integration (J).
     pub fn total_j(&self) -> f64 {
-        self.mechanical_j() + self.dissipated_normal_j + self.dissipated_friction_j
+        self.mechanical_j() + self.dissipated_normal_j + self.dissipated_friction_j + self.slept_j
     }
 
     /// Energy that can move things: kinetic + rotational + elastic (J).

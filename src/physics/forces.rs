@@ -48,7 +48,10 @@ pub struct ForceContext<'a> {
 /// Clears the accumulators and evaluates every contact once; returns the step's tally.
 /// With `EVENTS`, contact begins and ends are appended to `events`. The bed–bed pairs run in
 /// the canonical order of `blocks` (indexed for the current pair list), on the rayon pool with
-/// `parallel`; the result is bit for bit the same either way.
+/// `parallel`; the result is bit for bit the same either way. With `sleeping` (some disc is
+/// asleep), contacts between sleeping discs and of sleeping discs with walls are skipped:
+/// their loads are held by [`super::sleep::Sleep`].
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate<const EVENTS: bool>(
     particles: &mut Particles,
     contacts: &mut ContactSet,
@@ -56,6 +59,7 @@ pub fn evaluate<const EVENTS: bool>(
     events: &mut Vec<ContactEvent>,
     blocks: &BedBlocks,
     parallel: bool,
+    sleeping: bool,
 ) -> ContactTally {
     particles.contact_force_n.fill(DVec2::ZERO);
     particles.contact_torque_n_m.fill(0.0);
@@ -70,7 +74,18 @@ pub fn evaluate<const EVENTS: bool>(
             }
         };
     }
-    with_friction!(ctx.laws.bed_bed, BedBlocks::bed_pairs, (blocks, particles, &mut contacts.bed, ctx, &mut tally, events, parallel));
+    // The bed–bed loop is also compiled with or without the sleeping-pair test.
+    macro_rules! bed_pairs {
+        ($friction:literal, $sleep:literal) => {
+            blocks.bed_pairs::<EVENTS, $friction, $sleep>(particles, &mut contacts.bed, ctx, &mut tally, events, parallel)
+        };
+    }
+    match (ctx.laws.bed_bed.has_friction(), sleeping) {
+        (true, true) => bed_pairs!(true, true),
+        (true, false) => bed_pairs!(true, false),
+        (false, true) => bed_pairs!(false, true),
+        (false, false) => bed_pairs!(false, false),
+    }
     if let Some(p) = particles.projectile() {
         let before = tally.contact_count;
         let list = &mut contacts.projectile;
@@ -78,14 +93,14 @@ pub fn evaluate<const EVENTS: bool>(
         tally.projectile_contact_count = tally.contact_count - before;
     }
     for (w, (wall, list)) in ctx.walls.iter().zip(contacts.walls.iter_mut()).enumerate() {
-        with_friction!(ctx.laws.wall, wall_contacts, (particles, w, wall, list, ctx, &mut tally, events));
+        with_friction!(ctx.laws.wall, wall_contacts, (particles, sleeping, w, wall, list, ctx, &mut tally, events));
     }
     tally
 }
 
 /// Geometry of disc `j` against disc `i` if they overlap (normal i→j).
 #[inline(always)]
-fn disc_contact(p: &Kinematics<'_>, i: usize, j: usize) -> Option<ContactState> {
+pub(super) fn disc_contact(p: &Kinematics<'_>, i: usize, j: usize) -> Option<ContactState> {
     let d = p.position_m[j] - p.position_m[i];
     let reach = p.radius_m[i] + p.radius_m[j];
     let dist2 = d.length_squared();
@@ -207,14 +222,34 @@ fn body_pairs<const EVENTS: bool, const FRICTION: bool>(
     events: &mut Vec<ContactEvent>,
 ) {
     let law = &ctx.laws.projectile_bed;
-    let (kinematics, mut acc) = p.kernel_views();
+    let (kinematics, _, mut acc) = p.kernel_views();
     for (j, memory) in list.index.iter().zip(list.memory.iter_mut()) {
         disc_pair::<EVENTS, FRICTION>(&kinematics, &mut acc, body, *j as usize, memory, law, ctx, tally, events);
     }
 }
 
+#[allow(clippy::too_many_arguments)]
+/// Geometry of disc `j` against `wall` if it overlaps (normal from the wall into the domain).
+#[inline(always)]
+pub(super) fn wall_contact(p: &Particles, wall: &Wall, j: usize) -> Option<ContactState> {
+    let normal = wall.inward_normal;
+    let overlap_m = p.radius_m[j] - wall.distance_m(p.position_m[j]);
+    if overlap_m <= 0.0 {
+        return None;
+    }
+    let v = p.velocity_m_per_s[j];
+    Some(ContactState {
+        normal,
+        overlap_m,
+        normal_velocity_m_per_s: v.dot(normal),
+        slip_velocity_m_per_s: v.dot(normal.perp()) - p.omega_rad_per_s[j] * p.radius_m[j],
+        inv_smaller_radius_per_m: p.inv_radius_per_m[j],
+    })
+}
+
 fn wall_contacts<const EVENTS: bool, const FRICTION: bool>(
     p: &mut Particles,
+    sleeping: bool,
     wall_index: usize,
     wall: &Wall,
     list: &mut PartnerList,
@@ -227,30 +262,25 @@ fn wall_contacts<const EVENTS: bool, const FRICTION: bool>(
     let tangent = normal.perp();
     for (j, memory) in list.index.iter().zip(list.memory.iter_mut()) {
         let j = *j as usize;
-        let overlap_m = p.radius_m[j] - wall.distance_m(p.position_m[j]);
         let event = |kind, n| ContactEvent {
             kind,
             first: j as u32,
             second: wall_body(wall_index),
             point_m: p.position_m[j] - normal * p.radius_m[j],
             normal,
-            overlap_m,
+            overlap_m: p.radius_m[j] - wall.distance_m(p.position_m[j]),
             peak_normal_force_n: n,
         };
-        if overlap_m <= 0.0 {
+        if sleeping && p.asleep[j] {
+            // Held in the disc's sleeping load (physics::sleep): nothing moves.
+            continue;
+        }
+        let Some(c) = wall_contact(p, wall, j) else {
             law.release(&mut memory.spring_m, tally);
             if EVENTS {
                 parted(memory, |n| event(ContactEventKind::End, n), events);
             }
             continue;
-        }
-        let v = p.velocity_m_per_s[j];
-        let c = ContactState {
-            normal,
-            overlap_m,
-            normal_velocity_m_per_s: v.dot(normal),
-            slip_velocity_m_per_s: v.dot(tangent) - p.omega_rad_per_s[j] * p.radius_m[j],
-            inv_smaller_radius_per_m: p.inv_radius_per_m[j],
         };
         let f = law.force::<FRICTION>(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
         if EVENTS {

@@ -10,6 +10,7 @@ pub mod law;
 pub mod neighbours;
 pub mod particles;
 pub mod sink;
+pub mod sleep;
 pub mod stepper;
 pub mod walls;
 
@@ -20,5 +21,6 @@ pub use forces::{ForceContext, PairLaws};
 pub use law::{ContactLaw, ContactOptions, ContactTally, CoulombLimit};
 pub use particles::{DiscSpec, Particles};
 pub use sink::{StepSink, StepView};
+pub use sleep::SleepConfig;
 pub use stepper::{Stepper, StepperConfig, World};
 pub use walls::Wall;

@@ -55,6 +55,8 @@ pub struct Particles {
     pub contact_force_n: Vec<DVec2>,
     /// Net contact torque of the last force evaluation (N·m).
     pub contact_torque_n_m: Vec<f64>,
+    /// Whether each disc is asleep: at rest, not integrated (see [`super::sleep`]).
+    pub asleep: Vec<bool>,
     projectile: Option<usize>,
 }
 
@@ -74,6 +76,7 @@ impl Particles {
             inv_radius_per_m: all.iter().map(|d| 1.0 / d.radius_m).collect(),
             contact_force_n: vec![DVec2::ZERO; all.len()],
             contact_torque_n_m: vec![0.0; all.len()],
+            asleep: vec![false; all.len()],
             projectile: projectile.map(|_| bed.len()),
         }
     }
@@ -143,18 +146,33 @@ pub struct Accumulators<'a> {
     pub torque_n_m: &'a mut [f64],
 }
 
+/// The [`Kinematics`] of a [`Particles`] expression, borrowing its fields one by one (so that
+/// its accumulators can be borrowed mutably beside).
+macro_rules! kinematics_of {
+    ($p:expr) => {
+        Kinematics {
+            position_m: &$p.position_m,
+            velocity_m_per_s: &$p.velocity_m_per_s,
+            omega_rad_per_s: &$p.omega_rad_per_s,
+            radius_m: &$p.radius_m,
+            inv_radius_per_m: &$p.inv_radius_per_m,
+        }
+    };
+}
+
 impl Particles {
-    /// The kinematics to read and every disc's accumulators to write, borrowed side by side.
-    pub fn kernel_views(&mut self) -> (Kinematics<'_>, Accumulators<'_>) {
+    /// The kinematics and sleep flags to read and every disc's accumulators to write,
+    /// borrowed side by side.
+    pub fn kernel_views(&mut self) -> (Kinematics<'_>, &[bool], Accumulators<'_>) {
         (
-            Kinematics {
-                position_m: &self.position_m,
-                velocity_m_per_s: &self.velocity_m_per_s,
-                omega_rad_per_s: &self.omega_rad_per_s,
-                radius_m: &self.radius_m,
-                inv_radius_per_m: &self.inv_radius_per_m,
-            },
+            kinematics_of!(self),
+            &self.asleep,
             Accumulators { first: 0, force_n: &mut self.contact_force_n, torque_n_m: &mut self.contact_torque_n_m },
         )
+    }
+
+    /// The kinematics alone.
+    pub fn kinematics(&self) -> Kinematics<'_> {
+        kinematics_of!(self)
     }
 }

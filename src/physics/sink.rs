@@ -26,6 +26,8 @@ pub struct StepView<'a> {
     pub tally: &'a ContactTally,
     /// Contacts that opened or closed during the step (empty unless the sink asks for them).
     pub contact_events: &'a [ContactEvent],
+    /// Calm steps in a row of each disc towards sleeping (empty without sleeping).
+    pub calm_steps: &'a [u32],
 }
 
 /// Receives every step of a simulation.

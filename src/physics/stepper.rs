@@ -23,6 +23,7 @@ use super::forces::{evaluate, ForceContext, PairLaws};
 use super::law::{ContactOptions, ContactTally};
 use super::neighbours::NeighbourBuilder;
 use super::particles::Particles;
+use super::sleep::{Incidence, Sleep, SleepConfig};
 use super::sink::{StepSink, StepView};
 use super::walls::Wall;
 
@@ -44,6 +45,14 @@ pub struct StepperConfig {
     /// Fewest discs stepped in parallel (on a rayon pool of more than one thread); the result
     /// is the same either way, only the speed differs. [`PARALLEL_MIN_DISCS`] by default.
     pub parallel_min_discs: usize,
+    /// Whether and when bed discs at rest fall asleep ([`super::sleep`]); `None`: never.
+    pub sleep: Option<SleepConfig>,
+}
+
+impl StepperConfig {
+    fn force_context(&self, dt_s: f64) -> ForceContext<'_> {
+        ForceContext { walls: &self.walls, laws: &self.laws, options: self.options, dt_s }
+    }
 }
 
 /// The evolving state of a simulation: particles, contacts, clock and ledger.
@@ -59,9 +68,26 @@ pub struct World {
     pub ledger: EnergyLedger,
     /// Contact monitors of the last force evaluation.
     pub tally: ContactTally,
+    /// Sleep state (empty unless the stepper's configuration has sleeping).
+    pub sleep: Sleep,
 }
 
 impl World {
+    /// What a sink sees of this world after a step of `dt_s`, with the step's contact events.
+    pub fn view<'a>(&'a self, dt_s: f64, contact_events: &'a [ContactEvent]) -> StepView<'a> {
+        StepView {
+            step: self.step,
+            time_s: self.step as f64 * dt_s,
+            dt_s,
+            particles: &self.particles,
+            contacts: &self.contacts,
+            ledger: &self.ledger,
+            tally: &self.tally,
+            contact_events,
+            calm_steps: self.sleep.calm_steps(),
+        }
+    }
+
     /// A world at step 0 with no contact history; call [`Stepper::prime`] before stepping.
     pub fn new(particles: Particles) -> Self {
         Self {
@@ -70,6 +96,7 @@ impl World {
             step: 0,
             ledger: EnergyLedger::default(),
             tally: ContactTally::default(),
+            sleep: Sleep::default(),
         }
     }
 }
@@ -85,6 +112,8 @@ pub struct Stepper {
     energy_floor_j: f64,
     /// Block layout of the current bed pair list.
     blocks: BedBlocks,
+    /// The bed pairs of each disc (indexed only with sleeping).
+    incidence: Incidence,
 }
 
 /// Discs per chunk of the integration sums (kinetic, rotational and gravitational energy).
@@ -105,6 +134,7 @@ impl Stepper {
             blow_up_scale_j: 0.0,
             energy_floor_j: 0.0,
             blocks: BedBlocks::default(),
+            incidence: Incidence::default(),
         }
     }
 
@@ -122,7 +152,9 @@ impl Stepper {
     /// advancing any spring, and fills the ledger (its dissipation counters are kept).
     pub fn prime(&mut self, world: &mut World) {
         self.rebuild(world);
+        self.restore_sleep(world, &[]);
         world.tally = self.evaluate_forces::<false>(world, 0.0);
+        self.hold_and_wake(world, 0.0);
         self.events.clear();
         self.reset_guards(world);
         let p = &world.particles;
@@ -145,6 +177,8 @@ impl Stepper {
     /// bit for bit the step the uninterrupted run took.
     pub fn resume(&mut self, world: &mut World) {
         self.rebuild(world);
+        let calm_steps = world.sleep.calm_steps().to_vec();
+        self.restore_sleep(world, &calm_steps);
         self.reset_guards(world);
         self.blow_up_scale_j = world.ledger.active_j();
     }
@@ -152,15 +186,33 @@ impl Stepper {
     fn rebuild(&mut self, world: &mut World) {
         self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
         self.blocks.index(&world.contacts.bed);
+        if self.config.sleep.is_some() {
+            self.incidence.index(&world.contacts.bed);
+        }
     }
 
     /// Evaluates the forces of `world` for a step of `dt_s` (zero: springs not advanced), in
     /// parallel on a pool of more than one thread; contact events go to `self.events`.
     fn evaluate_forces<const EVENTS: bool>(&mut self, world: &mut World, dt_s: f64) -> ContactTally {
-        let config = &self.config;
-        let ctx = ForceContext { walls: &config.walls, laws: &config.laws, options: config.options, dt_s };
+        let ctx = self.config.force_context(dt_s);
         let parallel = self.parallel(world.particles.len());
-        evaluate::<EVENTS>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events, &self.blocks, parallel)
+        let sleeping = world.sleep.asleep_count() > 0;
+        evaluate::<EVENTS>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events, &self.blocks, parallel, sleeping)
+    }
+
+    /// With sleeping: the sleep state of `world`'s flags and `calm_steps` (empty: none calm).
+    fn restore_sleep(&self, world: &mut World, calm_steps: &[u32]) {
+        if self.config.sleep.is_some() {
+            world.sleep.restore(calm_steps, &world.particles, &world.contacts, &self.incidence, &self.config.force_context(0.0));
+        }
+    }
+
+    /// With sleeping: adds the held loads to the evaluated forces and wakes discs.
+    fn hold_and_wake(&self, world: &mut World, dt_s: f64) {
+        if let Some(sleep) = &self.config.sleep {
+            let World { particles, contacts, sleep: state, tally, .. } = world;
+            state.hold_and_wake(sleep, self.config.gravity_m_per_s2, particles, contacts, &self.incidence, &self.config.force_context(dt_s), tally);
+        }
     }
 
     /// Whether to step `discs` discs in parallel: enough of them, on a pool of more than one thread.
@@ -188,7 +240,11 @@ impl Stepper {
     pub fn step<S: StepSink>(&mut self, world: &mut World, sink: &mut S) -> Result<(), StepError<S::Error>> {
         let dt = self.config.dt_s;
         let total_before_j = world.ledger.total_j();
-        let (gravitational_j, moved_far) = self.kick_and_drift(&mut world.particles);
+        let (gravitational_j, moved_far) = if world.sleep.asleep_count() > 0 {
+            self.kick_and_drift::<true>(&mut world.particles)
+        } else {
+            self.kick_and_drift::<false>(&mut world.particles)
+        };
         if moved_far {
             self.rebuild(world);
         }
@@ -198,7 +254,19 @@ impl Stepper {
         } else {
             self.evaluate_forces::<false>(world, dt)
         };
-        let (kinetic_j, rotational_j) = self.kick(&mut world.particles);
+        self.hold_and_wake(world, dt);
+        let (mut kinetic_j, mut rotational_j) = if world.sleep.asleep_count() > 0 {
+            self.kick::<true>(&mut world.particles)
+        } else {
+            self.kick::<false>(&mut world.particles)
+        };
+        if let Some(sleep) = &self.config.sleep {
+            let World { particles, contacts, sleep: state, .. } = &mut *world;
+            let slept = state.fall_asleep(sleep, self.config.gravity_m_per_s2, particles, contacts, &self.incidence, &self.config.force_context(dt));
+            kinetic_j -= slept.kinetic_j;
+            rotational_j -= slept.rotational_j;
+            world.ledger.slept_j += slept.kinetic_j + slept.rotational_j;
+        }
         world.step += 1;
         let ledger = &mut world.ledger;
         ledger.kinetic_j = kinetic_j;
@@ -208,22 +276,13 @@ impl Stepper {
         ledger.dissipated_normal_j += world.tally.dissipated_normal_j;
         ledger.dissipated_friction_j += world.tally.dissipated_friction_j;
         self.check(world, total_before_j)?;
-        let view = StepView {
-            step: world.step,
-            time_s: world.step as f64 * dt,
-            dt_s: dt,
-            particles: &world.particles,
-            contacts: &world.contacts,
-            ledger: &world.ledger,
-            tally: &world.tally,
-            contact_events: &self.events,
-        };
+        let view = world.view(dt, &self.events);
         sink.end_step(&view).map_err(StepError::Sink)
     }
 
-    /// First half kick and drift; returns the gravitational energy at the new positions and
-    /// whether a disc left its half-skin.
-    fn kick_and_drift(&self, p: &mut Particles) -> (f64, bool) {
+    /// First half kick and drift of the discs (with `SLEEPING`, of the awake ones); returns
+    /// the gravitational energy at the new positions and whether a disc left its half-skin.
+    fn kick_and_drift<const SLEEPING: bool>(&self, p: &mut Particles) -> (f64, bool) {
         let half_dt = 0.5 * self.config.dt_s;
         let dt = self.config.dt_s;
         let g = self.config.gravity_m_per_s2;
@@ -231,7 +290,7 @@ impl Stepper {
         let trigger_m2 = self.neighbours.trigger_m2();
         // A loop invariant: without torques the angular kick is skipped (it would add zeros).
         let rotation = self.config.laws.exert_torque();
-        let Particles { position_m, velocity_m_per_s, omega_rad_per_s, angle_rad, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, .. } = p;
+        let Particles { position_m, velocity_m_per_s, omega_rad_per_s, angle_rad, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, asleep, .. } = p;
         let chunk = |c: usize, (x, (v, (w, a))): (&mut [DVec2], (&mut [DVec2], (&mut [f64], &mut [f64])))| {
             let mut gravitational_j = 0.0;
             let mut moved_far = false;
@@ -240,7 +299,12 @@ impl Stepper {
             let (v, w, a) = (&mut v[..n], &mut w[..n], &mut a[..n]);
             let (f, t) = (&contact_force_n[start..][..n], &contact_torque_n_m[start..][..n]);
             let (inv_m, inv_i, m, x0) = (&inv_mass_per_kg[start..][..n], &inv_inertia[start..][..n], &mass_kg[start..][..n], &reference[start..][..n]);
+            let asleep = &asleep[start..][..n];
             for k in 0..n {
+                if SLEEPING && asleep[k] {
+                    gravitational_j -= m[k] * g.dot(x[k]);
+                    continue;
+                }
                 v[k] += (f[k] * inv_m[k] + g) * half_dt;
                 x[k] += v[k] * dt;
                 if rotation {
@@ -265,12 +329,13 @@ impl Stepper {
         partials.iter().fold((0.0, false), |(e, far), (pe, pf)| (e + pe, far | pf))
     }
 
-    /// Second half kick; returns the kinetic and rotational energies.
-    fn kick(&self, p: &mut Particles) -> (f64, f64) {
+    /// Second half kick (with `SLEEPING`, of the awake discs); returns the kinetic and
+    /// rotational energies.
+    fn kick<const SLEEPING: bool>(&self, p: &mut Particles) -> (f64, f64) {
         let half_dt = 0.5 * self.config.dt_s;
         let g = self.config.gravity_m_per_s2;
         let rotation = self.config.laws.exert_torque();
-        let Particles { velocity_m_per_s, omega_rad_per_s, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, .. } = p;
+        let Particles { velocity_m_per_s, omega_rad_per_s, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, asleep, .. } = p;
         let chunk = |c: usize, (v, w): (&mut [DVec2], &mut [f64])| {
             let mut kinetic2 = 0.0;
             let mut rotational2 = 0.0;
@@ -278,7 +343,12 @@ impl Stepper {
             let w = &mut w[..n];
             let (f, t) = (&contact_force_n[start..][..n], &contact_torque_n_m[start..][..n]);
             let (inv_m, inv_i, m) = (&inv_mass_per_kg[start..][..n], &inv_inertia[start..][..n], &mass_kg[start..][..n]);
+            let asleep = &asleep[start..][..n];
             for k in 0..n {
+                if SLEEPING && asleep[k] {
+                    // At rest: nothing to add to either energy.
+                    continue;
+                }
                 v[k] += (f[k] * inv_m[k] + g) * half_dt;
                 if rotation {
                     w[k] += t[k] * inv_i[k] * half_dt;

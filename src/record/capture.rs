@@ -97,6 +97,8 @@ pub struct CheckpointData {
     pub springs: Vec<SpringRecord>,
     /// Energy ledger.
     pub ledger: EnergyLedger,
+    /// Calm steps of each disc towards sleeping (empty without sleeping).
+    pub calm_steps: Vec<u32>,
 }
 
 impl CheckpointData {
@@ -108,6 +110,7 @@ impl CheckpointData {
             particles: view.particles.clone(),
             springs: view.contacts.springs(view.particles.projectile()),
             ledger: *view.ledger,
+            calm_steps: view.calm_steps.to_vec(),
         }
     }
 
@@ -122,6 +125,7 @@ impl CheckpointData {
             step: self.header.step,
             ledger: self.ledger,
             tally: Default::default(),
+            sleep: crate::physics::sleep::Sleep::with_calm_steps(self.calm_steps),
         }
     }
 }

@@ -228,6 +228,7 @@ pub fn energy(fbb: &mut FlatBufferBuilder<'_>, e: &EnergyData) -> Vec<u8> {
             balance_error_j: e.balance_error_j,
             max_overlap_ratio: e.max_overlap_ratio,
             contact_count: e.contact_count,
+            slept_j: l.slept_j,
         },
     );
     fbb.finish(root, None);
@@ -288,6 +289,9 @@ pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8
     let torque = column(&mut p.contact_torque_n_m.iter().copied());
     let springs: Vec<pb::Spring> = c.springs.iter().map(|(a, b, s)| pb::Spring::new(*a, *b, *s)).collect();
     let springs = fbb.create_vector(&springs);
+    let sleeping = !c.calm_steps.is_empty();
+    let asleep = sleeping.then(|| fbb.create_vector(&p.asleep));
+    let calm_steps = sleeping.then(|| fbb.create_vector(&c.calm_steps));
     let l = &c.ledger;
     let root = pb::Checkpoint::create(
         fbb,
@@ -314,6 +318,9 @@ pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8
             elastic_j: l.elastic_j,
             dissipated_normal_j: l.dissipated_normal_j,
             dissipated_friction_j: l.dissipated_friction_j,
+            asleep,
+            calm_steps,
+            slept_j: l.slept_j,
         },
     );
     fbb.finish(root, None);

@@ -82,6 +82,13 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
     };
     particles.contact_force_n = fx.iter().zip(&fy).map(|(x, y)| DVec2::new(*x, *y)).collect();
     particles.contact_torque_n_m = torque;
+    let calm_steps: Vec<u32> = c.calm_steps().map(|v| v.iter().collect()).unwrap_or_default();
+    if let Some(asleep) = c.asleep() {
+        if asleep.len() != n || calm_steps.len() != n {
+            return Err(format!("fields asleep and calm_steps have {} and {} values, x_m has {n}", asleep.len(), calm_steps.len()));
+        }
+        particles.asleep = asleep.iter().collect();
+    }
     let springs = c.springs().map(|s| s.iter().map(|s| (s.first(), s.second(), s.spring_m())).collect()).unwrap_or_default();
     Ok(CheckpointData {
         header: RecordHeader { step: c.step(), time_s: c.time_s() },
@@ -95,7 +102,9 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
             elastic_j: c.elastic_j(),
             dissipated_normal_j: c.dissipated_normal_j(),
             dissipated_friction_j: c.dissipated_friction_j(),
+            slept_j: c.slept_j(),
         },
+        calm_steps,
     })
 }
 

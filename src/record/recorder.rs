@@ -89,7 +89,7 @@ impl Recorder {
 
     /// Records the state of `world` as the run's first frame, samples and checkpoint.
     pub fn start(&mut self, world: &World, dt_s: f64) -> Result<(), RecordError> {
-        let view = view_of(world, dt_s);
+        let view = world.view(dt_s, &[]);
         self.start_total_j = Some(world.ledger.total_j());
         self.seen_step = Some(world.step);
         self.samples(&view)?;
@@ -114,7 +114,7 @@ impl Recorder {
 
     /// Records the final frame, samples and checkpoint of `world`, then finishes the file.
     pub fn finish(mut self, world: &World, dt_s: f64) -> Result<RecordingSummary, RecordError> {
-        let view = view_of(world, dt_s);
+        let view = world.view(dt_s, &[]);
         self.flush_contacts()?;
         // What end_step already wrote for this step is not written twice; a step it never
         // saw (the one that failed) gets everything.
@@ -207,16 +207,3 @@ impl StepSink for Recorder {
     }
 }
 
-/// A view of a world between steps (no contact events).
-fn view_of(world: &World, dt_s: f64) -> StepView<'_> {
-    StepView {
-        step: world.step,
-        time_s: world.step as f64 * dt_s,
-        dt_s,
-        particles: &world.particles,
-        contacts: &world.contacts,
-        ledger: &world.ledger,
-        tally: &world.tally,
-        contact_events: &[],
-    }
-}

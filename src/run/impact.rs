@@ -8,7 +8,7 @@ use glam::DVec2;
 
 use crate::bed::settle::stepper_config;
 use crate::bed::BedState;
-use crate::physics::{ContactSet, DiscSpec, Particles, StepError, StepSink, Stepper, World};
+use crate::physics::{ContactSet, DiscSpec, Particles, StepError, StepSink, Stepper, StepperConfig, World};
 use crate::scene::Scene;
 
 use plunge_tools::analysis::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
@@ -36,6 +36,13 @@ pub struct Impact {
     peak_deceleration_m_per_s2: f64,
     max_overlap_ratio: f64,
     total_start_j: f64,
+    /// Σ over observed steps of the discs asleep.
+    asleep_disc_steps: u64,
+}
+
+/// The stepper configuration of `scene`'s impact runs: its step, and its sleeping rule.
+pub fn impact_stepper_config(scene: &Scene) -> StepperConfig {
+    StepperConfig { sleep: scene.sleep_config(), ..stepper_config(scene, scene.time.dt_s) }
 }
 
 impl Impact {
@@ -54,7 +61,7 @@ impl Impact {
             radius_m: p.radius_m,
             mass_kg: p.mass_kg,
         };
-        let config = stepper_config(scene, scene.time.dt_s);
+        let config = impact_stepper_config(scene);
         let wall_count = config.walls.len();
         let mut stepper = Stepper::new(config);
         let mut world = World::new(Particles::new(&bed.discs, Some(projectile)));
@@ -65,6 +72,7 @@ impl Impact {
             total_start_j: world.ledger.total_j(),
             max_overlap_ratio: world.tally.max_overlap_ratio,
             peak_deceleration_m_per_s2: 0.0,
+            asleep_disc_steps: 0,
             scene: scene.clone(),
             stepper,
             world,
@@ -78,13 +86,14 @@ impl Impact {
     /// the resumed step on.
     pub fn resume(scene: &Scene, mut world: World, surface_m: f64) -> Option<Self> {
         let projectile = world.particles.projectile()?;
-        let mut stepper = Stepper::new(stepper_config(scene, scene.time.dt_s));
+        let mut stepper = Stepper::new(impact_stepper_config(scene));
         stepper.resume(&mut world);
         Some(Self {
             rule: FirstDescent::new(descent_params(scene)),
             total_start_j: world.ledger.total_j(),
             max_overlap_ratio: 0.0,
             peak_deceleration_m_per_s2: 0.0,
+            asleep_disc_steps: 0,
             scene: scene.clone(),
             stepper,
             world,
@@ -120,6 +129,7 @@ impl Impact {
             .peak_deceleration_m_per_s2
             .max(p.contact_force_n[i].y / mass + self.scene.gravity_m_per_s2.y);
         self.max_overlap_ratio = self.max_overlap_ratio.max(self.world.tally.max_overlap_ratio);
+        self.asleep_disc_steps += self.world.sleep.asleep_count() as u64;
         self.rule.observe(ProjectileProbe {
             time_s: self.world.step as f64 * dt,
             depth_m: self.surface_m - (y - r),
@@ -157,6 +167,7 @@ impl Impact {
             },
             dissipated_normal_j: ledger.dissipated_normal_j,
             dissipated_friction_j: ledger.dissipated_friction_j,
+            mean_asleep_fraction: self.asleep_disc_steps as f64 / (steps.max(1) * p.bed_len().max(1) as u64) as f64,
             dt_s: scene.time.dt_s,
             steps_per_contact: scene.time.steps_per_contact,
             steps: self.world.step,

@@ -39,6 +39,8 @@ pub struct RunSummary {
     pub dissipated_normal_j: f64,
     /// Energy dissipated by friction (J).
     pub dissipated_friction_j: f64,
+    /// Mean fraction of the bed discs asleep over the run's steps (0 without sleeping).
+    pub mean_asleep_fraction: f64,
     /// Time step (s).
     pub dt_s: f64,
     /// Steps per shortest contact time, t_c / dt.

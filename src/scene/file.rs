@@ -42,6 +42,9 @@ pub struct SceneFile {
     /// Stop rules and warnings of impact runs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stop: Option<StopFile>,
+    /// Sleeping bed discs in impact runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sleep: Option<SleepFile>,
 }
 
 /// `[bed]`: mono-sized bed discs.
@@ -205,6 +208,26 @@ pub struct SettleFile {
     /// Area fraction of the discs in the region they are inserted into before falling.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pour_packing_fraction: Option<f64>,
+}
+
+/// `[sleep]`: bed discs at rest stop being integrated until the force on them changes
+/// (impact runs only; see `physics::sleep`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SleepFile {
+    /// Whether bed discs may fall asleep.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
+    /// A disc is calm while its speed and its rim's speed ω·r are below this (m/s) …
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_m_per_s: Option<f64>,
+    /// … and its net force below half this fraction of its weight; a sleeping disc wakes when
+    /// its net force exceeds this fraction of its weight (dimensionless).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_ratio: Option<f64>,
+    /// A disc calm for this long falls asleep (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calm_time_s: Option<f64>,
 }
 
 /// `[stop]`: stop rules and warnings of impact runs.

@@ -14,7 +14,7 @@ pub use derived::{PairDerived, PACKING_STABILITY_FACTOR};
 pub use error::SceneError;
 pub use file::{SceneFile, WallName};
 
-use crate::physics::{ContactOptions, PairLaws, Wall};
+use crate::physics::{ContactOptions, PairLaws, SleepConfig, Wall};
 
 /// Mono-sized bed discs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -112,6 +112,19 @@ pub struct StopSpec {
     pub overlap_warning_ratio: f64,
 }
 
+/// Sleeping bed discs in impact runs (see `physics::sleep`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SleepSpec {
+    /// Whether bed discs may fall asleep.
+    pub enabled: bool,
+    /// Calm below this speed and rim speed (m/s).
+    pub speed_m_per_s: f64,
+    /// Wake above this net force / weight; calm below half of it.
+    pub force_ratio: f64,
+    /// Calm this long to fall asleep (s).
+    pub calm_time_s: f64,
+}
+
 /// Derived quantities of every pair type.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DerivedPairs {
@@ -179,6 +192,8 @@ pub struct Scene {
     pub settle: SettleSpec,
     /// Stop rules.
     pub stop: StopSpec,
+    /// Sleeping discs.
+    pub sleep: SleepSpec,
     /// Derived pair quantities.
     pub derived: DerivedPairs,
     /// The file this scene was validated from, overlaid on its preset: every field set.
@@ -205,6 +220,15 @@ impl Scene {
     /// The built-in preset `name`, validated.
     pub fn preset(name: &str) -> Result<Scene, SceneError> {
         Self::try_from(SceneFile { preset: Some(name.to_string()), ..SceneFile::default() })
+    }
+
+    /// The sleeping rule of impact runs at the impact step, if the scene enables it.
+    pub fn sleep_config(&self) -> Option<SleepConfig> {
+        self.sleep.enabled.then(|| SleepConfig {
+            speed_m_per_s: self.sleep.speed_m_per_s,
+            force_ratio: self.sleep.force_ratio,
+            calm_steps: (self.sleep.calm_time_s / self.time.dt_s).ceil().max(1.0) as u32,
+        })
     }
 
     /// The walls of the box, in the order of [`Scene::container`]'s `walls`.

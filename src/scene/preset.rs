@@ -3,7 +3,7 @@
 
 use super::file::{
     BedFile, BoxFile, ContactsFile, GravityFile, LawFile, ModelFile, ProjectileFile, SceneFile, SettleFile,
-    StopFile, TimeFile, WallName,
+    SleepFile, StopFile, TimeFile, WallName,
 };
 use crate::physics::CoulombLimit;
 
@@ -130,6 +130,12 @@ pub fn paper() -> SceneFile {
             arrest_velocity_fraction: Some(0.01),
             arrest_window_s: Some(2.0e-4),
             overlap_warning_ratio: Some(0.1),
+        }),
+        sleep: Some(SleepFile {
+            enabled: Some(false),
+            speed_m_per_s: Some(1.0e-3),
+            force_ratio: Some(0.05),
+            calm_time_s: Some(2.0e-4),
         }),
     }
 }

@@ -7,7 +7,7 @@ use super::derived::PairDerived;
 use super::error::{invalid, SceneError};
 use super::file::{LawFile, SceneFile};
 use super::preset::{preset, PRESET_NAMES};
-use super::{BedSpec, BoxSpec, DerivedPairs, ProjectileSpec, Scene, SettleSpec, StepChoice, StopSpec, TimeStep};
+use super::{BedSpec, BoxSpec, DerivedPairs, ProjectileSpec, Scene, SettleSpec, SleepSpec, StepChoice, StopSpec, TimeStep};
 use crate::physics::{ContactLaw, ContactOptions, PairLaws};
 
 /// Densest random packing fraction of mono-sized discs, used to check that a bed fits.
@@ -151,6 +151,7 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let time = need(f.time, "time")?;
     let settle = need(f.settle, "settle")?;
     let stop = need(f.stop, "stop")?;
+    let sleep = need(f.sleep, "sleep")?;
 
     let count = need(bed.count, "bed.count")?;
     if count < 1 {
@@ -318,6 +319,12 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
                 need(stop.overlap_warning_ratio, "stop.overlap_warning_ratio")?,
                 "stop.overlap_warning_ratio",
             )?,
+        },
+        sleep: SleepSpec {
+            enabled: need(sleep.enabled, "sleep.enabled")?,
+            speed_m_per_s: positive(need(sleep.speed_m_per_s, "sleep.speed_m_per_s")?, "sleep.speed_m_per_s")?,
+            force_ratio: positive(need(sleep.force_ratio, "sleep.force_ratio")?, "sleep.force_ratio")?,
+            calm_time_s: positive(need(sleep.calm_time_s, "sleep.calm_time_s")?, "sleep.calm_time_s")?,
         },
         derived,
         effective_file,

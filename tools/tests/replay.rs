@@ -149,6 +149,7 @@ fn energy(fbb: &mut FlatBufferBuilder<'_>) -> Vec<u8> {
             balance_error_j: e[6],
             max_overlap_ratio: e[7],
             contact_count: 7,
+            slept_j: 0.0,
         },
     );
     fbb.finish(root, None);

@@ -360,6 +360,7 @@ fn energy_message(fbb: &mut FlatBufferBuilder<'_>, step: u64, e: &EnergyValues) 
             balance_error_j: e.balance,
             max_overlap_ratio: e.overlap,
             contact_count: 7,
+            slept_j: 0.0,
         },
     );
     fbb.finish(root, None);

@@ -439,8 +439,72 @@ class Checkpoint(object):
             return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
         return 0.0
 
+    # Whether each body is asleep, not integrated; absent when the scene has no sleeping (true/false).
+    # Checkpoint
+    def Asleep(self, j):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(48))
+        if o != 0:
+            a = self._tab.Vector(o)
+            return self._tab.Get(flatbuffers.number_types.BoolFlags, a + flatbuffers.number_types.UOffsetTFlags.py_type(j * 1))
+        return 0
+
+    # Checkpoint
+    def AsleepAsNumpy(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(48))
+        if o != 0:
+            return self._tab.GetVectorAsNumpy(flatbuffers.number_types.BoolFlags, o)
+        return 0
+
+    # Checkpoint
+    def AsleepLength(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(48))
+        if o != 0:
+            return self._tab.VectorLen(o)
+        return 0
+
+    # Checkpoint
+    def AsleepIsNone(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(48))
+        return o == 0
+
+    # Calm steps in a row of each body towards falling asleep; absent when the scene has no sleeping (steps).
+    # Checkpoint
+    def CalmSteps(self, j):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(50))
+        if o != 0:
+            a = self._tab.Vector(o)
+            return self._tab.Get(flatbuffers.number_types.Uint32Flags, a + flatbuffers.number_types.UOffsetTFlags.py_type(j * 4))
+        return 0
+
+    # Checkpoint
+    def CalmStepsAsNumpy(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(50))
+        if o != 0:
+            return self._tab.GetVectorAsNumpy(flatbuffers.number_types.Uint32Flags, o)
+        return 0
+
+    # Checkpoint
+    def CalmStepsLength(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(50))
+        if o != 0:
+            return self._tab.VectorLen(o)
+        return 0
+
+    # Checkpoint
+    def CalmStepsIsNone(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(50))
+        return o == 0
+
+    # Ledger: kinetic energy taken from discs as they fell asleep, since the start (J).
+    # Checkpoint
+    def SleptJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(52))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return 0.0
+
 def CheckpointStart(builder):
-    builder.StartObject(22)
+    builder.StartObject(25)
 
 def Start(builder):
     CheckpointStart(builder)
@@ -648,6 +712,36 @@ def CheckpointAddDissipatedFrictionJ(builder, dissipatedFrictionJ):
 
 def AddDissipatedFrictionJ(builder, dissipatedFrictionJ):
     CheckpointAddDissipatedFrictionJ(builder, dissipatedFrictionJ)
+
+def CheckpointAddAsleep(builder, asleep):
+    builder.PrependUOffsetTRelativeSlot(22, flatbuffers.number_types.UOffsetTFlags.py_type(asleep), 0)
+
+def AddAsleep(builder, asleep):
+    CheckpointAddAsleep(builder, asleep)
+
+def CheckpointStartAsleepVector(builder, numElems):
+    return builder.StartVector(1, numElems, 1)
+
+def StartAsleepVector(builder, numElems):
+    return CheckpointStartAsleepVector(builder, numElems)
+
+def CheckpointAddCalmSteps(builder, calmSteps):
+    builder.PrependUOffsetTRelativeSlot(23, flatbuffers.number_types.UOffsetTFlags.py_type(calmSteps), 0)
+
+def AddCalmSteps(builder, calmSteps):
+    CheckpointAddCalmSteps(builder, calmSteps)
+
+def CheckpointStartCalmStepsVector(builder, numElems):
+    return builder.StartVector(4, numElems, 4)
+
+def StartCalmStepsVector(builder, numElems):
+    return CheckpointStartCalmStepsVector(builder, numElems)
+
+def CheckpointAddSleptJ(builder, sleptJ):
+    builder.PrependFloat64Slot(24, sleptJ, 0.0)
+
+def AddSleptJ(builder, sleptJ):
+    CheckpointAddSleptJ(builder, sleptJ)
 
 def CheckpointEnd(builder):
     return builder.EndObject()

@@ -114,8 +114,16 @@ class Energy(object):
             return self._tab.Get(flatbuffers.number_types.Uint32Flags, o + self._tab.Pos)
         return 0
 
+    # Kinetic energy taken from discs as they fell asleep, since the start; zero when the scene has no sleeping (J).
+    # Energy
+    def SleptJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(26))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return 0.0
+
 def EnergyStart(builder):
-    builder.StartObject(11)
+    builder.StartObject(12)
 
 def Start(builder):
     EnergyStart(builder)
@@ -185,6 +193,12 @@ def EnergyAddContactCount(builder, contactCount):
 
 def AddContactCount(builder, contactCount):
     EnergyAddContactCount(builder, contactCount)
+
+def EnergyAddSleptJ(builder, sleptJ):
+    builder.PrependFloat64Slot(11, sleptJ, 0.0)
+
+def AddSleptJ(builder, sleptJ):
+    EnergyAddSleptJ(builder, sleptJ)
 
 def EnergyEnd(builder):
     return builder.EndObject()

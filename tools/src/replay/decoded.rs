@@ -215,6 +215,8 @@ pub struct Energy {
     pub dissipated_normal_j: f64,
     /// Dissipated by sliding so far (J).
     pub dissipated_friction_j: f64,
+    /// Kinetic energy taken from discs as they fell asleep so far (J; zero without sleeping).
+    pub slept_j: f64,
     /// Energy balance error (J).
     pub balance_error_j: f64,
     /// Largest overlap / smaller radius.

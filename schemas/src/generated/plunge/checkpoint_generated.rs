@@ -42,6 +42,9 @@ impl<'a> Checkpoint<'a> {
   pub const VT_ELASTIC_J: ::flatbuffers::VOffsetT = 42;
   pub const VT_DISSIPATED_NORMAL_J: ::flatbuffers::VOffsetT = 44;
   pub const VT_DISSIPATED_FRICTION_J: ::flatbuffers::VOffsetT = 46;
+  pub const VT_ASLEEP: ::flatbuffers::VOffsetT = 48;
+  pub const VT_CALM_STEPS: ::flatbuffers::VOffsetT = 50;
+  pub const VT_SLEPT_J: ::flatbuffers::VOffsetT = 52;
 
   #[inline]
   pub unsafe fn init_from_table(table: ::flatbuffers::Table<'a>) -> Self {
@@ -53,6 +56,7 @@ impl<'a> Checkpoint<'a> {
     args: &'args CheckpointArgs<'args>
   ) -> ::flatbuffers::WIPOffset<Checkpoint<'bldr>> {
     let mut builder = CheckpointBuilder::new(_fbb);
+    builder.add_slept_j(args.slept_j);
     builder.add_dissipated_friction_j(args.dissipated_friction_j);
     builder.add_dissipated_normal_j(args.dissipated_normal_j);
     builder.add_elastic_j(args.elastic_j);
@@ -62,6 +66,8 @@ impl<'a> Checkpoint<'a> {
     builder.add_dt_s(args.dt_s);
     builder.add_time_s(args.time_s);
     builder.add_step(args.step);
+    if let Some(x) = args.calm_steps { builder.add_calm_steps(x); }
+    if let Some(x) = args.asleep { builder.add_asleep(x); }
     if let Some(x) = args.springs { builder.add_springs(x); }
     if let Some(x) = args.torque_n_m { builder.add_torque_n_m(x); }
     if let Some(x) = args.force_y_n { builder.add_force_y_n(x); }
@@ -255,6 +261,30 @@ impl<'a> Checkpoint<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<f64>(Checkpoint::VT_DISSIPATED_FRICTION_J, Some(0.0)).unwrap()}
   }
+  /// Whether each body is asleep, not integrated; absent when the scene has no sleeping (true/false).
+  #[inline]
+  pub fn asleep(&self) -> Option<::flatbuffers::Vector<'a, bool>> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'a, bool>>>(Checkpoint::VT_ASLEEP, None)}
+  }
+  /// Calm steps in a row of each body towards falling asleep; absent when the scene has no sleeping (steps).
+  #[inline]
+  pub fn calm_steps(&self) -> Option<::flatbuffers::Vector<'a, u32>> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'a, u32>>>(Checkpoint::VT_CALM_STEPS, None)}
+  }
+  /// Ledger: kinetic energy taken from discs as they fell asleep, since the start (J).
+  #[inline]
+  pub fn slept_j(&self) -> f64 {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Checkpoint::VT_SLEPT_J, Some(0.0)).unwrap()}
+  }
 }
 
 impl ::flatbuffers::Verifiable for Checkpoint<'_> {
@@ -285,6 +315,9 @@ impl ::flatbuffers::Verifiable for Checkpoint<'_> {
      .visit_field::<f64>("elastic_j", Self::VT_ELASTIC_J, false)?
      .visit_field::<f64>("dissipated_normal_j", Self::VT_DISSIPATED_NORMAL_J, false)?
      .visit_field::<f64>("dissipated_friction_j", Self::VT_DISSIPATED_FRICTION_J, false)?
+     .visit_field::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'_, bool>>>("asleep", Self::VT_ASLEEP, false)?
+     .visit_field::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'_, u32>>>("calm_steps", Self::VT_CALM_STEPS, false)?
+     .visit_field::<f64>("slept_j", Self::VT_SLEPT_J, false)?
      .finish();
     Ok(())
   }
@@ -312,6 +345,9 @@ pub struct CheckpointArgs<'a> {
     pub elastic_j: f64,
     pub dissipated_normal_j: f64,
     pub dissipated_friction_j: f64,
+    pub asleep: Option<::flatbuffers::WIPOffset<::flatbuffers::Vector<'a, bool>>>,
+    pub calm_steps: Option<::flatbuffers::WIPOffset<::flatbuffers::Vector<'a, u32>>>,
+    pub slept_j: f64,
 }
 impl<'a> Default for CheckpointArgs<'a> {
   #[inline]
@@ -339,6 +375,9 @@ impl<'a> Default for CheckpointArgs<'a> {
       elastic_j: 0.0,
       dissipated_normal_j: 0.0,
       dissipated_friction_j: 0.0,
+      asleep: None,
+      calm_steps: None,
+      slept_j: 0.0,
     }
   }
 }
@@ -437,6 +476,18 @@ impl<'a: 'b, 'b, A: ::flatbuffers::Allocator + 'a> CheckpointBuilder<'a, 'b, A> 
     self.fbb_.push_slot::<f64>(Checkpoint::VT_DISSIPATED_FRICTION_J, dissipated_friction_j, 0.0);
   }
   #[inline]
+  pub fn add_asleep(&mut self, asleep: ::flatbuffers::WIPOffset<::flatbuffers::Vector<'b , bool>>) {
+    self.fbb_.push_slot_always::<::flatbuffers::WIPOffset<_>>(Checkpoint::VT_ASLEEP, asleep);
+  }
+  #[inline]
+  pub fn add_calm_steps(&mut self, calm_steps: ::flatbuffers::WIPOffset<::flatbuffers::Vector<'b , u32>>) {
+    self.fbb_.push_slot_always::<::flatbuffers::WIPOffset<_>>(Checkpoint::VT_CALM_STEPS, calm_steps);
+  }
+  #[inline]
+  pub fn add_slept_j(&mut self, slept_j: f64) {
+    self.fbb_.push_slot::<f64>(Checkpoint::VT_SLEPT_J, slept_j, 0.0);
+  }
+  #[inline]
   pub fn new(_fbb: &'b mut ::flatbuffers::FlatBufferBuilder<'a, A>) -> CheckpointBuilder<'a, 'b, A> {
     let start = _fbb.start_table();
     CheckpointBuilder {
@@ -476,6 +527,9 @@ impl ::core::fmt::Debug for Checkpoint<'_> {
       ds.field("elastic_j", &self.elastic_j());
       ds.field("dissipated_normal_j", &self.dissipated_normal_j());
       ds.field("dissipated_friction_j", &self.dissipated_friction_j());
+      ds.field("asleep", &self.asleep());
+      ds.field("calm_steps", &self.calm_steps());
+      ds.field("slept_j", &self.slept_j());
       ds.finish()
   }
 }

@@ -31,6 +31,7 @@ impl<'a> Energy<'a> {
   pub const VT_BALANCE_ERROR_J: ::flatbuffers::VOffsetT = 20;
   pub const VT_MAX_OVERLAP_RATIO: ::flatbuffers::VOffsetT = 22;
   pub const VT_CONTACT_COUNT: ::flatbuffers::VOffsetT = 24;
+  pub const VT_SLEPT_J: ::flatbuffers::VOffsetT = 26;
 
   #[inline]
   pub unsafe fn init_from_table(table: ::flatbuffers::Table<'a>) -> Self {
@@ -42,6 +43,7 @@ impl<'a> Energy<'a> {
     args: &'args EnergyArgs
   ) -> ::flatbuffers::WIPOffset<Energy<'bldr>> {
     let mut builder = EnergyBuilder::new(_fbb);
+    builder.add_slept_j(args.slept_j);
     builder.add_max_overlap_ratio(args.max_overlap_ratio);
     builder.add_balance_error_j(args.balance_error_j);
     builder.add_dissipated_friction_j(args.dissipated_friction_j);
@@ -145,6 +147,14 @@ impl<'a> Energy<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<u32>(Energy::VT_CONTACT_COUNT, Some(0)).unwrap()}
   }
+  /// Kinetic energy taken from discs as they fell asleep, since the start; zero when the scene has no sleeping (J).
+  #[inline]
+  pub fn slept_j(&self) -> f64 {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Energy::VT_SLEPT_J, Some(0.0)).unwrap()}
+  }
 }
 
 impl ::flatbuffers::Verifiable for Energy<'_> {
@@ -164,6 +174,7 @@ impl ::flatbuffers::Verifiable for Energy<'_> {
      .visit_field::<f64>("balance_error_j", Self::VT_BALANCE_ERROR_J, false)?
      .visit_field::<f64>("max_overlap_ratio", Self::VT_MAX_OVERLAP_RATIO, false)?
      .visit_field::<u32>("contact_count", Self::VT_CONTACT_COUNT, false)?
+     .visit_field::<f64>("slept_j", Self::VT_SLEPT_J, false)?
      .finish();
     Ok(())
   }
@@ -180,6 +191,7 @@ pub struct EnergyArgs {
     pub balance_error_j: f64,
     pub max_overlap_ratio: f64,
     pub contact_count: u32,
+    pub slept_j: f64,
 }
 impl<'a> Default for EnergyArgs {
   #[inline]
@@ -196,6 +208,7 @@ impl<'a> Default for EnergyArgs {
       balance_error_j: 0.0,
       max_overlap_ratio: 0.0,
       contact_count: 0,
+      slept_j: 0.0,
     }
   }
 }
@@ -250,6 +263,10 @@ impl<'a: 'b, 'b, A: ::flatbuffers::Allocator + 'a> EnergyBuilder<'a, 'b, A> {
     self.fbb_.push_slot::<u32>(Energy::VT_CONTACT_COUNT, contact_count, 0);
   }
   #[inline]
+  pub fn add_slept_j(&mut self, slept_j: f64) {
+    self.fbb_.push_slot::<f64>(Energy::VT_SLEPT_J, slept_j, 0.0);
+  }
+  #[inline]
   pub fn new(_fbb: &'b mut ::flatbuffers::FlatBufferBuilder<'a, A>) -> EnergyBuilder<'a, 'b, A> {
     let start = _fbb.start_table();
     EnergyBuilder {
@@ -278,6 +295,7 @@ impl ::core::fmt::Debug for Energy<'_> {
       ds.field("balance_error_j", &self.balance_error_j());
       ds.field("max_overlap_ratio", &self.max_overlap_ratio());
       ds.field("contact_count", &self.contact_count());
+      ds.field("slept_j", &self.slept_j());
       ds.finish()
   }
 }
