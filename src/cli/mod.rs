@@ -58,12 +58,15 @@ pub fn main() -> std::process::ExitCode {
         eprintln!("warning: cannot install the Ctrl-C handler: {e}");
     }
     let done = |r: anyhow::Result<()>| r.map(|()| std::process::ExitCode::SUCCESS);
+    // A command that steps one simulation runs on a thread of the pool, which then takes part
+    // in every parallel loop (instead of waiting for the pool's threads at each one). Sweeps
+    // and benchmarks that run several simulations at once call the pool from their own threads.
     let result = match cli.command {
         Command::Scene(c) => done(c.run()),
-        Command::Prepare(c) => done(c.run()),
-        Command::Run(c) => c.run(),
-        Command::Resume(c) => c.run(),
-        Command::Bench(c) => done(c.run()),
+        Command::Prepare(c) => rayon::scope(|_| done(c.run())),
+        Command::Run(c) => rayon::scope(|_| c.run()),
+        Command::Resume(c) => rayon::scope(|_| c.run()),
+        Command::Bench(c) => rayon::scope(|_| done(c.run())),
         Command::Sweep(c) => done(c.run()),
         Command::Accuracy(c) => done(c.run()),
     };

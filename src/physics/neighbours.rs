@@ -6,6 +6,7 @@
 //! a direct scan of the bed at each rebuild, which costs about as much as the binning.
 
 use glam::DVec2;
+use rayon::prelude::*;
 
 use super::contacts::{carry_memory, ContactMemory, ContactSet, PairList, PartnerList};
 use super::particles::Particles;
@@ -13,6 +14,8 @@ use super::walls::Wall;
 
 /// Largest number of grid cells; beyond it the cell grows (a scattered, blown-up bed).
 const MAX_CELLS: usize = 1 << 22;
+/// Rows searched by one job of a parallel rebuild.
+const ROWS_PER_JOB: usize = 1024;
 
 /// Scratch memory and reference positions of the neighbour search.
 #[derive(Clone, Debug)]
@@ -23,7 +26,6 @@ pub struct NeighbourBuilder {
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     cell_fill: Vec<u32>,
-    row: Vec<u32>,
     old: ContactSet,
     rebuilds: u64,
 }
@@ -38,7 +40,6 @@ impl NeighbourBuilder {
             cell_start: Vec::new(),
             cell_items: Vec::new(),
             cell_fill: Vec::new(),
-            row: Vec::new(),
             old: ContactSet::default(),
             rebuilds: 0,
         }
@@ -59,13 +60,14 @@ impl NeighbourBuilder {
         &self.reference_m
     }
 
-    /// Rebuilds every candidate list of `contacts`, carrying the springs of pairs that stay.
-    pub fn rebuild(&mut self, particles: &Particles, walls: &[Wall], contacts: &mut ContactSet) {
+    /// Rebuilds every candidate list of `contacts`, carrying the springs of pairs that stay;
+    /// with `parallel`, the bed rows are searched on the rayon pool (same lists either way).
+    pub fn rebuild(&mut self, particles: &Particles, walls: &[Wall], contacts: &mut ContactSet, parallel: bool) {
         self.rebuilds += 1;
         std::mem::swap(&mut self.old, contacts);
         self.reference_m.clear();
         self.reference_m.extend_from_slice(&particles.position_m);
-        self.build_bed_pairs(particles, &mut contacts.bed);
+        self.build_bed_pairs(particles, &mut contacts.bed, parallel);
         build_partners(
             &self.old.projectile,
             &mut contacts.projectile,
@@ -91,7 +93,7 @@ impl NeighbourBuilder {
         }
     }
 
-    fn build_bed_pairs(&mut self, particles: &Particles, out: &mut PairList) {
+    fn build_bed_pairs(&mut self, particles: &Particles, out: &mut PairList, parallel: bool) {
         let n = particles.bed_len();
         let pos = &particles.position_m[..n];
         let radius = &particles.radius_m[..n];
@@ -109,67 +111,128 @@ impl NeighbourBuilder {
         while ((extent.x / cell) as usize + 1) * ((extent.y / cell) as usize + 1) > MAX_CELLS {
             cell *= 2.0;
         }
-        let nx = (extent.x / cell) as usize + 1;
-        let ny = (extent.y / cell) as usize + 1;
-        let cell_xy = |p: DVec2| {
-            let c = (p - lo) / cell;
-            ((c.x as usize).min(nx - 1), (c.y as usize).min(ny - 1))
-        };
+        let grid = Grid { lo, cell, nx: (extent.x / cell) as usize + 1, ny: (extent.y / cell) as usize + 1 };
 
         // Counting sort of the discs into cells, keeping index order inside each cell.
+        let cells = grid.nx * grid.ny;
         self.cell_start.clear();
-        self.cell_start.resize(nx * ny + 1, 0);
+        self.cell_start.resize(cells + 1, 0);
         self.cell_of.clear();
         for p in pos {
-            let (cx, cy) = cell_xy(*p);
-            let c = cy * nx + cx;
+            let c = grid.cell_of(*p);
             self.cell_of.push(c as u32);
             self.cell_start[c + 1] += 1;
         }
-        for c in 0..nx * ny {
+        for c in 0..cells {
             self.cell_start[c + 1] += self.cell_start[c];
         }
         self.cell_items.clear();
         self.cell_items.resize(n, 0);
         self.cell_fill.clear();
-        self.cell_fill.extend_from_slice(&self.cell_start[..nx * ny]);
+        self.cell_fill.extend_from_slice(&self.cell_start[..cells]);
         for (i, c) in self.cell_of.iter().enumerate() {
             let slot = &mut self.cell_fill[*c as usize];
             self.cell_items[*slot as usize] = i as u32;
             *slot += 1;
         }
 
-        for i in 0..n {
-            let (cx, cy) = cell_xy(pos[i]);
-            self.row.clear();
-            for yy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-                for xx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                    let c = yy * nx + xx;
+        let search = RowSearch { grid, pos, radius, skin_m: self.skin_m, cell_start: &self.cell_start, cell_items: &self.cell_items, old: &self.old.bed };
+        if parallel {
+            // Each job lists its rows into its own vectors; joined in row order.
+            let jobs: Vec<RowLists> = (0..n.div_ceil(ROWS_PER_JOB))
+                .into_par_iter()
+                .map(|job| {
+                    let mut lists = RowLists::default();
+                    search.rows(job * ROWS_PER_JOB..((job + 1) * ROWS_PER_JOB).min(n), &mut lists);
+                    lists
+                })
+                .collect();
+            for lists in jobs {
+                let offset = out.second.len() as u32;
+                out.first.extend(lists.ends.iter().map(|e| e + offset));
+                out.second.extend_from_slice(&lists.second);
+                out.memory.extend_from_slice(&lists.memory);
+            }
+        } else {
+            let mut lists = RowLists { ends: std::mem::take(&mut out.first), second: std::mem::take(&mut out.second), memory: std::mem::take(&mut out.memory) };
+            lists.ends.clear();
+            search.rows(0..n, &mut lists);
+            out.first = std::iter::once(0).chain(lists.ends).collect();
+            out.second = lists.second;
+            out.memory = lists.memory;
+        }
+    }
+}
+
+/// The cell grid of one rebuild.
+#[derive(Clone, Copy)]
+struct Grid {
+    lo: DVec2,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+}
+
+impl Grid {
+    fn xy(&self, p: DVec2) -> (usize, usize) {
+        let c = (p - self.lo) / self.cell;
+        ((c.x as usize).min(self.nx - 1), (c.y as usize).min(self.ny - 1))
+    }
+
+    fn cell_of(&self, p: DVec2) -> usize {
+        let (cx, cy) = self.xy(p);
+        cy * self.nx + cx
+    }
+}
+
+/// Candidate rows being listed: the end of each row in `second`, partners and memories.
+#[derive(Default)]
+struct RowLists {
+    ends: Vec<u32>,
+    second: Vec<u32>,
+    memory: Vec<ContactMemory>,
+}
+
+/// What the search of a row reads: the binned bed and the previous lists.
+struct RowSearch<'a> {
+    grid: Grid,
+    pos: &'a [DVec2],
+    radius: &'a [f64],
+    skin_m: f64,
+    cell_start: &'a [u32],
+    cell_items: &'a [u32],
+    old: &'a PairList,
+}
+
+impl RowSearch<'_> {
+    /// Appends the candidate rows `rows` (partners j > i within reach, ascending) to `out`,
+    /// with the memory of pairs already listed in `old`; row ends are relative to `out`.
+    fn rows(&self, rows: std::ops::Range<usize>, out: &mut RowLists) {
+        let (grid, pos, radius) = (self.grid, self.pos, self.radius);
+        for i in rows {
+            let (cx, cy) = grid.xy(pos[i]);
+            let start = out.second.len();
+            for yy in cy.saturating_sub(1)..=(cy + 1).min(grid.ny - 1) {
+                for xx in cx.saturating_sub(1)..=(cx + 1).min(grid.nx - 1) {
+                    let c = yy * grid.nx + xx;
                     for &j in &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize] {
                         let ju = j as usize;
                         if ju > i {
                             let reach = radius[i] + radius[ju] + self.skin_m;
                             if (pos[ju] - pos[i]).length_squared() < reach * reach {
-                                self.row.push(j);
+                                out.second.push(j);
                             }
                         }
                     }
                 }
             }
-            self.row.sort_unstable();
-            let start = out.second.len();
-            out.second.extend_from_slice(&self.row);
+            out.second[start..].sort_unstable();
             out.memory.resize(out.second.len(), ContactMemory::default());
-            if i + 1 < self.old.bed.first.len() {
-                let (a, b) = (self.old.bed.first[i] as usize, self.old.bed.first[i + 1] as usize);
-                carry_memory(
-                    &self.old.bed.second[a..b],
-                    &self.old.bed.memory[a..b],
-                    &out.second[start..],
-                    &mut out.memory[start..],
-                );
+            if i + 1 < self.old.first.len() {
+                let (a, b) = (self.old.first[i] as usize, self.old.first[i + 1] as usize);
+                carry_memory(&self.old.second[a..b], &self.old.memory[a..b], &out.second[start..], &mut out.memory[start..]);
             }
-            out.first.push(out.second.len() as u32);
+            out.ends.push(out.second.len() as u32);
         }
     }
 }

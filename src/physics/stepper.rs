@@ -184,7 +184,8 @@ impl Stepper {
     }
 
     fn rebuild(&mut self, world: &mut World) {
-        self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts);
+        let parallel = self.parallel(world.particles.len());
+        self.neighbours.rebuild(&world.particles, &self.config.walls, &mut world.contacts, parallel);
         self.blocks.index(&world.contacts.bed);
         if self.config.sleep.is_some() {
             self.incidence.index(&world.contacts.bed);
