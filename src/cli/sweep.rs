@@ -3,6 +3,7 @@
 //! without stopping the others; `--status` reports a sweep folder, `--slurm` writes batch arrays.
 
 use std::io::Write;
+use std::sync::OnceLock;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -132,6 +133,21 @@ fn run_job_noting_failure(job: &SweepJob) -> anyhow::Result<bool> {
     }
 }
 
+/// A unit of local sweep work: preparing distinct bed `k`, or running impact job `j`.
+enum Task {
+    Bed(usize),
+    Impact(usize),
+}
+
+/// Sets its flag when dropped: a bed task's "done", however it ends.
+struct MarkOnDrop<'a>(&'a OnceLock<()>);
+
+impl Drop for MarkOnDrop<'_> {
+    fn drop(&mut self) {
+        let _ = self.0.set(());
+    }
+}
+
 impl SweepCmd {
     pub fn run(self) -> anyhow::Result<()> {
         std::fs::create_dir_all(&self.out).with_context(|| format!("cannot create {}", self.out.display()))?;
@@ -177,7 +193,7 @@ impl SweepCmd {
         self.run_locally(&jobs, &beds, &out)
     }
 
-    /// Runs every job on a pool of local workers, the beds first.
+    /// Runs every job on a pool of local workers, the beds first (see [`Task`]).
     fn run_locally(&self, jobs: &[SweepJob], beds: &[&SweepJob], out: &Path) -> anyhow::Result<()> {
         let workers = self.jobs.unwrap_or_else(default_workers).max(1);
         eprintln!("{} jobs on {workers} workers; manifest {}", jobs.len(), Manifest::path(out).display());
@@ -194,12 +210,27 @@ impl SweepCmd {
                 job.task
             })
         };
-        bar.set_message("beds");
-        let bed_results = run_pool(beds, workers, |job| report(job, ensure_bed(job).map(|()| true)));
-        bar.set_message("impacts");
-        let run_results = run_pool(jobs, workers, |job| report(job, run_job_noting_failure(job)));
+        // One list, the beds first: a worker done with its beds starts impacts on the beds
+        // ready while the other still prepares; an impact whose bed is being prepared waits
+        // for it (never prepares it twice).
+        let prepared: Vec<OnceLock<()>> = beds.iter().map(|_| OnceLock::new()).collect();
+        let bed_of: Vec<usize> = jobs.iter().map(|j| beds.iter().position(|b| b.bed == j.bed).expect("every job's bed is listed")).collect();
+        let tasks: Vec<Task> = (0..beds.len()).map(Task::Bed).chain((0..jobs.len()).map(Task::Impact)).collect();
+        bar.set_message("beds, then impacts");
+        let results = run_pool(&tasks, workers, |task| match *task {
+            Task::Bed(k) => {
+                // Marked prepared even if it fails or panics, so that no impact waits forever.
+                let _mark = MarkOnDrop(&prepared[k]);
+                report(beds[k], ensure_bed(beds[k]).map(|()| true))
+            }
+            Task::Impact(j) => {
+                // A failed bed is retried (and its error noted) by the run itself.
+                prepared[bed_of[j]].wait();
+                report(&jobs[j], run_job_noting_failure(&jobs[j]))
+            }
+        });
         bar.finish_with_message("done");
-        let mut failures: Vec<usize> = bed_results.into_iter().chain(run_results).filter_map(Result::err).collect();
+        let mut failures: Vec<usize> = results.into_iter().filter_map(Result::err).collect();
         failures.sort_unstable();
         failures.dedup();
         let mut stderr = std::io::stderr();
