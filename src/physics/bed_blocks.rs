@@ -10,6 +10,7 @@
 //! blocks in that order, and events are listed in it — whether the blocks of a phase run on one
 //! thread or several.
 
+use glam::DVec2;
 use rayon::prelude::*;
 
 use super::contacts::{ContactEvent, ContactMemory, PairList};
@@ -58,8 +59,9 @@ impl BedBlocks {
         self.rows_per_block = b;
     }
 
-    /// Evaluates every bed–bed pair into the discs' accumulators (which must hold zeros),
-    /// tallies and events in the canonical order; with `parallel`, each phase's blocks run on
+    /// Clears the bed discs' accumulators and evaluates every bed–bed pair into them, tallies
+    /// and events in the canonical order (each even block clears the discs it writes, which
+    /// together are the whole bed, so no separate pass over memory is needed); with `parallel`, each phase's blocks run on
     /// the rayon pool. With `SLEEP`, pairs of two sleeping discs are skipped.
     #[allow(clippy::too_many_arguments)]
     pub fn bed_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool>(
@@ -102,6 +104,10 @@ impl BedBlocks {
                     .into_par_iter()
                     .zip(force.zip(torque))
                     .map(|((index, memory), (force_n, torque_n_m))| {
+                        if parity == 0 {
+                            force_n.fill(DVec2::ZERO);
+                            torque_n_m.fill(0.0);
+                        }
                         let mut acc = Accumulators { first: index * b, force_n, torque_n_m };
                         let (mut t, mut e) = (ContactTally::default(), Vec::new());
                         run(index, memory, &mut acc, &mut t, &mut e);
@@ -114,6 +120,11 @@ impl BedBlocks {
                 }
             } else {
                 for (index, memory) in phase {
+                    if parity == 0 {
+                        let discs = index * b..((index + 2) * b).min(rows);
+                        acc.force_n[discs.clone()].fill(DVec2::ZERO);
+                        acc.torque_n_m[discs].fill(0.0);
+                    }
                     let mut t = ContactTally::default();
                     run(index, memory, &mut acc, &mut t, events);
                     tally.merge(&t);

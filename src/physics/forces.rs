@@ -6,7 +6,6 @@
 //! `FRICTION`: a pair type without friction has no tangential spring, slider or torque.
 
 use glam::DVec2;
-use rayon::prelude::*;
 
 use super::contacts::{wall_body, ContactEvent, ContactEventKind, ContactMemory, ContactSet, PartnerList};
 use super::bed_blocks::BedBlocks;
@@ -62,17 +61,10 @@ pub fn evaluate<const EVENTS: bool>(
     parallel: bool,
     sleeping: bool,
 ) -> ContactTally {
-    if parallel {
-        const CHUNK: usize = 8192;
-        let torque = particles.contact_torque_n_m.par_chunks_mut(CHUNK);
-        particles.contact_force_n.par_chunks_mut(CHUNK).zip(torque).for_each(|(f, t)| {
-            f.fill(DVec2::ZERO);
-            t.fill(0.0);
-        });
-    } else {
-        particles.contact_force_n.fill(DVec2::ZERO);
-        particles.contact_torque_n_m.fill(0.0);
-    }
+    // The bed discs' accumulators are cleared by the bed–bed loop; the rest (the projectile) here.
+    let bed = particles.bed_len();
+    particles.contact_force_n[bed..].fill(DVec2::ZERO);
+    particles.contact_torque_n_m[bed..].fill(0.0);
     let mut tally = ContactTally::default();
     // Each pair type's loop is compiled with or without the tangential spring, as its law needs.
     macro_rules! with_friction {
