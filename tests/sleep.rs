@@ -85,6 +85,8 @@ impl StepSink for SleepInvariants {
             let net = p.contact_force_n[i] + p.mass_kg[i] * self.gravity_m_per_s2;
             let limit = self.config.force_ratio * p.mass_kg[i] * self.gravity_m_per_s2.length();
             assert!(net.length() <= limit, "disc {i} asleep under a net force of {} N (> {limit} N) at step {}", net.length(), view.step);
+            let torque = p.contact_torque_n_m[i].abs();
+            assert!(torque <= limit * p.radius_m[i], "disc {i} asleep under a torque of {torque} N·m at step {}", view.step);
         }
         self.most_asleep = self.most_asleep.max(asleep);
         self.previous = p.asleep.clone();

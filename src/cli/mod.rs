@@ -23,7 +23,7 @@ struct Cli {
     command: Command,
     /// Threads of the pool that steps beds of ≥ 20,000 discs in parallel (smaller beds stay
     /// serial); results are bit for bit the same for any number. The pool is shared by the
-    /// simulations a sweep or benchmark runs at once (their --jobs).
+    /// simulations that `sweep` and `accuracy` run at once (their --jobs).
     #[arg(long, global = true, default_value_t = 1)]
     threads: usize,
 }
@@ -60,7 +60,9 @@ fn on_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
 /// Runs the command line; errors go to stderr with a non-zero exit status.
 pub fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.max(1)).build_global() {
+    // The main thread's stack size for the pool thread a command may run on.
+    let stack_bytes = 8 << 20;
+    if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.max(1)).stack_size(stack_bytes).build_global() {
         eprintln!("error: cannot start {} threads: {e}", cli.threads);
         return std::process::ExitCode::FAILURE;
     }
@@ -70,8 +72,8 @@ pub fn main() -> std::process::ExitCode {
     let done = |r: anyhow::Result<()>| r.map(|()| std::process::ExitCode::SUCCESS);
     // A command that steps one simulation runs on a thread of the pool when there are several,
     // which then takes part in every parallel loop instead of waiting for the pool at each one.
-    // Sweeps and benchmarks that run several simulations at once call the pool from their own
-    // threads.
+    // `sweep` and `accuracy`, which run several simulations at once, call the pool from their
+    // own threads.
     let threads = cli.threads;
     let result = match cli.command {
         Command::Scene(c) => done(c.run()),

@@ -212,7 +212,7 @@ impl SweepCmd {
         };
         // One list, the beds first: a worker done with its beds starts impacts on the beds
         // ready while the other still prepares; an impact whose bed is being prepared waits
-        // for it (never prepares it twice).
+        // for it instead of preparing it too (only a failed bed is tried again, by its runs).
         let prepared: Vec<OnceLock<()>> = beds.iter().map(|_| OnceLock::new()).collect();
         let bed_of: Vec<usize> = jobs.iter().map(|j| beds.iter().position(|b| b.bed == j.bed).expect("every job's bed is listed")).collect();
         let tasks: Vec<Task> = (0..beds.len()).map(Task::Bed).chain((0..jobs.len()).map(Task::Impact)).collect();

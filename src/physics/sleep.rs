@@ -3,7 +3,8 @@
 //!
 //! A bed disc is *calm* in a step when its speed and the speed ω·r of its rim are below
 //! [`SleepConfig::speed_m_per_s`] and its net force (contacts + weight) is below half
-//! [`SleepConfig::force_ratio`] × its weight. After [`SleepConfig::calm_steps`] calm steps in a
+//! [`SleepConfig::force_ratio`] × its weight (and its contact torque below the torque of such a
+//! force at its rim). After [`SleepConfig::calm_steps`] calm steps in a
 //! row it falls asleep: its velocity and spin are set to zero (their kinetic energy is booked
 //! as the ledger's `slept_j`) and it is no longer integrated. A contact between two sleeping
 //! discs, or between a sleeping disc and a wall, is then constant — nothing in it moves — so
@@ -11,7 +12,8 @@
 //! *held load*, recomputed from scratch whenever one of its partners falls asleep or wakes.
 //! Contacts with awake discs (and with the projectile, which never sleeps) are evaluated every
 //! step as usual. A sleeping disc wakes as soon as its net force (held + evaluated + weight)
-//! exceeds `force_ratio` × its weight: a push, or a support taken away.
+//! exceeds `force_ratio` × its weight, or its torque that of such a force at its rim: a push,
+//! a couple, or a support taken away.
 //!
 //! Held loads depend on positions, springs and sleep flags only, and every transition is
 //! applied in disc order, so runs stay deterministic and the same on any number of threads.
@@ -164,7 +166,7 @@ impl Sleep {
         if self.asleep_count == 0 {
             return;
         }
-        let wake_ratio2 = (config.force_ratio * gravity_m_per_s2.length()).powi(2);
+        let wake_ratio = config.force_ratio * gravity_m_per_s2.length();
         let mut half_contacts = 0;
         for i in 0..particles.bed_len() {
             if !particles.asleep[i] {
@@ -176,12 +178,11 @@ impl Sleep {
             tally.elastic_j += held.elastic_j;
             tally.max_overlap_ratio = tally.max_overlap_ratio.max(held.max_overlap_ratio);
             half_contacts += held.half_contacts;
-            let m = particles.mass_kg[i];
-            let net = particles.contact_force_n[i] + m * gravity_m_per_s2;
-            if net.length_squared() > wake_ratio2 * m * m {
+            if !balanced(particles, i, gravity_m_per_s2, wake_ratio) {
                 particles.asleep[i] = false;
                 self.asleep_count -= 1;
                 self.calm_steps[i] = 0;
+                self.mark(i);
                 self.mark_partners(i, particles, incidence);
             }
         }
@@ -201,15 +202,14 @@ impl Sleep {
         ctx: &ForceContext<'_>,
     ) -> SleptEnergy {
         let speed2 = config.speed_m_per_s * config.speed_m_per_s;
-        let calm_ratio2 = (0.5 * config.force_ratio * gravity_m_per_s2.length()).powi(2);
+        let calm_ratio = 0.5 * config.force_ratio * gravity_m_per_s2.length();
         let mut slept = SleptEnergy::default();
         for i in 0..particles.bed_len() {
             if particles.asleep[i] {
                 continue;
             }
             let (m, v, w, r) = (particles.mass_kg[i], particles.velocity_m_per_s[i], particles.omega_rad_per_s[i], particles.radius_m[i]);
-            let net = particles.contact_force_n[i] + m * gravity_m_per_s2;
-            let calm = v.length_squared() < speed2 && (w * r).powi(2) < speed2 && net.length_squared() < calm_ratio2 * m * m;
+            let calm = v.length_squared() < speed2 && (w * r).powi(2) < speed2 && balanced(particles, i, gravity_m_per_s2, calm_ratio);
             self.calm_steps[i] = if calm { self.calm_steps[i] + 1 } else { 0 };
             if self.calm_steps[i] >= config.calm_steps {
                 slept.kinetic_j += 0.5 * m * v.length_squared();
@@ -252,6 +252,15 @@ impl Sleep {
         }
         self.dirty.clear();
     }
+}
+
+/// Whether disc `i`'s net force is below `ratio_m_per_s2` × its mass and its contact torque
+/// below that × its mass × radius (the torque of such a force at its rim).
+fn balanced(particles: &Particles, i: usize, gravity_m_per_s2: DVec2, ratio_m_per_s2: f64) -> bool {
+    let (m, r) = (particles.mass_kg[i], particles.radius_m[i]);
+    let limit_n = ratio_m_per_s2 * m;
+    let net = particles.contact_force_n[i] + m * gravity_m_per_s2;
+    net.length_squared() < limit_n * limit_n && particles.contact_torque_n_m[i].abs() < limit_n * r
 }
 
 /// The load on sleeping disc `i` of its contacts with sleeping partners and walls: each law at

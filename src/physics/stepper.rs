@@ -197,7 +197,7 @@ impl Stepper {
     fn evaluate_forces<const EVENTS: bool>(&mut self, world: &mut World, dt_s: f64) -> ContactTally {
         let ctx = self.config.force_context(dt_s);
         let parallel = self.parallel(world.particles.len());
-        let sleeping = world.sleep.asleep_count() > 0;
+        let sleeping = self.sleeping(world);
         evaluate::<EVENTS>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events, &self.blocks, parallel, sleeping)
     }
 
@@ -214,6 +214,12 @@ impl Stepper {
             let World { particles, contacts, sleep: state, tally, .. } = world;
             state.hold_and_wake(sleep, self.config.gravity_m_per_s2, particles, contacts, &self.incidence, &self.config.force_context(dt_s), tally);
         }
+    }
+
+    /// Whether some disc of `world` sleeps (and this stepper has sleeping: without, the flags
+    /// of a world are ignored).
+    fn sleeping(&self, world: &World) -> bool {
+        self.config.sleep.is_some() && world.sleep.asleep_count() > 0
     }
 
     /// Whether to step `discs` discs in parallel: enough of them, on a pool of more than one thread.
@@ -241,7 +247,7 @@ impl Stepper {
     pub fn step<S: StepSink>(&mut self, world: &mut World, sink: &mut S) -> Result<(), StepError<S::Error>> {
         let dt = self.config.dt_s;
         let total_before_j = world.ledger.total_j();
-        let (gravitational_j, moved_far) = if world.sleep.asleep_count() > 0 {
+        let (gravitational_j, moved_far) = if self.sleeping(world) {
             self.kick_and_drift::<true>(&mut world.particles)
         } else {
             self.kick_and_drift::<false>(&mut world.particles)
@@ -256,7 +262,7 @@ impl Stepper {
             self.evaluate_forces::<false>(world, dt)
         };
         self.hold_and_wake(world, dt);
-        let (mut kinetic_j, mut rotational_j) = if world.sleep.asleep_count() > 0 {
+        let (mut kinetic_j, mut rotational_j) = if self.sleeping(world) {
             self.kick::<true>(&mut world.particles)
         } else {
             self.kick::<false>(&mut world.particles)
