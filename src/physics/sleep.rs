@@ -37,6 +37,21 @@ pub struct SleepConfig {
     pub calm_steps: u32,
 }
 
+/// What sleeping reads besides the discs: its rule, gravity, and the contacts with the laws that
+/// hold them.
+pub struct SleepInputs<'a> {
+    /// The rule.
+    pub config: &'a SleepConfig,
+    /// Gravitational acceleration (m/s²).
+    pub gravity_m_per_s2: DVec2,
+    /// Candidate contacts with their springs.
+    pub contacts: &'a ContactSet,
+    /// The bed pairs of each disc, indexed for `contacts`.
+    pub incidence: &'a Incidence,
+    /// Walls, laws and conventions (its step is not used: held contacts do not move).
+    pub laws: ForceContext<'a>,
+}
+
 /// The constant load of a sleeping disc's contacts with sleeping partners and walls.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct HeldLoad {
@@ -138,7 +153,7 @@ impl Sleep {
 
     /// Restores the state of `particles` (whose sleep flags are set) with the calm counters
     /// `calm_steps` (empty: all zero), recomputing every held load.
-    pub fn restore(&mut self, calm_steps: &[u32], particles: &Particles, contacts: &ContactSet, incidence: &Incidence, ctx: &ForceContext<'_>) {
+    pub fn restore(&mut self, calm_steps: &[u32], particles: &Particles, inputs: &SleepInputs<'_>) {
         let n = particles.len();
         self.calm_steps = if calm_steps.is_empty() { vec![0; n] } else { calm_steps.to_vec() };
         self.held = vec![HeldLoad::default(); n];
@@ -146,27 +161,19 @@ impl Sleep {
         self.asleep_count = particles.asleep.iter().filter(|a| **a).count();
         for i in 0..n {
             if particles.asleep[i] {
-                self.held[i] = held_load(i, particles, contacts, incidence, ctx);
+                self.held[i] = held_load(i, particles, inputs);
             }
         }
     }
 
     /// Adds the held loads of the sleeping discs to their accumulators and to `tally`, then
     /// wakes every sleeping disc whose net force exceeds the threshold.
-    pub fn hold_and_wake(
-        &mut self,
-        config: &SleepConfig,
-        gravity_m_per_s2: DVec2,
-        particles: &mut Particles,
-        contacts: &ContactSet,
-        incidence: &Incidence,
-        ctx: &ForceContext<'_>,
-        tally: &mut ContactTally,
-    ) {
+    pub fn hold_and_wake(&mut self, inputs: &SleepInputs<'_>, particles: &mut Particles, tally: &mut ContactTally) {
         if self.asleep_count == 0 {
             return;
         }
-        let wake_ratio = config.force_ratio * gravity_m_per_s2.length();
+        let gravity_m_per_s2 = inputs.gravity_m_per_s2;
+        let wake_ratio = inputs.config.force_ratio * gravity_m_per_s2.length();
         let mut half_contacts = 0;
         for i in 0..particles.bed_len() {
             if !particles.asleep[i] {
@@ -183,24 +190,17 @@ impl Sleep {
                 self.asleep_count -= 1;
                 self.calm_steps[i] = 0;
                 self.mark(i);
-                self.mark_partners(i, particles, incidence);
+                self.mark_partners(i, particles, inputs.incidence);
             }
         }
         tally.contact_count += half_contacts / 2;
-        self.recompute_marked(particles, contacts, incidence, ctx);
+        self.recompute_marked(particles, inputs);
     }
 
     /// Counts the calm steps of the awake bed discs after the step's second kick and puts
     /// those calm long enough to sleep; returns the kinetic energy taken from them.
-    pub fn fall_asleep(
-        &mut self,
-        config: &SleepConfig,
-        gravity_m_per_s2: DVec2,
-        particles: &mut Particles,
-        contacts: &ContactSet,
-        incidence: &Incidence,
-        ctx: &ForceContext<'_>,
-    ) -> SleptEnergy {
+    pub fn fall_asleep(&mut self, inputs: &SleepInputs<'_>, particles: &mut Particles) -> SleptEnergy {
+        let (config, gravity_m_per_s2) = (inputs.config, inputs.gravity_m_per_s2);
         let speed2 = config.speed_m_per_s * config.speed_m_per_s;
         let calm_ratio = 0.5 * config.force_ratio * gravity_m_per_s2.length();
         let mut slept = SleptEnergy::default();
@@ -220,10 +220,10 @@ impl Sleep {
                 self.asleep_count += 1;
                 self.calm_steps[i] = 0;
                 self.mark(i);
-                self.mark_partners(i, particles, incidence);
+                self.mark_partners(i, particles, inputs.incidence);
             }
         }
-        self.recompute_marked(particles, contacts, incidence, ctx);
+        self.recompute_marked(particles, inputs);
         slept
     }
 
@@ -243,12 +243,12 @@ impl Sleep {
     }
 
     /// Recomputes the held load of every marked disc still asleep, in disc order.
-    fn recompute_marked(&mut self, particles: &Particles, contacts: &ContactSet, incidence: &Incidence, ctx: &ForceContext<'_>) {
+    fn recompute_marked(&mut self, particles: &Particles, inputs: &SleepInputs<'_>) {
         self.dirty.sort_unstable();
         for &i in &self.dirty {
             let i = i as usize;
             self.marked[i] = false;
-            self.held[i] = if particles.asleep[i] { held_load(i, particles, contacts, incidence, ctx) } else { HeldLoad::default() };
+            self.held[i] = if particles.asleep[i] { held_load(i, particles, inputs) } else { HeldLoad::default() };
         }
         self.dirty.clear();
     }
@@ -265,7 +265,8 @@ fn balanced(particles: &Particles, i: usize, gravity_m_per_s2: DVec2, ratio_m_pe
 
 /// The load on sleeping disc `i` of its contacts with sleeping partners and walls: each law at
 /// the contact's geometry with no motion (every velocity involved is zero).
-fn held_load(i: usize, particles: &Particles, contacts: &ContactSet, incidence: &Incidence, ctx: &ForceContext<'_>) -> HeldLoad {
+fn held_load(i: usize, particles: &Particles, inputs: &SleepInputs<'_>) -> HeldLoad {
+    let (contacts, ctx) = (inputs.contacts, &inputs.laws);
     let mut load = HeldLoad::default();
     let kinematics = particles.kinematics();
     let mut add = |c: &ContactState, law: &ContactLaw, spring_m: f64, force_sign: f64, share: f64, half_contacts: u32| {
@@ -277,7 +278,7 @@ fn held_load(i: usize, particles: &Particles, contacts: &ContactSet, incidence: 
         load.max_overlap_ratio = load.max_overlap_ratio.max(tally.max_overlap_ratio);
         load.half_contacts += half_contacts;
     };
-    for &(k, j) in incidence.of(i) {
+    for &(k, j) in inputs.incidence.of(i) {
         let j = j as usize;
         if !particles.asleep[j] {
             continue;

@@ -23,7 +23,7 @@ use super::forces::{evaluate, ForceContext, PairLaws};
 use super::law::{ContactOptions, ContactTally};
 use super::neighbours::NeighbourBuilder;
 use super::particles::Particles;
-use super::sleep::{Incidence, Sleep, SleepConfig};
+use super::sleep::{Incidence, Sleep, SleepConfig, SleepInputs};
 use super::sink::{StepSink, StepView};
 use super::walls::Wall;
 
@@ -154,7 +154,7 @@ impl Stepper {
         self.rebuild(world);
         self.restore_sleep(world, &[]);
         world.tally = self.evaluate_forces::<false>(world, 0.0);
-        self.hold_and_wake(world, 0.0);
+        self.hold_and_wake(world);
         self.events.clear();
         self.reset_guards(world);
         let p = &world.particles;
@@ -201,18 +201,29 @@ impl Stepper {
         evaluate::<EVENTS>(&mut world.particles, &mut world.contacts, &ctx, &mut self.events, &self.blocks, parallel, sleeping)
     }
 
+    /// What sleeping reads besides the discs, if this stepper has sleeping.
+    fn sleep_inputs<'a>(&'a self, contacts: &'a ContactSet) -> Option<SleepInputs<'a>> {
+        self.config.sleep.as_ref().map(|config| SleepInputs {
+            config,
+            gravity_m_per_s2: self.config.gravity_m_per_s2,
+            contacts,
+            incidence: &self.incidence,
+            laws: self.config.force_context(0.0),
+        })
+    }
+
     /// With sleeping: the sleep state of `world`'s flags and `calm_steps` (empty: none calm).
     fn restore_sleep(&self, world: &mut World, calm_steps: &[u32]) {
-        if self.config.sleep.is_some() {
-            world.sleep.restore(calm_steps, &world.particles, &world.contacts, &self.incidence, &self.config.force_context(0.0));
+        if let Some(inputs) = self.sleep_inputs(&world.contacts) {
+            world.sleep.restore(calm_steps, &world.particles, &inputs);
         }
     }
 
     /// With sleeping: adds the held loads to the evaluated forces and wakes discs.
-    fn hold_and_wake(&self, world: &mut World, dt_s: f64) {
-        if let Some(sleep) = &self.config.sleep {
-            let World { particles, contacts, sleep: state, tally, .. } = world;
-            state.hold_and_wake(sleep, self.config.gravity_m_per_s2, particles, contacts, &self.incidence, &self.config.force_context(dt_s), tally);
+    fn hold_and_wake(&self, world: &mut World) {
+        let World { particles, contacts, sleep, tally, .. } = world;
+        if let Some(inputs) = self.sleep_inputs(contacts) {
+            sleep.hold_and_wake(&inputs, particles, tally);
         }
     }
 
@@ -261,18 +272,18 @@ impl Stepper {
         } else {
             self.evaluate_forces::<false>(world, dt)
         };
-        self.hold_and_wake(world, dt);
+        self.hold_and_wake(world);
         let (mut kinetic_j, mut rotational_j) = if self.sleeping(world) {
             self.kick::<true>(&mut world.particles)
         } else {
             self.kick::<false>(&mut world.particles)
         };
-        if let Some(sleep) = &self.config.sleep {
-            let World { particles, contacts, sleep: state, .. } = &mut *world;
-            let slept = state.fall_asleep(sleep, self.config.gravity_m_per_s2, particles, contacts, &self.incidence, &self.config.force_context(dt));
+        let World { particles, contacts, sleep, ledger, .. } = &mut *world;
+        if let Some(inputs) = self.sleep_inputs(contacts) {
+            let slept = sleep.fall_asleep(&inputs, particles);
             kinetic_j -= slept.kinetic_j;
             rotational_j -= slept.rotational_j;
-            world.ledger.slept_j += slept.kinetic_j + slept.rotational_j;
+            ledger.slept_j += slept.kinetic_j + slept.rotational_j;
         }
         world.step += 1;
         let ledger = &mut world.ledger;
