@@ -3,8 +3,8 @@
 //! without stopping the others; `--status` reports a sweep folder, `--slurm` writes batch arrays.
 
 use std::io::Write;
-use std::sync::OnceLock;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use anyhow::Context;
 use plunge::run::sweep::{distinct_beds, failure_note, Manifest, SweepFile, SweepJob};

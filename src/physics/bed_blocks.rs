@@ -61,8 +61,9 @@ impl BedBlocks {
 
     /// Clears the bed discs' accumulators and evaluates every bed–bed pair into them, tallies
     /// and events in the canonical order (each even block clears the discs it writes, which
-    /// together are the whole bed, so no separate pass over memory is needed); with `parallel`, each phase's blocks run on
-    /// the rayon pool. With `SLEEP`, pairs of two sleeping discs are skipped.
+    /// together are the whole bed, so no separate pass over memory is needed); with
+    /// `parallel`, each phase's blocks run on the rayon pool. With `SLEEP`, pairs of two
+    /// sleeping discs are skipped.
     #[allow(clippy::too_many_arguments)]
     pub fn bed_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool>(
         &self,
@@ -145,8 +146,8 @@ impl BedBlocks {
 }
 
 /// The pairs of the bed rows `rows` that span at most `b` discs (with `SLEEP`, but for those
-/// of two sleeping discs), with `memory` the rows' pair memory. Everything it reads comes by value, so that the stores into `acc` cannot make the
-/// compiler reload it.
+/// of two sleeping discs), with `memory` the rows' pair memory. Everything it reads comes by
+/// value, so that the stores into `acc` cannot make the compiler reload it.
 #[allow(clippy::too_many_arguments)]
 fn near_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool>(
     kinematics: Kinematics<'_>,

@@ -137,29 +137,23 @@ impl NeighbourBuilder {
         }
 
         let search = RowSearch { grid, pos, radius, skin_m: self.skin_m, cell_start: &self.cell_start, cell_items: &self.cell_items, old: &self.old.bed };
-        if parallel {
-            // Each job lists its rows into its own vectors; joined in row order.
-            let jobs: Vec<RowLists> = (0..n.div_ceil(ROWS_PER_JOB))
-                .into_par_iter()
-                .map(|job| {
-                    let mut lists = RowLists::default();
-                    search.rows(job * ROWS_PER_JOB..((job + 1) * ROWS_PER_JOB).min(n), &mut lists);
-                    lists
-                })
-                .collect();
-            for lists in jobs {
-                let offset = out.second.len() as u32;
-                out.first.extend(lists.ends.iter().map(|e| e + offset));
-                out.second.extend_from_slice(&lists.second);
-                out.memory.extend_from_slice(&lists.memory);
-            }
+        // The rows are listed in jobs (on the pool with `parallel`, else one job), each into its
+        // own vectors, joined in row order: the same lists either way.
+        let list = |rows: std::ops::Range<usize>| {
+            let mut lists = RowLists::default();
+            search.rows(rows, &mut lists);
+            lists
+        };
+        let jobs: Vec<RowLists> = if parallel {
+            (0..n.div_ceil(ROWS_PER_JOB)).into_par_iter().map(|job| list(job * ROWS_PER_JOB..((job + 1) * ROWS_PER_JOB).min(n))).collect()
         } else {
-            let mut lists = RowLists { ends: std::mem::take(&mut out.first), second: std::mem::take(&mut out.second), memory: std::mem::take(&mut out.memory) };
-            lists.ends.clear();
-            search.rows(0..n, &mut lists);
-            out.first = std::iter::once(0).chain(lists.ends).collect();
-            out.second = lists.second;
-            out.memory = lists.memory;
+            vec![list(0..n)]
+        };
+        for lists in jobs {
+            let offset = out.second.len() as u32;
+            out.first.extend(lists.ends.iter().map(|e| e + offset));
+            out.second.extend_from_slice(&lists.second);
+            out.memory.extend_from_slice(&lists.memory);
         }
     }
 }
