@@ -12,7 +12,7 @@ const STEPS: u64 = 1000;
 
 fn impact_stepper(c: &mut Criterion) {
     let scene = Scene::preset("paper").expect("paper preset");
-    let bed = plunge::bed::prepare(&scene, |_, _| {}).expect("bed").state();
+    let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state();
     let start = Impact::launch(&scene, &bed);
     let mut group = c.benchmark_group("impact_stepper");
     group.sample_size(10);

@@ -4,9 +4,11 @@
 //! - [`scene`]: scene files → validated [`scene::Scene`] with derived quantities;
 //! - [`bed`]: pouring and settling a bed, bed files;
 //! - [`run`]: impact runs, stop rules and summaries;
-//! - [`record`]: the MCAP recorder (a step sink) and checkpoint reading.
+//! - [`record`]: the MCAP recorder (a step sink) and checkpoint reading;
+//! - [`output`]: output files written whole under a temporary name, never onto an input.
 
 pub mod bed;
+pub mod output;
 pub mod physics;
 pub mod run;
 pub mod record;

@@ -25,7 +25,7 @@ struct Bed {
 
 fn prepare_scene(scene: &Scene) -> Bed {
     let settled: SettledBed =
-        prepare(scene, |_, _| {}).unwrap_or_else(|e| panic!("preparing the bed (seed {}): {e}", scene.seed));
+        prepare(scene, &Default::default(), |_, _| {}).unwrap_or_else(|e| panic!("preparing the bed (seed {}): {e}", scene.seed));
     Bed {
         discs: settled.state().discs,
         kinetic_energy_per_disc_j: settled.kinetic_energy_per_disc_j,

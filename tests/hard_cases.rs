@@ -33,6 +33,7 @@ use std::sync::OnceLock;
 use glam::DVec2;
 use plunge::bed::overlap::{self, Overlap, Partner, MAX_OVERLAP_RATIO};
 use plunge::physics::{DiscSpec, Stepper, Wall, World};
+use plunge::record::metadata::{settled_bed_outcome, OUTCOME};
 use plunge::record::{Recorder, RecorderOptions, ViewerGeometry};
 use plunge::scene::Scene;
 use common::{describe, output, plunge_cmd, run_ok, scene_toml, section, set, TempDir};
@@ -216,7 +217,7 @@ fn small_bed_at_rest() -> &'static (World, u64) {
     BED.get_or_init(|| {
         let scene = scene_of(&scene_toml(|_| {}));
         let threshold = scene.settle.kinetic_energy_per_disc_j;
-        let mut world = plunge::bed::prepare(&scene, |_, _| {}).expect("the small bed settles").world;
+        let mut world = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("the small bed settles").world;
         let dt = scene.settle.step.dt_s;
         let mut stepper = Stepper::new(plunge::bed::settle::stepper_config(&scene, dt));
         stepper.resume(&mut world);
@@ -250,6 +251,8 @@ fn write_bed(path: &Path, scene: &Scene, world: &World) {
     let mut recorder =
         Recorder::create(path, options, dt, bed_geometry(scene), None, Vec::new(), Vec::new()).expect("bed recorder");
     recorder.start(world, dt).expect("start");
+    // What `plunge prepare` says of a bed that settled: the bed is this final checkpoint.
+    recorder.metadata(OUTCOME, settled_bed_outcome(world.step, 0.0, 0.0)).expect("outcome");
     recorder.finish(world, dt).expect("finish");
 }
 
@@ -744,7 +747,7 @@ fn contacts_1000x_stiffer_with_auto_dt_complete_and_the_ledger_closes_to_first_o
 #[ignore = "known: a prepared bed may still have one disc rolling (see the doc comment)"]
 fn prepared_bed_has_every_disc_below_the_settle_threshold() {
     let scene = scene_of(&scene_toml(|_| {}));
-    let settled = plunge::bed::prepare(&scene, |_, _| {}).expect("the small bed settles");
+    let settled = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("the small bed settles");
     let worst = max_disc_kinetic_j(&settled.world.particles);
     let threshold = scene.settle.kinetic_energy_per_disc_j;
     assert!(worst < threshold, "a disc of the prepared bed has {worst:e} J of kinetic energy (threshold {threshold:e})");

@@ -283,7 +283,7 @@ fn small_scene() -> plunge::scene::Scene {
 fn settled_bed_stays_at_rest_for_1e5_steps() {
     let scene = small_scene();
     // The settled world itself, springs included, continued at the impact step.
-    let settled = plunge::bed::prepare(&scene, |_, _| {}).expect("settle");
+    let settled = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("settle");
     let bed = settled.state();
     let config = plunge::bed::settle::stepper_config(&scene, scene.time.dt_s);
     let mut stepper = Stepper::new(config);
@@ -394,7 +394,7 @@ fn listed_contacts(p: &Particles, c: &plunge::physics::ContactSet, walls: &[Wall
 #[test]
 fn neighbour_lists_find_every_contact_of_a_fast_projectile() {
     let scene = small_scene();
-    let bed = plunge::bed::prepare(&scene, |_, _| {}).expect("settle").state();
+    let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("settle").state();
     let mut start = plunge::run::Impact::launch(&scene, &bed);
     let walls = scene.walls();
     let mut projectile_contacts = 0;

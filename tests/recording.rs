@@ -13,7 +13,7 @@
 mod common;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -377,7 +377,7 @@ impl StepSink for Tee {
 }
 
 fn small_bed(scene: &Scene) -> BedState {
-    prepare(scene, |_, _| {}).unwrap_or_else(|e| panic!("preparing the small bed: {e}")).state()
+    prepare(scene, &Default::default(), |_, _| {}).unwrap_or_else(|e| panic!("preparing the small bed: {e}")).state()
 }
 
 /// Steps at which an interval of `every` steps records, with the start and the end.
@@ -835,14 +835,18 @@ fn long_run(dir: &TempDir) -> std::process::Child {
         .stderr(Stdio::piped())
         .spawn()
         .expect("start plunge run");
-    // Let it record for a while.
-    let run = dir.join("run.mcap");
+    // Let it record for a while (under its temporary name until it is finished).
     let clock = Instant::now();
-    while !run.exists() && clock.elapsed() < Duration::from_secs(20) {
+    while partial_recording(dir).is_none() && clock.elapsed() < Duration::from_secs(20) {
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(1000));
     child
+}
+
+/// The temporary file `run.mcap.<pid>-<k>.partial` of a recording being written, if any.
+fn partial_recording(dir: &TempDir) -> Option<PathBuf> {
+    plunge::output::PartialFile::leftovers(&dir.join("run.mcap")).into_iter().next()
 }
 
 fn signal(child: &mut std::process::Child, name: &str) {
@@ -870,11 +874,22 @@ fn wait_for(child: std::process::Child, what: &str) -> Output {
 
 #[test]
 fn sigint_finishes_the_recording() {
-    let dir = TempDir::new("sigint");
+    stop_signal_finishes_the_recording("-INT", 130);
+}
+
+/// Slurm's time limit and `scancel` send SIGTERM: handled as SIGINT, exit status 128 + 15.
+#[test]
+fn sigterm_finishes_the_recording() {
+    stop_signal_finishes_the_recording("-TERM", 143);
+}
+
+fn stop_signal_finishes_the_recording(name: &str, status: i32) {
+    let dir = TempDir::new(&format!("signal{name}"));
     let mut child = long_run(&dir);
-    signal(&mut child, "-INT");
-    let out = wait_for(child, "after SIGINT");
-    assert_eq!(out.status.code(), Some(130), "{}", describe("exit status after SIGINT", &out));
+    signal(&mut child, name);
+    let out = wait_for(child, &format!("after {name}"));
+    assert_eq!(out.status.code(), Some(status), "{}", describe(&format!("exit status after {name}"), &out));
+    assert_eq!(partial_recording(&dir), None, "the finished recording has its final name");
     let json: serde_json::Value =
         serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", describe("summary", &out)));
     let stop_reason = json_field(&json, "stop_reason").and_then(|v| v.as_str());
@@ -905,7 +920,9 @@ fn sigkill_leaves_a_readable_prefix() {
     use std::os::unix::process::ExitStatusExt;
     assert_eq!(out.status.signal(), Some(9), "{}", describe("status after SIGKILL", &out));
 
-    let bytes = read_bytes(&dir.join("run.mcap"));
+    assert!(!dir.join("run.mcap").exists(), "no half-written file under the final name");
+    let partial = partial_recording(&dir).expect("the killed run leaves its temporary file");
+    let bytes = read_bytes(&partial);
     assert!(!matches!(Summary::read(&bytes), Ok(Some(_))), "a killed recording has no summary");
     let mut messages = Vec::new();
     let mut stream_error = None;
@@ -949,6 +966,9 @@ fn unstable_run(name: &str) -> (TempDir, u64, String, Vec<u8>) {
             time.insert("dt_s".into(), 1e-4.into());
             time.insert("allow_unstable_dt".into(), true.into());
             set(t, "stop", "time_cap_s", SHORT_TIME_CAP_S);
+            // Slow enough that the projectile does not cross its radius in one step (a scene
+            // that would is refused before it runs).
+            set(t, "projectile", "impact_speed_m_per_s", 5.0);
         }),
     );
     cli_prepare(dir.path(), "scene.toml");
@@ -965,7 +985,7 @@ fn unstable_run(name: &str) -> (TempDir, u64, String, Vec<u8>) {
         .unwrap_or_else(|| panic!("no error line: {stderr}"))
         .to_string();
     assert!(
-        (error_line.contains("blow-up at step") || error_line.contains("non-finite state at step"))
+        ["blow-up at step", "non-finite state at step", "too fast at step", "left the box at step"].iter().any(|e| error_line.contains(e))
             && error_line.contains("disc "),
         "the error names the step and a disc: {error_line}"
     );

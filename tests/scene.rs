@@ -229,7 +229,9 @@ fn dt_above_stability_limit_is_invalid() {
 
 #[test]
 fn dt_above_stability_limit_is_accepted_when_allowed() {
-    let s = scene("[time]\ndt_s = 1e-3\nallow_unstable_dt = true\n").expect("allow_unstable_dt accepts it");
+    // At 1 m/s the projectile moves 1 mm a step, less than its radius (faster is refused).
+    let s = scene("[time]\ndt_s = 1e-3\nallow_unstable_dt = true\n[projectile]\nimpact_speed_m_per_s = 1.0\n")
+        .expect("allow_unstable_dt accepts it");
     assert!(s.time.unstable, "time.unstable must flag the step");
     assert_eq!(s.time.dt_s, 1e-3);
     assert_eq!(s.time.choice, StepChoice::Given);

@@ -22,7 +22,7 @@ fn sleepy_scene(edit: impl FnOnce(&mut toml::Table)) -> Scene {
 #[test]
 fn a_sleeping_bed_holds_the_forces_of_its_contacts() {
     let scene = sleepy_scene(|_| {});
-    let settled = plunge::bed::prepare(&scene, |_, _| {}).expect("settle");
+    let settled = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("settle");
     let config = StepperConfig { sleep: scene.sleep_config(), ..stepper_config(&scene, scene.time.dt_s) };
     let mut stepper = Stepper::new(config.clone());
     let mut world = settled.world;
@@ -102,7 +102,7 @@ fn an_impact_wakes_the_discs_it_pushes_and_the_ledger_closes() {
         set(t, "projectile", "impact_speed_m_per_s", 5.0);
         set(t, "projectile", "start_gap_m", 2e-3);
     });
-    let bed = plunge::bed::prepare(&scene, |_, _| {}).expect("settle").state();
+    let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("settle").state();
     let config = scene.sleep_config().expect("sleeping on");
     let mut sink = SleepInvariants { config, gravity_m_per_s2: scene.gravity_m_per_s2, most_asleep: 0, wakings: 0, previous: Vec::new() };
     let interrupt = std::sync::atomic::AtomicBool::new(false);

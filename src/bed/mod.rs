@@ -1,6 +1,7 @@
-//! Beds: pouring discs into the box, settling them under gravity, bed files, and the overlap
-//! check of a bed from a file.
+//! Beds: pouring discs into the box, settling them under gravity, bed files, and the bounds
+//! and overlap checks of a bed from a file.
 
+pub mod bounds;
 pub mod csv;
 pub mod overlap;
 pub mod pour;

@@ -1,5 +1,7 @@
 //! Seeded random insertion of non-overlapping discs into the box and above it.
 
+use std::collections::HashMap;
+
 use glam::DVec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -29,15 +31,15 @@ pub fn pour(scene: &Scene) -> Result<Vec<DiscSpec>, PourError> {
     let r = scene.bed.radius_m;
     let count = scene.bed.count;
     let width = scene.container.width_m;
-    let area = count as f64 * std::f64::consts::PI * r * r;
-    let height = area / (scene.settle.pour_packing_fraction * (width - 2.0 * r)) + 2.0 * r;
+    let height = scene.pour_height_m();
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
 
-    // A grid of cells one diameter wide, each holding at most a few disc indices.
+    // A grid of cells one diameter wide, each holding at most a few disc indices; only the
+    // cells that hold a disc are stored, so a wide box or a tall pour costs no memory.
     let cell = 2.0 * r;
     let nx = (width / cell).ceil() as usize + 1;
     let ny = (height / cell).ceil() as usize + 1;
-    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
+    let mut grid: HashMap<(usize, usize), Vec<u32>> = HashMap::new();
     let mut placed: Vec<DVec2> = Vec::with_capacity(count);
     let mut attempts = 0;
     while placed.len() < count {
@@ -49,10 +51,10 @@ pub fn pour(scene: &Scene) -> Result<Vec<DiscSpec>, PourError> {
         let (cx, cy) = ((p.x / cell) as usize, (p.y / cell) as usize);
         let free = (cy.saturating_sub(1)..=(cy + 1).min(ny - 1)).all(|y| {
             (cx.saturating_sub(1)..=(cx + 1).min(nx - 1))
-                .all(|x| grid[y * nx + x].iter().all(|&j| (placed[j as usize] - p).length_squared() >= 4.0 * r * r))
+                .all(|x| grid.get(&(x, y)).is_none_or(|cell| cell.iter().all(|&j| (placed[j as usize] - p).length_squared() >= 4.0 * r * r)))
         });
         if free {
-            grid[cy * nx + cx].push(placed.len() as u32);
+            grid.entry((cx, cy)).or_default().push(placed.len() as u32);
             placed.push(p);
         }
     }

@@ -1,6 +1,8 @@
 //! `prepare`: pour the bed and let it settle under gravity with the settling step, until the
 //! kinetic energy per disc has stayed below the scene's threshold for its quiet time.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use crate::physics::{DiscSpec, Particles, SpringRecord, StepError, StepSink, Stepper, StepperConfig, World};
 use crate::scene::Scene;
 
@@ -48,6 +50,14 @@ pub enum PrepareError<E: std::error::Error + 'static> {
     /// The settling run failed.
     #[error("settling: {0}")]
     Step(#[from] StepError<E>),
+    /// A stop was requested (`interrupt` set) before the bed settled.
+    #[error("stopped at t = {time_s} s of settling, before the bed settled")]
+    Interrupted {
+        /// The world as it stood (unsettled).
+        world: Box<World>,
+        /// Simulated settling time (s).
+        time_s: f64,
+    },
     /// The bed did not settle in time.
     #[error("bed not settled after settle.max_time_s = {max_time_s} s: kinetic energy per disc {kinetic_energy_per_disc_j:e} J > settle.kinetic_energy_per_disc_j = {threshold_j:e} J")]
     NotSettled {
@@ -83,14 +93,15 @@ pub fn pour_world(scene: &Scene) -> Result<(Stepper, World), PourError> {
     Ok((stepper, world))
 }
 
-/// Settles a poured `world` (from [`pour_world`]), showing every step to `sink`.
-/// `progress` is called at every check with the simulated time (s) and the kinetic energy
-/// per disc (J).
+/// Settles a poured `world` (from [`pour_world`]), showing every step to `sink`, until it
+/// settles or `interrupt` is set. `progress` is called at every check with the simulated time
+/// (s) and the kinetic energy per disc (J).
 pub fn settle<S: StepSink>(
     scene: &Scene,
     stepper: &mut Stepper,
     mut world: World,
     sink: &mut S,
+    interrupt: &AtomicBool,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<SettledBed, PrepareError<S::Error>> {
     let top_m = world.particles.position_m.iter().map(|p| p.y).fold(0.0, f64::max);
@@ -107,6 +118,9 @@ pub fn settle<S: StepSink>(
             continue;
         }
         let time_s = world.step as f64 * dt_s;
+        if interrupt.load(Ordering::Relaxed) {
+            return Err(PrepareError::Interrupted { world: Box::new(world), time_s });
+        }
         let per_disc_j = (world.ledger.kinetic_j + world.ledger.rotational_j) / count;
         progress(time_s, per_disc_j);
         if time_s >= min_time_s && per_disc_j < threshold_j {
@@ -127,8 +141,12 @@ pub fn settle<S: StepSink>(
     }
 }
 
-/// Pours and settles the bed of `scene` with no sink.
-pub fn prepare(scene: &Scene, progress: impl FnMut(f64, f64)) -> Result<SettledBed, PrepareError<std::convert::Infallible>> {
+/// Pours and settles the bed of `scene` with no sink, until it settles or `interrupt` is set.
+pub fn prepare(
+    scene: &Scene,
+    interrupt: &AtomicBool,
+    progress: impl FnMut(f64, f64),
+) -> Result<SettledBed, PrepareError<std::convert::Infallible>> {
     let (mut stepper, world) = pour_world(scene)?;
-    settle(scene, &mut stepper, world, &mut (), progress)
+    settle(scene, &mut stepper, world, &mut (), interrupt, progress)
 }

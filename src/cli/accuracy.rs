@@ -18,7 +18,8 @@ use serde::Serialize;
 use super::pool::{default_workers, run_pool};
 use super::prepare::prepare_and_write;
 use super::record_args::RecordArgs;
-use super::run::{load_bed, INTERRUPTED};
+use super::run::load_bed;
+use super::signals;
 
 /// Measure speed against error on an ensemble of beds.
 #[derive(clap::Args, Debug)]
@@ -299,8 +300,8 @@ impl AccuracyCmd {
         let results = run_pool(&work, workers, |&(s, speed, b, seed)| -> anyhow::Result<RunResult> {
             let setting = &settings[s];
             let scene = scene_of(setting, seed, speed)?;
-            let summary: RunSummary = Impact::launch(&scene, bed_of(setting, b)).run(&mut (), &INTERRUPTED)?;
-            anyhow::ensure!(summary.stop_reason != StopReason::Interrupted, "interrupted (Ctrl-C)");
+            let summary: RunSummary = Impact::launch(&scene, bed_of(setting, b)).run(&mut (), signals::stop_flag())?;
+            anyhow::ensure!(summary.stop_reason != StopReason::Interrupted, "stopped by {}", signals::name());
             bar.inc(1);
             Ok(RunResult {
                 setting: setting.label.clone(),

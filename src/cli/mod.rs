@@ -9,6 +9,7 @@ mod resume;
 mod run;
 mod scene;
 mod scene_args;
+mod signals;
 mod slurm;
 mod sweep;
 mod sweep_status;
@@ -32,7 +33,7 @@ struct Cli {
 enum Command {
     /// Print the validated scene, its derived quantities and the expected impact overlap.
     Scene(scene::SceneCmd),
-    /// Pour and settle a bed; write it as a bed CSV.
+    /// Pour and settle a bed; write it as a bed recording (.mcap) or a bed CSV (.csv).
     Prepare(prepare::PrepareCmd),
     /// Run one impact on a bed (prepared on the fly when none is given).
     Run(run::RunCmd),
@@ -66,8 +67,8 @@ pub fn main() -> std::process::ExitCode {
         eprintln!("error: cannot start {} threads: {e}", cli.threads);
         return std::process::ExitCode::FAILURE;
     }
-    if let Err(e) = ctrlc::set_handler(|| run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)) {
-        eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+    if let Err(e) = signals::install() {
+        eprintln!("warning: cannot install the SIGINT/SIGTERM handlers (a signal will kill the process and leave its recordings unfinished): {e}");
     }
     let done = |r: anyhow::Result<()>| r.map(|()| std::process::ExitCode::SUCCESS);
     // A command that steps one simulation runs on a thread of the pool when there are several,
@@ -88,7 +89,8 @@ pub fn main() -> std::process::ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
+            // Work a signal stopped exits as the signal would have (128 + its number).
+            signals::exit_status().map_or(std::process::ExitCode::FAILURE, std::process::ExitCode::from)
         }
     }
 }

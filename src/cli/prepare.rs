@@ -2,14 +2,16 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
-use plunge::bed::settle::{pour_world, settle};
+use plunge::bed::settle::{pour_world, settle, PrepareError};
 use plunge::bed::{self, SettledBed};
+use plunge::output::PartialFile;
+use plunge::record::metadata::{settled_bed_outcome, OUTCOME, STOP_REASON};
 use plunge::record::RecorderOptions;
 use plunge::scene::Scene;
 
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
 use super::scene_args::{report_step, SceneArgs};
+use super::signals;
 
 /// Pour and settle a bed.
 #[derive(clap::Args, Debug)]
@@ -40,6 +42,16 @@ impl PrepareCmd {
     }
 }
 
+/// The error of a preparation stopped by a signal at `time_s` of settling.
+fn interrupted(path: &Path, time_s: f64) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{}: stopped by {} at t = {time_s} s of settling, before the bed settled{}",
+        path.display(),
+        signals::name(),
+        if is_csv(path) { " (nothing written)" } else { ": the recording is finished, but it holds no bed" }
+    )
+}
+
 /// True when `path` names a CSV bed file.
 pub fn is_csv(path: &Path) -> bool {
     path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"))
@@ -61,23 +73,39 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbos
     };
     let (mut stepper, world) = pour_world(scene)?;
     let dt = scene.settle.step.dt_s;
+    let stop = signals::stop_flag();
     let bed = if is_csv(path) {
-        let bed = settle(scene, &mut stepper, world, &mut (), progress)?;
-        let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        bed::csv::write(std::io::BufWriter::new(file), &bed.state().discs)?;
+        let bed = settle(scene, &mut stepper, world, &mut (), stop, progress).map_err(|e| match e {
+            PrepareError::Interrupted { time_s, .. } => interrupted(path, time_s),
+            e => e.into(),
+        })?;
+        let mut text = Vec::new();
+        bed::csv::write(&mut text, &bed.state().discs)?;
+        PartialFile::write(path, &text)?;
         bed
     } else {
         let options = record.options(RecorderOptions::prepare())?;
         let run = run_metadata("prepare", scene, &scene.settle.step, None, &options);
         let mut recorder = create_recorder(path, scene, options, dt, None, run)?;
         recorder.start(&world, dt)?;
-        match settle(scene, &mut stepper, world, &mut recorder, progress) {
+        match settle(scene, &mut stepper, world, &mut recorder, stop, progress) {
             Ok(bed) => {
+                let outcome = settled_bed_outcome(bed.world.step, bed.time_s, bed.kinetic_energy_per_disc_j);
+                recorder.metadata(OUTCOME, outcome)?;
                 recorder.finish(&bed.world, dt)?;
                 bed
             }
+            Err(PrepareError::Interrupted { world, time_s }) => {
+                // Nothing recorded is lost: the file is finished with the state reached, and
+                // says it is no bed.
+                let outcome = [(STOP_REASON.to_string(), "interrupted".to_string()), ("time_s".to_string(), time_s.to_string())];
+                recorder.metadata(OUTCOME, outcome.into())?;
+                recorder.finish(&world, dt)?;
+                return Err(interrupted(path, time_s));
+            }
             Err(e) => {
                 let _ = recorder.log(0, 0.0, plunge::record::LogLevel::Error, e.to_string());
+                let _ = recorder.metadata(OUTCOME, [("error".to_string(), e.to_string())].into());
                 recorder.close()?;
                 return Err(e.into());
             }

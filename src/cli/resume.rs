@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+use plunge::output::refuse_same_file;
 use plunge::record::read::{read_attachments_and_metadata, read_checkpoint};
 use plunge::run::Impact;
 use plunge::scene::Scene;
@@ -30,6 +31,7 @@ pub struct ResumeCmd {
 
 impl ResumeCmd {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
+        refuse_same_file(&self.recording, "recording to resume", &self.output)?;
         let info = read_attachments_and_metadata(&self.recording)?;
         let toml = info.attachments.get("scene.toml").context("the recording has no scene.toml attachment")?;
         let scene = Scene::from_toml(std::str::from_utf8(toml)?, "scene.toml attached to the recording")?;

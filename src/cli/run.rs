@@ -1,12 +1,12 @@
 //! `plunge run`: one impact on a bed, recorded to MCAP.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 use plunge::bed::BedState;
+use plunge::output::refuse_same_file;
 use plunge::record::metadata::flatten;
-use plunge::record::read::read_checkpoint;
+use plunge::record::read::read_bed;
 use plunge::record::{LogLevel, ProjectileContext, RecorderOptions};
 use plunge::run::{Impact, RunSummary, StopReason};
 use plunge::scene::Scene;
@@ -14,9 +14,7 @@ use plunge::scene::Scene;
 use super::prepare::{is_csv, prepare_and_write};
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
 use super::scene_args::{report_step, SceneArgs};
-
-/// Set by Ctrl-C: the run stops at the next step and finishes its recording.
-pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+use super::signals;
 
 /// Run one impact.
 #[derive(clap::Args, Debug)]
@@ -48,6 +46,19 @@ impl RunCmd {
         let scene = self.scene.load()?;
         std::fs::create_dir_all(&self.out_dir)
             .with_context(|| format!("cannot create {}", self.out_dir.display()))?;
+        let path = self.out_dir.join(self.output.clone().unwrap_or_else(|| {
+            PathBuf::from(format!("run-{}mps-seed{}.mcap", scene.projectile.impact_speed_m_per_s, scene.seed))
+        }));
+        if !self.no_record {
+            match &self.bed {
+                Some(bed) => refuse_same_file(bed, "bed", &path)?,
+                None => anyhow::ensure!(
+                    path != default_bed_path(&self.out_dir, &scene),
+                    "output {} is where the bed is prepared (no --bed given): choose another output",
+                    path.display()
+                ),
+            }
+        }
         let (bed, bed_path) = load_bed(&scene, self.bed.as_deref(), &self.out_dir, &self.record)?;
         report_step("impact step", &scene.time);
         eprintln!(
@@ -58,14 +69,16 @@ impl RunCmd {
         );
         let mut impact = Impact::launch(&scene, &bed);
         if self.no_record {
-            let summary = impact.run(&mut (), &INTERRUPTED)?;
+            let summary = impact.run(&mut (), signals::stop_flag())?;
             return report(&summary, &scene, self.json);
         }
-        let path = self.out_dir.join(self.output.clone().unwrap_or_else(|| {
-            PathBuf::from(format!("run-{}mps-seed{}.mcap", scene.projectile.impact_speed_m_per_s, scene.seed))
-        }));
         record_impact(&scene, impact, &path, &self.record, &bed_path, self.json)
     }
+}
+
+/// Where `run` prepares the bed of `scene` when none is given.
+fn default_bed_path(out_dir: &Path, scene: &Scene) -> PathBuf {
+    out_dir.join(format!("bed-seed{}.mcap", scene.seed))
 }
 
 /// Key of the surface height (m) in the `run` metadata of an impact recording.
@@ -121,7 +134,7 @@ pub fn record_run(scene: &Scene, mut impact: Impact, path: &Path, record: &Recor
     let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
     let mut recorder = create_recorder(path, scene, options, dt, Some(context), run)?;
     recorder.start(&impact.world, dt)?;
-    let result = impact.run(&mut recorder, &INTERRUPTED);
+    let result = impact.run(&mut recorder, signals::stop_flag());
     let (step, time_s) = (impact.world.step, impact.world.step as f64 * dt);
     match &result {
         Ok(s) => {
@@ -161,8 +174,8 @@ fn print_timing(s: &RunSummary) {
 
 fn exit_status(s: &RunSummary) -> std::process::ExitCode {
     if s.stop_reason == StopReason::Interrupted {
-        eprintln!("interrupted: the recording is complete up to step {}", s.steps);
-        std::process::ExitCode::from(130)
+        eprintln!("interrupted by {}: the recording is complete up to step {}", signals::name(), s.steps);
+        std::process::ExitCode::from(signals::exit_status().unwrap_or(130))
     } else {
         std::process::ExitCode::SUCCESS
     }
@@ -200,23 +213,23 @@ pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, record: &Reco
                 scene.thickness_m,
             )
             .with_context(|| format!("bed {}", path.display()))?;
-            // A bed from another code may overlap more than a bed at rest can: refused, with
-            // the offending pairs, rather than thrown apart at the first step.
+            // A bed from another code may lie outside the box, move absurdly fast or overlap more
+            // than a bed at rest can: refused, naming the lines, rather than run.
+            let c = &scene.container;
+            plunge::bed::bounds::check(&discs, c.width_m, c.height_m, scene.time.dt_s, Some(&lines))
+                .with_context(|| format!("bed {}", path.display()))?;
             plunge::bed::overlap::check(&discs, &scene.walls(), Some(&lines))
                 .with_context(|| format!("bed {}", path.display()))?;
             Ok((BedState { discs, springs: Vec::new() }, path.to_path_buf()))
         }
         Some(path) => {
-            let checkpoint = read_checkpoint(path, None)?;
-            if checkpoint.particles.projectile().is_some() {
-                anyhow::bail!("bed {}: its last checkpoint has a projectile; give a bed from `plunge prepare`", path.display());
-            }
+            let checkpoint = read_bed(path)?;
             let p = &checkpoint.particles;
             let discs = (0..p.len()).map(|i| p.disc(i)).collect();
             Ok((BedState { discs, springs: checkpoint.springs }, path.to_path_buf()))
         }
         None => {
-            let path = out_dir.join(format!("bed-seed{}.mcap", scene.seed));
+            let path = default_bed_path(out_dir, scene);
             Ok((prepare_and_write(scene, &path, record, true)?.state(), path))
         }
     }

@@ -7,16 +7,17 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use anyhow::Context;
-use plunge::run::sweep::{distinct_beds, failure_note, Manifest, SweepFile, SweepJob};
+use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Manifest, SweepFile, SweepJob};
 use plunge::run::Impact;
 use plunge::scene::file::{ProjectileFile, SceneFile};
 use plunge::scene::{Scene, SceneError};
 
 use super::pool::{default_workers, run_pool};
 use super::record_args::RecordArgs;
-use super::run::{load_bed, record_run, INTERRUPTED};
+use super::run::{load_bed, record_run};
+use super::signals;
 use super::slurm::SlurmArgs;
-use super::sweep_status::{finished, run_state, RunState, SweepStatus};
+use super::sweep_status::{bed_ready, run_state, RunState, SweepStatus};
 
 /// Run a sweep of impacts.
 #[derive(clap::Args, Debug)]
@@ -66,30 +67,24 @@ fn job_scene(job: &SweepJob) -> anyhow::Result<Scene> {
     Ok(Scene::try_from(file)?)
 }
 
-/// Prepares the bed of `job` unless it exists; concurrent preparers write to their own
-/// temporary file and rename it into place, so a reader never sees half a bed.
+/// Prepares the bed of `job` unless it is there, settled; concurrent preparers each write a
+/// temporary file renamed into place when finished (as every recording), so a reader never
+/// sees half a bed.
 fn ensure_bed(job: &SweepJob) -> anyhow::Result<()> {
-    if finished(&job.bed, false) {
+    if bed_ready(&job.bed) {
         return Ok(());
     }
     not_interrupted()?;
     let scene = job_scene(job)?;
     let dir = job.bed.parent().context("bed path has no folder")?;
     std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(
-        ".{}.{}-{:?}.tmp",
-        job.bed.file_name().and_then(|n| n.to_str()).unwrap_or("bed"),
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    super::prepare::prepare_and_write(&scene, &tmp, &RecordArgs::default(), false)?;
-    std::fs::rename(&tmp, &job.bed)?;
+    super::prepare::prepare_and_write(&scene, &job.bed, &RecordArgs::default(), false)?;
     Ok(())
 }
 
 /// Refuses to start more work after Ctrl-C.
 fn not_interrupted() -> anyhow::Result<()> {
-    anyhow::ensure!(!INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed), "interrupted (Ctrl-C): not started");
+    anyhow::ensure!(!signals::stopped(), "stopped by {}: not started", signals::name());
     Ok(())
 }
 
@@ -155,11 +150,13 @@ impl SweepCmd {
         let jobs = match &self.sweep {
             Some(path) => {
                 let jobs = SweepFile::from_path(path)?.jobs(&out);
+                check_distinct_outputs(&jobs)?;
                 Manifest::write(&out, &jobs).with_context(|| format!("cannot write {}", Manifest::path(&out).display()))?;
                 jobs
             }
             None => Manifest::read(&out).context("no sweep file given, so the sweep folder's manifest is needed")?,
         };
+        check_distinct_outputs(&jobs)?;
         if let Some(task) = self.task {
             let job = jobs.get(task).with_context(|| format!("--task {task}: the manifest has {} lines", jobs.len()))?;
             let ran = run_job_noting_failure(job).with_context(|| format!("task {task} ({})", job.output.display()))?;
@@ -179,7 +176,7 @@ impl SweepCmd {
                 let all_beds: Vec<usize> = (0..beds.len()).collect();
                 let all_runs: Vec<usize> = (0..jobs.len()).collect();
                 let (bed_tasks, run_tasks) = if self.slurm.only_missing {
-                    let missing_beds = all_beds.into_iter().filter(|&k| !finished(&beds[k].bed, false)).collect();
+                    let missing_beds = all_beds.into_iter().filter(|&k| !bed_ready(&beds[k].bed)).collect();
                     (missing_beds, status.not_done())
                 } else {
                     (all_beds, all_runs)

@@ -5,6 +5,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use plunge::run::sweep::{distinct_beds, failure_note, SweepJob};
+use plunge::output::PartialFile;
+use plunge::record::metadata::{OUTCOME, STOP_REASON};
+use plunge::record::read::read_bed;
 use plunge::run::StopReason;
 use plunge_tools::recording::Recording;
 
@@ -19,27 +22,34 @@ pub enum RunState {
     Missing,
 }
 
-/// A recording that exists and was finished (it has its summary); with `needs_outcome`, it must
-/// also carry the outcome of a run that ended by a stop rule (a half-written or interrupted run
-/// is redone; a bed needs no outcome).
-pub fn finished(path: &Path, needs_outcome: bool) -> bool {
+/// An impact recording that exists, was finished (it has its summary) and carries the outcome of
+/// a run that ended by a stop rule (a half-written or interrupted run is redone).
+fn finished(path: &Path) -> bool {
     let Ok(rec) = Recording::open(path) else { return false };
     let ended = |o: &std::collections::BTreeMap<String, String>| {
-        o.get("stop_reason").and_then(|r| StopReason::parse(r)).is_some_and(|r| r != StopReason::Interrupted)
+        o.get(STOP_REASON).and_then(|r| StopReason::parse(r)).is_some_and(|r| r != StopReason::Interrupted)
     };
-    rec.is_finished() && (!needs_outcome || rec.metadata().is_ok_and(|m| m.get("outcome").is_some_and(ended)))
+    rec.is_finished() && rec.metadata().is_ok_and(|m| m.get(OUTCOME).is_some_and(ended))
+}
+
+/// A bed recording that is there and holds a settled bed (see [`read_bed`]).
+pub fn bed_ready(path: &Path) -> bool {
+    read_bed(path).is_ok()
 }
 
 /// The state of `job`'s run.
 pub fn run_state(job: &SweepJob) -> RunState {
-    if finished(&job.output, true) {
+    if finished(&job.output) {
         return RunState::Done;
     }
     if let Ok(note) = std::fs::read_to_string(failure_note(job)) {
         return RunState::Failed(note.lines().next().unwrap_or("failed").to_string());
     }
     if !job.output.exists() {
-        return RunState::Missing;
+        return match PartialFile::leftovers(&job.output).first() {
+            Some(partial) => RunState::Failed(format!("unfinished recording {} (killed, timed out, or still running)", partial.display())),
+            None => RunState::Missing,
+        };
     }
     let why = match Recording::open(&job.output) {
         Ok(rec) if rec.is_finished() => rec
@@ -82,7 +92,7 @@ impl SweepStatus {
         }
         let beds = distinct_beds(jobs);
         status.beds = beds.len();
-        status.beds_done = beds.iter().filter(|b| finished(&b.bed, false)).count();
+        status.beds_done = beds.iter().filter(|b| bed_ready(&b.bed)).count();
         status
     }
 

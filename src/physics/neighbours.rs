@@ -108,7 +108,9 @@ impl NeighbourBuilder {
         let max_radius = radius.iter().copied().fold(0.0, f64::max);
         let mut cell = 2.0 * max_radius + self.skin_m;
         let extent = hi - lo;
-        while ((extent.x / cell) as usize + 1) * ((extent.y / cell) as usize + 1) > MAX_CELLS {
+        // Counted in f64, so that no extent (a disc flung far, or non-finite) overflows the
+        // count; the loop ends at the latest when `cell` reaches infinity.
+        while (extent.x / cell + 1.0) * (extent.y / cell + 1.0) > MAX_CELLS as f64 {
             cell *= 2.0;
         }
         let grid = Grid { lo, cell, nx: (extent.x / cell) as usize + 1, ny: (extent.y / cell) as usize + 1 };

@@ -264,6 +264,7 @@ impl Stepper {
             self.kick_and_drift::<false>(&mut world.particles)
         };
         if moved_far {
+            self.check_moves(world)?;
             self.rebuild(world);
         }
         self.events.clear();
@@ -386,6 +387,27 @@ impl Stepper {
             .collect();
         let (kinetic2, rotational2) = partials.iter().fold((0.0, 0.0), |(k, r), (pk, pr)| (k + pk, r + pr));
         (0.5 * kinetic2, 0.5 * rotational2)
+    }
+
+    /// Stops the run on a disc that moved more than its radius in this step (the velocity of
+    /// the drift is the half-kicked one) or is wholly beyond a wall. Checked when the neighbour
+    /// lists are rebuilt: a disc moving that far in one step has moved more than half the skin.
+    fn check_moves<E: std::error::Error>(&self, world: &World) -> Result<(), StepError<E>> {
+        let p = &world.particles;
+        let dt = self.config.dt_s;
+        let step = world.step + 1;
+        let time_s = step as f64 * dt;
+        for i in 0..p.len() {
+            let (x, r) = (p.position_m[i], p.radius_m[i]);
+            let speed_m_per_s = p.velocity_m_per_s[i].length();
+            if speed_m_per_s * dt > r {
+                return Err(StepError::TooFast { step, time_s, particle: i, displacement_m: speed_m_per_s * dt, radius_m: r, speed_m_per_s });
+            }
+            if let Some(wall) = self.config.walls.iter().find(|w| w.distance_m(x) < -r) {
+                return Err(StepError::LeftTheBox { step, time_s, particle: i, wall: wall.name, position_m: x.to_array() });
+            }
+        }
+        Ok(())
     }
 
     /// Stops the run on a non-finite state or a spurious energy gain.

@@ -37,3 +37,26 @@ pub fn file_sha256(path: &std::path::Path) -> std::io::Result<String> {
     let bytes = std::fs::read(path)?;
     Ok(sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
 }
+
+/// Name of the metadata record saying how a run or a bed preparation ended.
+pub const OUTCOME: &str = "outcome";
+/// Key of [`OUTCOME`] naming the stop reason.
+pub const STOP_REASON: &str = "stop_reason";
+/// [`STOP_REASON`] of a bed preparation that settled.
+pub const SETTLED: &str = "settled";
+/// Key of [`OUTCOME`]: the step of a settled bed's last (its bed) checkpoint.
+pub const SETTLED_STEP: &str = "settled_step";
+
+/// The [`OUTCOME`] record of a bed that settled at `step`, after `time_s` of settling, with
+/// `kinetic_energy_per_disc_j` left.
+pub fn settled_bed_outcome(step: u64, time_s: f64, kinetic_energy_per_disc_j: f64) -> BTreeMap<String, String> {
+    [
+        (STOP_REASON, SETTLED.to_string()),
+        (SETTLED_STEP, step.to_string()),
+        ("settle_time_s", time_s.to_string()),
+        ("kinetic_energy_per_disc_j", kinetic_energy_per_disc_j.to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect()
+}

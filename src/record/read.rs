@@ -5,15 +5,55 @@ use std::path::Path;
 use glam::DVec2;
 use plunge_schemas::{plunge as pb, topics};
 
+use plunge_tools::recording::Recording;
+
 use super::capture::{CheckpointData, RecordHeader};
+use super::metadata::{OUTCOME, SETTLED, SETTLED_STEP, STOP_REASON};
 use super::error::RecordError;
 use crate::physics::{DiscSpec, EnergyLedger, Particles};
 
 /// The checkpoint at `step` (or the last one) of the recording at `path`. Only the chunks
 /// holding `/checkpoint` are decompressed (through plunge-tools' reader), not the frames.
 pub fn read_checkpoint(path: &Path, step: Option<u64>) -> Result<CheckpointData, RecordError> {
-    let name = path.display().to_string();
-    let recording = plunge_tools::recording::Recording::open(path)?;
+    checkpoint_of(&Recording::open(path)?, step)
+}
+
+/// The bed of a bed recording from `plunge prepare`: its last checkpoint, which must be the
+/// settled state that the recording's outcome names. A file that was not finished (cut short,
+/// or its `prepare` killed), whose preparation stopped before the bed settled, or whose last
+/// checkpoint is not the settled one (sliced, recovered) is refused with that reason.
+pub fn read_bed(path: &Path) -> Result<CheckpointData, RecordError> {
+    let recording = Recording::open(path)?;
+    let refuse = |reason: String| RecordError::Missing { path: path.display().to_string(), reason: format!("not a settled bed: {reason}") };
+    if !recording.is_finished() {
+        return Err(refuse("the file was not finished (no summary): cut short, or its `plunge prepare` was killed; prepare the bed again".into()));
+    }
+    let metadata = recording.metadata()?;
+    let outcome = metadata.get(OUTCOME);
+    let settled_step = match outcome.and_then(|o| o.get(STOP_REASON)).map(String::as_str) {
+        Some(SETTLED) => outcome.and_then(|o| o.get(SETTLED_STEP)).and_then(|s| s.parse::<u64>().ok()),
+        Some(other) => return Err(refuse(format!("its preparation ended with `{other}` before the bed settled"))),
+        None => None,
+    };
+    let settled_step = settled_step.ok_or_else(|| {
+        refuse(format!("no `{OUTCOME}.{STOP_REASON} = {SETTLED}` record with its `{SETTLED_STEP}` (not a recording of `plunge prepare`, or one that failed)"))
+    })?;
+    let bed = checkpoint_of(&recording, None)?;
+    if bed.header.step != settled_step {
+        return Err(refuse(format!(
+            "its last /checkpoint is at step {}, the settled bed at step {settled_step} (a slice or a recovered file?)",
+            bed.header.step
+        )));
+    }
+    if bed.particles.projectile().is_some() {
+        return Err(refuse("its last checkpoint has a projectile; give a bed from `plunge prepare`".into()));
+    }
+    Ok(bed)
+}
+
+/// The checkpoint at `step` (or the last one) of `recording`.
+fn checkpoint_of(recording: &Recording, step: Option<u64>) -> Result<CheckpointData, RecordError> {
+    let name = recording.path().to_string();
     let mut found = None;
     for message in recording.messages(&[topics::CHECKPOINT])? {
         let decode_error = |reason: String| RecordError::Decode {

@@ -12,6 +12,7 @@ use mcap::records::MessageHeader;
 use plunge_schemas::{topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
 use super::capture::Packet;
+use crate::output::PartialFile;
 use super::encode::{self, ViewerGeometry};
 use super::error::RecordError;
 use super::options::RecorderOptions;
@@ -62,14 +63,17 @@ impl Channels {
 pub(crate) struct WriterThread {
     sender: Option<SyncSender<Packet>>,
     handle: Option<JoinHandle<Result<WriteStats, RecordError>>>,
+    /// The file being written, renamed onto its destination once finished.
+    file: Option<PartialFile>,
 }
 
 impl WriterThread {
-    /// Opens the file, writes schemas, channels, metadata, attachments and the static `/tf`,
-    /// then hands the file to a new thread.
+    /// Opens the file (under a temporary name beside `start.path`), writes schemas, channels,
+    /// metadata, attachments and the static `/tf`, then hands the file to a new thread.
     pub fn spawn(start: RecordingStart) -> Result<Self, RecordError> {
-        let io = |source| RecordError::Io { path: start.path.display().to_string(), source };
-        let file = File::create(&start.path).map_err(io)?;
+        let partial = PartialFile::new(&start.path);
+        let io = |source| RecordError::Io { path: partial.partial().display().to_string(), source };
+        let file = File::create(partial.partial()).map_err(io)?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(start.options.zstd_level)
@@ -103,7 +107,7 @@ impl WriterThread {
             .name("plunge-recorder".into())
             .spawn(move || write_loop(writer, channels, receiver, start.options, start.geometry, fbb))
             .map_err(io)?;
-        Ok(Self { sender: Some(sender), handle: Some(handle) })
+        Ok(Self { sender: Some(sender), handle: Some(handle), file: Some(partial) })
     }
 
     /// Queues a packet; blocks only when the queue is full.
@@ -111,16 +115,22 @@ impl WriterThread {
         self.sender.as_ref().ok_or(RecordError::WriterGone)?.send(packet).map_err(|_| RecordError::WriterGone)
     }
 
-    /// Finishes the file (summary, indexes) and reports what was written.
+    /// Finishes the file (summary, indexes), renames it onto its destination and reports what
+    /// was written. A file whose writing failed keeps its temporary name (the error names it).
     pub fn finish(&mut self) -> Result<WriteStats, RecordError> {
         if let Some(sender) = self.sender.take() {
             // A writer that already stopped has its error waiting in the join below.
             let _ = sender.send(Packet::Finish);
         }
-        match self.handle.take() {
-            Some(handle) => handle.join().map_err(|_| RecordError::WriterPanicked)?,
-            None => Ok(WriteStats::default()),
+        let stats = match self.handle.take() {
+            Some(handle) => handle.join().map_err(|_| RecordError::WriterPanicked)??,
+            None => WriteStats::default(),
+        };
+        if let Some(file) = self.file.take() {
+            let destination = file.destination().display().to_string();
+            file.commit().map_err(|source| RecordError::Io { path: destination, source })?;
         }
+        Ok(stats)
     }
 }
 

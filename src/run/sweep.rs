@@ -102,6 +102,11 @@ impl SweepFile {
         if file.seeds.is_empty() {
             return Err(SweepError::Invalid { field: "seeds", reason: "must list at least one seed".into() });
         }
+        // A repeated value would make two jobs write one recording.
+        distinct("impact_speeds_m_per_s", &file.impact_speeds_m_per_s)?;
+        distinct("projectile_diameters_m", &file.projectile_diameters_m)?;
+        distinct("projectile_densities_kg_per_m3", &file.projectile_densities_kg_per_m3)?;
+        distinct("seeds", &file.seeds)?;
         Ok(file)
     }
 
@@ -139,6 +144,30 @@ impl SweepFile {
     }
 }
 
+/// Refuses a list with a value twice.
+fn distinct<T: PartialEq + std::fmt::Display>(field: &'static str, values: &[T]) -> Result<(), SweepError> {
+    for (k, v) in values.iter().enumerate() {
+        if values[..k].contains(v) {
+            return Err(SweepError::Invalid { field, reason: format!("{v} is listed twice (two jobs would write one recording)") });
+        }
+    }
+    Ok(())
+}
+
+/// Refuses jobs of which two would write one recording (from a sweep file whose values print
+/// alike, or an edited manifest).
+pub fn check_distinct_outputs(jobs: &[SweepJob]) -> Result<(), SweepError> {
+    let mut outputs: Vec<(&Path, usize)> = jobs.iter().map(|j| (j.output.as_path(), j.task)).collect();
+    outputs.sort();
+    match outputs.windows(2).find(|w| w[0].0 == w[1].0) {
+        Some(w) => Err(SweepError::Invalid {
+            field: "output",
+            reason: format!("tasks {} and {} both write {}", w[0].1.min(w[1].1), w[0].1.max(w[1].1), w[0].0.display()),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// The manifest of a sweep: one [`SweepJob`] per line (JSON), line `k` being task `k`. It is the
 /// source of truth of a sweep folder: tasks, status and batch arrays read it, and it may be edited.
 pub struct Manifest;
@@ -157,10 +186,7 @@ impl Manifest {
             text += &serde_json::to_string(job).map_err(std::io::Error::other)?;
             text.push('\n');
         }
-        let path = Self::path(out);
-        let tmp = out.join(format!(".manifest.jsonl.{}.tmp", std::process::id()));
-        std::fs::write(&tmp, text)?;
-        std::fs::rename(&tmp, &path)
+        crate::output::PartialFile::write(&Self::path(out), text.as_bytes())
     }
 
     /// Reads the manifest of the sweep folder `out`; a bad line is named, and line `k` must be task `k`.

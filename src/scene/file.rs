@@ -120,9 +120,10 @@ pub enum WallName {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GravityFile {
-    /// Gravitational acceleration vector [x, y] (m/s²).
+    /// Gravitational acceleration vector [x, y] (m/s²); read as a list so that a list of
+    /// another length is refused by name rather than cut to two.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub acceleration_m_per_s2: Option<[f64; 2]>,
+    pub acceleration_m_per_s2: Option<Vec<f64>>,
 }
 
 /// `[model]`: mass model and contact conventions.

@@ -5,6 +5,7 @@ pub mod derived;
 pub mod error;
 pub mod file;
 pub mod preset;
+mod cost;
 mod validate;
 
 use glam::DVec2;
@@ -203,6 +204,14 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Height of the region the bed is poured into (m): the bed's disc area spread at
+    /// `settle.pour_packing_fraction` over the box's width less one diameter, plus a diameter.
+    pub fn pour_height_m(&self) -> f64 {
+        let r = self.bed.radius_m;
+        let area = self.bed.count as f64 * std::f64::consts::PI * r * r;
+        area / (self.settle.pour_packing_fraction * (self.container.width_m - 2.0 * r)) + 2.0 * r
+    }
+
     /// Reads and validates a scene file.
     pub fn from_path(path: &std::path::Path) -> Result<Scene, SceneError> {
         let text = std::fs::read_to_string(path)

@@ -102,7 +102,7 @@ pub fn paper() -> SceneFile {
             height_m: Some(80.0 * LENGTH_M),
             walls: Some(vec![WallName::Bottom, WallName::Left, WallName::Right]),
         }),
-        gravity: Some(GravityFile { acceleration_m_per_s2: Some([0.0, -GRAVITY_Y * GRAVITY_M_PER_S2]) }),
+        gravity: Some(GravityFile { acceleration_m_per_s2: Some(vec![0.0, -GRAVITY_Y * GRAVITY_M_PER_S2]) }),
         model: Some(ModelFile {
             thickness_m: None,
             attractive_normal: Some(false),

@@ -97,6 +97,15 @@ fn law(file: &LawFile, section: &str) -> Result<ContactLaw, SceneError> {
     })
 }
 
+/// A disc mass that the contact laws can divide by: a normal (not subnormal, not zero) f64.
+fn usable_mass(mass_kg: f64, field: &str) -> Result<f64, SceneError> {
+    if mass_kg.is_normal() {
+        Ok(mass_kg)
+    } else {
+        Err(invalid(field, format!("gives a disc mass of {mass_kg:e} kg, too small to compute with (below {:e} kg)", f64::MIN_POSITIVE)))
+    }
+}
+
 /// Overdamped contacts (ζ ≥ 1) never rebound and have no contact time: refused.
 fn underdamped(d: &PairDerived, section: &str) -> Result<(), SceneError> {
     if d.damping_ratio < 1.0 {
@@ -211,6 +220,9 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let gap = non_negative(need(proj.start_gap_m, "projectile.start_gap_m")?, "projectile.start_gap_m")?;
 
     let g = need(f.gravity.and_then(|g| g.acceleration_m_per_s2), "gravity.acceleration_m_per_s2")?;
+    let g: [f64; 2] = g.as_slice().try_into().map_err(|_| {
+        invalid("gravity.acceleration_m_per_s2", format!("must be a 2D vector [x, y] (got {} components: {g:?})", g.len()))
+    })?;
     if !g.iter().all(|x| x.is_finite()) {
         return Err(invalid("gravity.acceleration_m_per_s2", format!("must be finite (got {g:?})")));
     }
@@ -248,8 +260,8 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     if let Some(m) = effective_file.model.as_mut() {
         m.thickness_m = Some(thickness);
     }
-    let bed_mass = disc_mass(bed_density, bed_radius);
-    let p_mass = disc_mass(p_density, p_radius);
+    let bed_mass = usable_mass(disc_mass(bed_density, bed_radius), "bed.density_kg_per_m3")?;
+    let p_mass = usable_mass(disc_mass(p_density, p_radius), "projectile.density_kg_per_m3")?;
     let bed_body = (bed_mass, bed_radius);
     let p_body = (p_mass, p_radius);
     let att = options.attractive_normal;
@@ -281,7 +293,7 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
         ));
     }
 
-    Ok(Scene {
+    let scene = Scene {
         preset: name,
         seed: need(f.seed, "seed")?,
         bed: BedSpec { count, radius_m: bed_radius, density_kg_per_m3: bed_density, mass_kg: bed_mass },
@@ -328,5 +340,7 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
         },
         derived,
         effective_file,
-    })
+    };
+    super::cost::check(&scene)?;
+    Ok(scene)
 }

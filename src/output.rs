@@ -1,0 +1,105 @@
+//! Output files that appear whole or not at all, and never replace one of their inputs.
+//!
+//! A [`PartialFile`] is written under a temporary name in its destination's folder
+//! (`NAME.<pid>-<k>.partial`) and renamed onto the destination once complete. So two writers
+//! of one path never interleave (each file is whole; the last one renamed wins), a reader never
+//! finds half a file under the final name, and a killed writer leaves its `.partial` file,
+//! which `plunge-slice --recover` can still read.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Temporary files made by this process so far (makes each name unique between threads).
+static MADE: AtomicU64 = AtomicU64::new(0);
+
+/// Suffix of the temporary name of a file being written.
+pub const PARTIAL_SUFFIX: &str = ".partial";
+
+/// A destination path and the temporary path its content is written to first.
+#[derive(Debug)]
+pub struct PartialFile {
+    partial: PathBuf,
+    destination: PathBuf,
+}
+
+impl PartialFile {
+    /// A new temporary name beside `destination` (nothing is created yet).
+    pub fn new(destination: &Path) -> Self {
+        let k = MADE.fetch_add(1, Ordering::Relaxed);
+        let mut name = destination.file_name().unwrap_or_default().to_os_string();
+        name.push(format!(".{}-{k}{PARTIAL_SUFFIX}", std::process::id()));
+        Self { partial: destination.with_file_name(name), destination: destination.to_path_buf() }
+    }
+
+    /// Where the content is written until [`commit`](Self::commit).
+    pub fn partial(&self) -> &Path {
+        &self.partial
+    }
+
+    /// Where the content goes when complete.
+    pub fn destination(&self) -> &Path {
+        &self.destination
+    }
+
+    /// Renames the complete temporary file onto the destination (atomic on one filesystem).
+    pub fn commit(self) -> std::io::Result<()> {
+        std::fs::rename(&self.partial, &self.destination).map_err(|e| {
+            std::io::Error::new(
+                e.kind(),
+                format!("cannot rename {} to {}: {e}", self.partial.display(), self.destination.display()),
+            )
+        })
+    }
+
+    /// Writes `bytes` to `destination` through a temporary file.
+    pub fn write(destination: &Path, bytes: &[u8]) -> std::io::Result<()> {
+        let file = Self::new(destination);
+        std::fs::write(file.partial(), bytes)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("cannot write {}: {e}", file.partial().display())))?;
+        file.commit()
+    }
+
+    /// The temporary files of writers of `destination` that exist now (unfinished: still being
+    /// written, or left by a killed writer).
+    pub fn leftovers(destination: &Path) -> Vec<PathBuf> {
+        let Some(name) = destination.file_name().and_then(|n| n.to_str()) else { return Vec::new() };
+        let dir = match destination.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let Ok(entries) = std::fs::read_dir(dir) else { return Vec::new() };
+        let prefix = format!("{name}.");
+        let mut found: Vec<PathBuf> = entries
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with(&prefix) && n.ends_with(PARTIAL_SUFFIX))
+            })
+            .collect();
+        found.sort();
+        found
+    }
+}
+
+/// An output that would overwrite one of the command's inputs.
+#[derive(Debug, thiserror::Error)]
+#[error("output {output} is the same file as the {role} {input}: refusing to overwrite it (choose another output)")]
+pub struct SameFile {
+    /// The output as given.
+    pub output: String,
+    /// What the input is (e.g. "bed").
+    pub role: &'static str,
+    /// The input as given.
+    pub input: String,
+}
+
+/// Refuses an `output` that is the file `input` (same file by identity: through `..`, links
+/// or another spelling). An output that does not exist yet cannot be an input.
+pub fn refuse_same_file(input: &Path, role: &'static str, output: &Path) -> Result<(), SameFile> {
+    if same_file::is_same_file(input, output).unwrap_or(false) {
+        return Err(SameFile { output: output.display().to_string(), role, input: input.display().to_string() });
+    }
+    Ok(())
+}
