@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use plunge::output::refuse_same_file;
-use plunge::record::read::{read_attachments_and_metadata, read_checkpoint};
+use plunge::record::read::checkpoint_of;
+use plunge_tools::recording::Recording;
 use plunge::run::Impact;
 use plunge::scene::Scene;
 
@@ -27,21 +28,25 @@ pub struct ResumeCmd {
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
+    /// Resume from a recording that was not finished (its writer killed): from its last
+    /// checkpoint before the damage.
+    #[arg(long)]
+    allow_unfinished: bool,
 }
 
 impl ResumeCmd {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
         refuse_same_file(&self.recording, "recording to resume", &self.output)?;
-        let info = read_attachments_and_metadata(&self.recording)?;
-        let toml = info.attachments.get("scene.toml").context("the recording has no scene.toml attachment")?;
-        let scene = Scene::from_toml(std::str::from_utf8(toml)?, "scene.toml attached to the recording")?;
-        let surface_m: f64 = info
-            .metadata
+        let recording = Recording::open_with(&self.recording, self.allow_unfinished)?;
+        let toml = recording.attachment("scene.toml")?.context("the recording has no scene.toml attachment")?;
+        let scene = Scene::from_toml(std::str::from_utf8(&toml)?, &format!("scene.toml attached to {}", self.recording.display()))?;
+        let surface_m: f64 = recording
+            .metadata_so_far()
             .get("run")
             .and_then(|m| m.get(SURFACE_KEY))
-            .context("the recording's run metadata has no surface height (not an impact recording?)")?
+            .with_context(|| format!("{}: its run metadata has no surface height (not an impact recording?)", self.recording.display()))?
             .parse()?;
-        let checkpoint = read_checkpoint(&self.recording, self.step)?;
+        let checkpoint = checkpoint_of(&recording, self.step)?;
         eprintln!("resuming from step {} (t = {:e} s)", checkpoint.header.step, checkpoint.header.time_s);
         let world = checkpoint.into_world(scene.walls().len());
         let impact = Impact::resume(&scene, world, surface_m).context("the checkpoint has no projectile")?;

@@ -23,7 +23,8 @@ pub fn read_checkpoint(path: &Path, step: Option<u64>) -> Result<CheckpointData,
 /// or its `prepare` killed), whose preparation stopped before the bed settled, or whose last
 /// checkpoint is not the settled one (sliced, recovered) is refused with that reason.
 pub fn read_bed(path: &Path) -> Result<CheckpointData, RecordError> {
-    let recording = Recording::open(path)?;
+    // Opened even if unfinished, to say why it is no bed.
+    let recording = Recording::open_with(path, true)?;
     let refuse = |reason: String| RecordError::Missing { path: path.display().to_string(), reason: format!("not a settled bed: {reason}") };
     if !recording.is_finished() {
         return Err(refuse("the file was not finished (no summary): cut short, or its `plunge prepare` was killed; prepare the bed again".into()));
@@ -52,7 +53,7 @@ pub fn read_bed(path: &Path) -> Result<CheckpointData, RecordError> {
 }
 
 /// The checkpoint at `step` (or the last one) of `recording`.
-fn checkpoint_of(recording: &Recording, step: Option<u64>) -> Result<CheckpointData, RecordError> {
+pub fn checkpoint_of(recording: &Recording, step: Option<u64>) -> Result<CheckpointData, RecordError> {
     let name = recording.path().to_string();
     let mut found = None;
     for message in recording.messages(&[topics::CHECKPOINT])? {
@@ -146,32 +147,4 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
         },
         calm_steps,
     })
-}
-
-/// The attachments (name → bytes) and metadata records (name → key/values) of a finished
-/// recording, from its summary.
-pub fn read_attachments_and_metadata(path: &Path) -> Result<RecordingInfo, RecordError> {
-    let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io { path: name.clone(), source })?;
-    let summary = mcap::Summary::read(&bytes)?
-        .ok_or_else(|| RecordError::Missing { path: name.clone(), reason: "no summary (unfinished file?)".into() })?;
-    let mut info = RecordingInfo::default();
-    for index in &summary.attachment_indexes {
-        let a = mcap::read::attachment(&bytes, index)?;
-        info.attachments.insert(a.name.clone(), a.data.into_owned());
-    }
-    for index in &summary.metadata_indexes {
-        let m = mcap::read::metadata(&bytes, index)?;
-        info.metadata.insert(m.name, m.metadata);
-    }
-    Ok(info)
-}
-
-/// What [`read_attachments_and_metadata`] returns.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct RecordingInfo {
-    /// Attachments by name.
-    pub attachments: std::collections::BTreeMap<String, Vec<u8>>,
-    /// Metadata records by name (a later record of the same name replaces an earlier one).
-    pub metadata: std::collections::BTreeMap<String, std::collections::BTreeMap<String, String>>,
 }

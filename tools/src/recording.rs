@@ -71,9 +71,19 @@ pub struct Recording {
 }
 
 impl Recording {
-    /// Reads the file at `path`.
+    /// Reads the finished recording at `path` (see [`McapFile::open`](crate::replay::McapFile::open)).
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
-        Ok(Self { file: crate::replay::McapFile::open(path)? })
+        Self::open_with(path, false)
+    }
+
+    /// Reads the recording at `path`; with `allow_unfinished`, also one without its footer.
+    pub fn open_with(path: &Path, allow_unfinished: bool) -> Result<Self, RecordingError> {
+        Ok(Self { file: crate::replay::McapFile::open_with(path, allow_unfinished)? })
+    }
+
+    /// The attachment called `name`, if the recording has one.
+    pub fn attachment(&self, name: &str) -> Result<Option<Vec<u8>>, RecordingError> {
+        Ok(self.file.attachment(name)?)
     }
 
     /// The file's path, for messages.
@@ -81,13 +91,9 @@ impl Recording {
         self.file.name()
     }
 
-    /// Whether the file has a summary with chunk indexes (it was finished).
+    /// Whether the file was finished (it ends with its footer).
     pub fn is_finished(&self) -> bool {
-        self.file.summary().is_some()
-    }
-
-    fn mcap_error(&self, source: mcap::McapError) -> RecordingError {
-        RecordingError::Mcap { path: self.path().to_string(), source }
+        self.file.is_finished()
     }
 
     /// Every message of `topics`, in log-time order (ties in file order), reading only the
@@ -121,16 +127,15 @@ impl Recording {
                 let last = holding.iter().max_by_key(|c| (c.message_end_time, c.chunk_start_offset));
                 let mut out = Vec::new();
                 for chunk in first.into_iter().chain(last) {
-                    for m in summary.stream_chunk(self.file.bytes(), chunk).map_err(|e| self.mcap_error(e))? {
-                        let m = m.map_err(|e| self.mcap_error(e))?;
-                        if m.channel.id == id {
-                            out.push(RecordedMessage {
-                                topic: topic.to_string(),
-                                sequence: m.sequence,
-                                log_time_ns: m.log_time,
-                                data: m.data.into_owned(),
-                            });
-                        }
+                    let messages = crate::replay::integrity::indexed_chunk_messages(self.file.bytes(), chunk, &summary.channels)
+                        .map_err(|what| RecordingError::Missing { path: self.path().to_string(), what })?;
+                    for m in messages.into_iter().filter(|m| m.channel.id == id) {
+                        out.push(RecordedMessage {
+                            topic: topic.to_string(),
+                            sequence: m.sequence,
+                            log_time_ns: m.log_time,
+                            data: m.data.into_owned(),
+                        });
                     }
                 }
                 out.sort_by_key(|m| m.log_time_ns);
@@ -149,10 +154,16 @@ impl Recording {
         if !self.is_finished() {
             return Err(RecordingError::Missing {
                 path: self.path().to_string(),
-                what: "no summary: the file was not finished (try plunge-slice --recover)".into(),
+                what: "not finished (no footer): cut short or its writer killed; plunge-slice --recover salvages it".into(),
             });
         }
         Ok(self.file.metadata().clone())
+    }
+
+    /// The metadata records there are, also in an unfinished file (whose closing records, such
+    /// as a run's outcome, are missing).
+    pub fn metadata_so_far(&self) -> &BTreeMap<String, BTreeMap<String, String>> {
+        self.file.metadata()
     }
 
     /// A number from metadata record `record`, key `key`.

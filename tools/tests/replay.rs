@@ -522,7 +522,10 @@ fn pictures_are_written_as_png_and_svg() {
 #[test]
 fn files_without_summary_replay_the_same() {
     let reference = output(&indexed(), &MessageFilter::all(), OutputFormat::JsonLines);
-    let truncated = McapFile::from_bytes("cut.mcap", truncated_bytes()).expect("open truncated");
+    // A cut file is refused unless reading it unfinished is asked for.
+    let refused = McapFile::from_bytes("cut.mcap", truncated_bytes()).expect_err("an unfinished file is refused");
+    assert!(refused.to_string().contains("cut.mcap: not finished"), "{refused}");
+    let truncated = McapFile::from_bytes_with("cut.mcap", truncated_bytes(), true).expect("open truncated");
     let no_summary = McapFile::from_bytes("nosummary.mcap", recording(false)).expect("open without summary");
     for file in [&truncated, &no_summary] {
         assert!(file.summary().is_none(), "{}: read linearly", file.name());
@@ -539,7 +542,7 @@ fn files_without_summary_replay_the_same() {
     }
     // Cut in the middle of the last chunk: everything before it, then the error.
     let bytes = truncated_bytes();
-    let damaged = McapFile::from_bytes("damaged.mcap", bytes[..bytes.len() - 40].to_vec()).expect("open damaged");
+    let damaged = McapFile::from_bytes_with("damaged.mcap", bytes[..bytes.len() - 40].to_vec(), true).expect("open damaged");
     let results: Vec<_> = damaged.messages(&MessageFilter::all()).collect();
     assert!(results.last().expect("something").is_err(), "ends with the error");
     assert!(results.len() > 5 && results[..results.len() - 1].iter().all(Result::is_ok));

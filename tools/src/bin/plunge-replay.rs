@@ -101,6 +101,11 @@ struct Args {
     /// Also report how the file was read (chunks decompressed, …) on stderr.
     #[arg(short, long)]
     verbose: bool,
+
+    /// Read a file that was not finished (no footer: cut short, or its writer killed) up to
+    /// its damage, instead of refusing it; the exit status is still 1 if the read ends early.
+    #[arg(long)]
+    allow_unfinished: bool,
 }
 
 fn main() -> ExitCode {
@@ -139,7 +144,7 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 }
 
 fn run(args: &Args) -> anyhow::Result<()> {
-    let file = McapFile::open(&args.file)?;
+    let file = McapFile::open_with(&args.file, args.allow_unfinished)?;
     for note in file.notes() {
         eprintln!("plunge-replay: {}: {note}", file.name());
     }

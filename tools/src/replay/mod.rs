@@ -36,6 +36,7 @@ mod file;
 mod filter;
 mod frames;
 mod geometry;
+pub mod integrity;
 pub mod jsonl;
 mod layout;
 mod ordered;

@@ -2,13 +2,15 @@
 
 use std::collections::{BTreeSet, BinaryHeap};
 
-use mcap::read::{MessageStream, Options};
-use mcap::records::ChunkIndex;
+use std::collections::HashMap;
+
+use mcap::records::{op, ChunkIndex, Record};
 use mcap::Message;
 
 use super::error::{ReplayError, Result};
 use super::file::McapFile;
 use super::filter::MessageFilter;
+use super::integrity;
 
 /// A message waiting in the merge heap, ordered by (log time, chunk in file order, position
 /// in the chunk) so that ties come out in file order.
@@ -99,9 +101,9 @@ impl<'a> OrderedMessages<'a> {
         let file = self.file;
         let summary = file.summary().ok_or_else(|| ReplayError::Invalid("indexed read without a summary".into()))?;
         self.chunks_read += 1;
-        let stream = summary.stream_chunk(file.bytes(), index).map_err(|e| file.mcap_error(e))?;
-        for (position, message) in stream.enumerate() {
-            let message = message.map_err(|e| file.mcap_error(e))?;
+        let messages = integrity::indexed_chunk_messages(file.bytes(), index, &summary.channels)
+            .map_err(|reason| ReplayError::Unavailable { path: file.name().to_string(), reason })?;
+        for (position, message) in messages.into_iter().enumerate() {
             if channels.contains(&message.channel.id) && self.filter.keeps_time(message.log_time) {
                 heap.push(Pending { key: (message.log_time, index.chunk_start_offset, position), message });
             }
@@ -137,37 +139,11 @@ impl<'a> OrderedMessages<'a> {
             return None;
         };
         if loaded.is_none() {
-            let mut messages = Vec::new();
-            match MessageStream::new_with_options(file.bytes(), Options::IgnoreEndMagic.into()) {
-                Ok(stream) => {
-                    for message in stream {
-                        match message {
-                            Ok(m) => {
-                                if self.filter.keeps_topic(&m.channel.topic) && self.filter.keeps_time(m.log_time) {
-                                    messages.push(m);
-                                }
-                            }
-                            Err(mcap::McapError::UnexpectedEof) => {
-                                *error = Some(ReplayError::Unavailable {
-                                    path: file.name().to_string(),
-                                    reason: format!(
-                                        "the file ends in the middle of a record (an unfinished recording?); \
-                                         the {} selected messages before it were replayed",
-                                        messages.len()
-                                    ),
-                                });
-                                break;
-                            }
-                            Err(e) => {
-                                *error = Some(file.mcap_error(e));
-                                break;
-                            }
-                        }
-                    }
-                }
-                Err(e) => *error = Some(file.mcap_error(e)),
-            }
-            messages.sort_by_key(|m| m.log_time);
+            let (messages, damage) = linear_messages(file.bytes(), &self.filter);
+            *error = damage.map(|reason| ReplayError::Unavailable {
+                path: file.name().to_string(),
+                reason: format!("{reason}; the {} selected messages before it were read", messages.len()),
+            });
             *loaded = Some(messages.into_iter());
         }
         match loaded.as_mut().and_then(Iterator::next) {
@@ -175,6 +151,37 @@ impl<'a> OrderedMessages<'a> {
             None => error.take().map(Err),
         }
     }
+}
+
+/// The messages `filter` selects from a file read from its start (no usable summary), sorted
+/// (stably) by log time, and the damage that ended the read early, if any.
+fn linear_messages(bytes: &[u8], filter: &MessageFilter) -> (Vec<Message<'static>>, Option<String>) {
+    let mut schemas = HashMap::new();
+    let mut channels = HashMap::new();
+    let mut messages = Vec::new();
+    let mut damage = None;
+    for record in integrity::top_level_records(bytes) {
+        let result = record.and_then(|r| {
+            let read = if r.opcode == op::CHUNK {
+                match mcap::parse_record(r.opcode, r.body) {
+                    Ok(Record::Chunk { header, data }) => integrity::chunk_messages(&header, &data, &mut channels, Some(&mut schemas))
+                        .map(|ms| messages.extend(ms)),
+                    Ok(_) => Ok(()),
+                    Err(e) => Err(e.to_string()),
+                }
+            } else {
+                integrity::add_record(r.opcode, r.body, &mut channels, Some(&mut schemas), &mut messages)
+            };
+            read.map_err(|e| format!("record at byte {}: {e}", r.at))
+        });
+        if let Err(e) = result {
+            damage = Some(e);
+            break;
+        }
+    }
+    messages.retain(|m| filter.keeps_topic(&m.channel.topic) && filter.keeps_time(m.log_time));
+    messages.sort_by_key(|m| m.log_time);
+    (messages, damage)
 }
 
 impl<'a> Iterator for OrderedMessages<'a> {

@@ -1,0 +1,251 @@
+//! Integrity of a recording before its data is used: the file is an MCAP file, its data and
+//! summary sections match their CRCs (so one flipped byte anywhere is caught before a value
+//! is read), and every chunk is decompressed with its declared sizes bounded, its CRC checked
+//! and its records parsed within its own bytes, so no declared length can make a reader
+//! allocate beyond [`MAX_CHUNK_BYTES`] or read past the end.
+//!
+//! The offsets of the data-end and footer records follow the MCAP specification: the file
+//! ends with the footer record (1 + 8 + 20 bytes) and the magic (8 bytes); the data section
+//! (from byte 0, magic included) ends where the data-end record (1 + 8 + 4 bytes) begins.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use mcap::records::{op, ChunkHeader, ChunkIndex, Record};
+use mcap::{Channel, Message, McapError};
+
+/// The MCAP magic that starts and ends a file.
+pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// Largest uncompressed chunk accepted (1 GiB): plunge writes chunks of a few MiB (one viewer
+/// scene of a 100,000-disc bed is about 12 MB); a larger declared size is damage.
+pub const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+/// Length of the footer record: opcode, length, summary start, summary offset start, CRC.
+const FOOTER_RECORD: usize = 1 + 8 + 8 + 8 + 4;
+/// Length of the data-end record: opcode, length, CRC.
+const DATA_END_RECORD: usize = 1 + 8 + 4;
+/// Opcode and length before every record's body.
+const RECORD_PREFIX: usize = 1 + 8;
+
+/// Why a file cannot be trusted, naming the record and byte offset.
+pub type Damage = String;
+
+/// Refuses a file that does not start with the MCAP magic.
+pub fn check_magic(bytes: &[u8]) -> Result<(), Damage> {
+    match bytes.len() {
+        0 => Err("empty file (0 bytes): not an MCAP recording".into()),
+        n if n < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC => {
+            Err("not an MCAP file (it does not start with the MCAP magic bytes)".into())
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Whether the file ends with a footer record and the magic (it was finished).
+pub fn has_footer(bytes: &[u8]) -> bool {
+    let n = bytes.len();
+    n >= 2 * MAGIC.len() + FOOTER_RECORD
+        && bytes.ends_with(MAGIC)
+        && bytes[n - MAGIC.len() - FOOTER_RECORD] == op::FOOTER
+        && u64_at(bytes, n - MAGIC.len() - FOOTER_RECORD + 1) == Some(20)
+}
+
+/// Checks the data-section and summary-section CRCs of a finished file (a CRC stored as 0
+/// means "not computed" and is not checked).
+pub fn check_section_crcs(bytes: &[u8]) -> Result<(), Damage> {
+    let n = bytes.len();
+    let footer_at = n.checked_sub(MAGIC.len() + FOOTER_RECORD).ok_or("too short for an MCAP footer")?;
+    let footer = &bytes[footer_at..n - MAGIC.len()];
+    if footer[0] != op::FOOTER || u64_at(footer, 1) != Some(20) {
+        return Err(format!("no footer record at byte {footer_at}"));
+    }
+    let summary_start = u64_at(footer, 9).ok_or("footer cut")?;
+    let summary_crc = u32::from_le_bytes([footer[25], footer[26], footer[27], footer[28]]);
+    // Where the data section ends: before the summary, or before the footer without one.
+    let data_end_at = match summary_start {
+        0 => footer_at,
+        s if s as usize <= footer_at => s as usize,
+        s => return Err(format!("footer at byte {footer_at}: summary start {s} is past the footer")),
+    }
+    .checked_sub(DATA_END_RECORD)
+    .ok_or("too short for a data-end record")?;
+    let data_end = &bytes[data_end_at..data_end_at + DATA_END_RECORD];
+    if data_end[0] != op::DATA_END || u64_at(data_end, 1) != Some(4) {
+        return Err(format!("no data-end record at byte {data_end_at} (the footer's summary start is damaged?)"));
+    }
+    let data_crc = u32::from_le_bytes([data_end[9], data_end[10], data_end[11], data_end[12]]);
+    if data_crc != 0 {
+        let computed = crc32fast::hash(&bytes[..data_end_at]);
+        if computed != data_crc {
+            return Err(format!(
+                "data section (bytes 0–{data_end_at}) fails its CRC (stored {data_crc:08X}, computed {computed:08X}): the file is damaged"
+            ));
+        }
+    }
+    if summary_start != 0 && summary_crc != 0 {
+        // The summary CRC covers the summary section and the footer up to its CRC field.
+        let computed = crc32fast::hash(&bytes[summary_start as usize..footer_at + FOOTER_RECORD - 4]);
+        if computed != summary_crc {
+            return Err(format!(
+                "summary section (bytes {summary_start}–{footer_at}) fails its CRC (stored {summary_crc:08X}, computed {computed:08X}): the file is damaged"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The messages of the chunk that `index` points to, in chunk order, with the channels of
+/// `channels`; the chunk's bounds, sizes and CRC are checked before any message is returned.
+pub fn indexed_chunk_messages(
+    bytes: &[u8],
+    index: &ChunkIndex,
+    channels: &HashMap<u16, Arc<Channel<'static>>>,
+) -> Result<Vec<Message<'static>>, Damage> {
+    let at = index.chunk_start_offset;
+    let record = usize::try_from(at)
+        .ok()
+        .zip(usize::try_from(index.chunk_length).ok())
+        .and_then(|(start, len)| Some(start..start.checked_add(len)?))
+        .and_then(|range| bytes.get(range))
+        .filter(|r| r.len() >= RECORD_PREFIX && r[0] == op::CHUNK && u64_at(r, 1) == Some((r.len() - RECORD_PREFIX) as u64))
+        .ok_or_else(|| format!("chunk index points to no chunk record at byte {at} (length {})", index.chunk_length))?;
+    let Record::Chunk { header, data } = mcap::parse_record(op::CHUNK, &record[RECORD_PREFIX..]).map_err(|e| format!("chunk at byte {at}: {e}"))?
+    else {
+        return Err(format!("chunk at byte {at}: not a chunk"));
+    };
+    let mut channels = channels.clone();
+    chunk_messages(&header, &data, &mut channels, None).map_err(|e| format!("chunk at byte {at}: {e}"))
+}
+
+/// Decompresses a chunk's `data` (its declared sizes bounded, its CRC checked) and returns its
+/// messages; schema and channel records inside it are added to `channels` (with `schemas`,
+/// when given, for a file read without a summary).
+pub fn chunk_messages(
+    header: &ChunkHeader,
+    data: &[u8],
+    channels: &mut HashMap<u16, Arc<Channel<'static>>>,
+    mut schemas: Option<&mut HashMap<u16, Arc<mcap::Schema<'static>>>>,
+) -> Result<Vec<Message<'static>>, Damage> {
+    let size = header.uncompressed_size;
+    if size > MAX_CHUNK_BYTES {
+        return Err(format!("declares {size} uncompressed bytes (more than the {MAX_CHUNK_BYTES} accepted)"));
+    }
+    let plain: Vec<u8> = match header.compression.as_str() {
+        "" => data.to_vec(),
+        "zstd" => zstd::bulk::decompress(data, size as usize).map_err(|e| format!("zstd: {e}"))?,
+        "lz4" => {
+            let mut out = Vec::new();
+            let mut decoder = lz4::Decoder::new(data).map_err(|e| format!("lz4: {e}"))?;
+            std::io::copy(&mut std::io::Read::take(&mut decoder, size + 1), &mut out).map_err(|e| format!("lz4: {e}"))?;
+            out
+        }
+        other => return Err(format!("unsupported compression `{other}`")),
+    };
+    if plain.len() as u64 != size {
+        return Err(format!("decompresses to {} bytes, declares {size}", plain.len()));
+    }
+    if header.uncompressed_crc != 0 {
+        let computed = crc32fast::hash(&plain);
+        if computed != header.uncompressed_crc {
+            return Err(format!("fails its CRC (stored {:08X}, computed {computed:08X})", header.uncompressed_crc));
+        }
+    }
+    let mut messages = Vec::new();
+    let mut at = 0usize;
+    while at < plain.len() {
+        let opcode = plain[at];
+        let len = u64_at(&plain, at + 1)
+            .and_then(|l| usize::try_from(l).ok())
+            .filter(|l| at + RECORD_PREFIX + l <= plain.len())
+            .ok_or_else(|| format!("record at byte {at} of the chunk runs past its end"))?;
+        let body = &plain[at + RECORD_PREFIX..at + RECORD_PREFIX + len];
+        add_record(opcode, body, channels, schemas.as_deref_mut(), &mut messages)
+            .map_err(|e| format!("record at byte {at} of the chunk: {e}"))?;
+        at += RECORD_PREFIX + len;
+    }
+    Ok(messages)
+}
+
+/// Takes in one record (opcode and body) of a chunk or of the top level of a file: a message
+/// goes to `messages` with its channel from `channels`; schema and channel records are added to
+/// `schemas` and `channels` when `schemas` is given (a file read without its summary); other
+/// records are skipped unparsed.
+pub fn add_record(
+    opcode: u8,
+    body: &[u8],
+    channels: &mut HashMap<u16, Arc<Channel<'static>>>,
+    schemas: Option<&mut HashMap<u16, Arc<mcap::Schema<'static>>>>,
+    messages: &mut Vec<Message<'static>>,
+) -> Result<(), Damage> {
+    if !matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE) {
+        return Ok(());
+    }
+    match (mcap::parse_record(opcode, body).map_err(|e| e.to_string())?, schemas) {
+        (Record::Schema { header, data }, Some(schemas)) => {
+            let schema = mcap::Schema { id: header.id, name: header.name, encoding: header.encoding, data: data.into_owned().into() };
+            schemas.insert(header.id, Arc::new(schema));
+        }
+        (Record::Channel(c), Some(schemas)) => {
+            let schema = schemas.get(&c.schema_id).cloned();
+            let channel = Channel { id: c.id, topic: c.topic, schema, message_encoding: c.message_encoding, metadata: c.metadata };
+            channels.insert(c.id, Arc::new(channel));
+        }
+        (Record::Message { header, data }, _) => {
+            let channel = channels
+                .get(&header.channel_id)
+                .cloned()
+                .ok_or_else(|| McapError::UnknownChannel(header.sequence, header.channel_id).to_string())?;
+            messages.push(Message {
+                channel,
+                sequence: header.sequence,
+                log_time: header.log_time,
+                publish_time: header.publish_time,
+                data: data.into_owned().into(),
+            });
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// The little-endian u64 at `at`, if the bytes are there.
+fn u64_at(bytes: &[u8], at: usize) -> Option<u64> {
+    let b = bytes.get(at..at.checked_add(8)?)?;
+    Some(u64::from_le_bytes(b.try_into().ok()?))
+}
+
+/// One record of the top level of a file: its byte offset, opcode and body.
+pub struct TopRecord<'a> {
+    /// Byte offset of the record in the file.
+    pub at: usize,
+    /// Its opcode (see [`mcap::records::op`]).
+    pub opcode: u8,
+    /// Its body (after opcode and length).
+    pub body: &'a [u8],
+}
+
+/// The records of the top level of `bytes` (after the magic), each within the file; ends at the
+/// footer, or with the damage where a record runs past the end of the file. Nothing is parsed,
+/// so a damaged record of a kind the caller does not parse cannot hurt it.
+pub fn top_level_records(bytes: &[u8]) -> impl Iterator<Item = Result<TopRecord<'_>, Damage>> {
+    let mut at = MAGIC.len();
+    let mut done = false;
+    std::iter::from_fn(move || {
+        if done || at >= bytes.len() || bytes[at..].starts_with(MAGIC) {
+            return None;
+        }
+        let opcode = bytes[at];
+        let body = u64_at(bytes, at + 1)
+            .and_then(|l| usize::try_from(l).ok())
+            .and_then(|l| bytes.get(at + RECORD_PREFIX..(at + RECORD_PREFIX).checked_add(l)?));
+        let Some(body) = body else {
+            done = true;
+            return Some(Err(format!("the file ends in the middle of the record at byte {at} (an unfinished recording?)")));
+        };
+        let record = TopRecord { at, opcode, body };
+        at += RECORD_PREFIX + body.len();
+        done = opcode == op::FOOTER;
+        Some(Ok(record))
+    })
+}
