@@ -61,9 +61,15 @@ fn on_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
 /// Runs the command line; errors go to stderr with a non-zero exit status.
 pub fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    // More threads than a few per core only cost memory and wake-ups (results are the same).
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cli.threads == 0 || cli.threads > 4 * cores {
+        eprintln!("error: --threads {}: must be between 1 and {} (4 × the {cores} cores here)", cli.threads, 4 * cores);
+        return std::process::ExitCode::from(2);
+    }
     // The main thread's stack size for the pool thread a command may run on.
     let stack_bytes = 8 << 20;
-    if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.max(1)).stack_size(stack_bytes).build_global() {
+    if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(cli.threads).stack_size(stack_bytes).build_global() {
         eprintln!("error: cannot start {} threads: {e}", cli.threads);
         return std::process::ExitCode::FAILURE;
     }

@@ -166,7 +166,9 @@ fn main() -> ExitCode {
         print_table(&runs, &groups, &args.group_by);
     }
     if let Some(dir) = &args.plot {
-        let result = std::fs::create_dir_all(dir).map_err(anyhow::Error::from).and_then(|()| {
+        let result = std::fs::create_dir_all(dir)
+            .map_err(|e| anyhow::anyhow!("--plot {}: cannot create this folder for the plots: {e}", dir.display()))
+            .and_then(|()| {
             plunge_tools::plot::depth_vs_speed(&groups, &dir.join("fig2-depth-vs-speed.svg"), false)?;
             plunge_tools::plot::depth_vs_speed(&groups, &dir.join("fig3-depth-vs-speed-loglog.svg"), true)?;
             Ok(())
