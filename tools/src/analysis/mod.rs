@@ -89,6 +89,11 @@ struct RunParams {
 fn params(rec: &Recording) -> Result<RunParams, RecordingError> {
     let metadata = rec.metadata()?;
     let path = rec.path();
+    match metadata.get("run").and_then(|m| m.get("kind")).map(String::as_str) {
+        Some("impact") => {}
+        Some(kind) => return Err(RecordingError::Missing { path: path.into(), what: format!("not an impact recording (run.kind = {kind})") }),
+        None => return Err(RecordingError::Missing { path: path.into(), what: "not a plunge impact recording (no run.kind metadata)".into() }),
+    }
     let n = |record: &str, key: &str| Recording::metadata_number(&metadata, path, record, key);
     let gravity: Vec<f64> = metadata
         .get("scene")
