@@ -20,15 +20,31 @@ pub const PARTIAL_SUFFIX: &str = ".partial";
 pub struct PartialFile {
     partial: PathBuf,
     destination: PathBuf,
+    /// Whether [`commit`](Self::commit) renames the file onto its destination.
+    publish: bool,
 }
 
 impl PartialFile {
-    /// A new temporary name beside `destination` (nothing is created yet).
+    /// A new temporary name beside `destination` (nothing is created yet): unique in this
+    /// process by its counter, and between processes (on other nodes of a shared folder too)
+    /// by the process id and a random number.
     pub fn new(destination: &Path) -> Self {
         let k = MADE.fetch_add(1, Ordering::Relaxed);
+        // RandomState is seeded from the operating system's randomness.
+        let salt = std::hash::BuildHasher::hash_one(&std::collections::hash_map::RandomState::new(), k) as u32;
         let mut name = destination.file_name().unwrap_or_default().to_os_string();
-        name.push(format!(".{}-{k}{PARTIAL_SUFFIX}", std::process::id()));
-        Self { partial: destination.with_file_name(name), destination: destination.to_path_buf() }
+        name.push(format!(".{}-{k}-{salt:08x}{PARTIAL_SUFFIX}", std::process::id()));
+        Self { partial: destination.with_file_name(name), destination: destination.to_path_buf(), publish: true }
+    }
+
+    /// Creates the temporary file, refusing one that exists (another writer's).
+    pub fn create(&self) -> std::io::Result<std::fs::File> {
+        std::fs::OpenOptions::new().write(true).create_new(true).open(&self.partial)
+    }
+
+    /// Keeps the file under its temporary name at [`commit`](Self::commit).
+    pub fn unpublish(&mut self) {
+        self.publish = false;
     }
 
     /// Where the content is written until [`commit`](Self::commit).
@@ -41,8 +57,15 @@ impl PartialFile {
         &self.destination
     }
 
-    /// Renames the complete temporary file onto the destination (atomic on one filesystem).
+    /// Flushes the complete temporary file to disk and renames it onto the destination
+    /// (atomic on one filesystem), unless [`unpublish`](Self::unpublish)ed.
     pub fn commit(self) -> std::io::Result<()> {
+        if !self.publish {
+            return Ok(());
+        }
+        std::fs::File::open(&self.partial)
+            .and_then(|f| f.sync_all())
+            .map_err(|e| std::io::Error::new(e.kind(), format!("cannot flush {}: {e}", self.partial.display())))?;
         std::fs::rename(&self.partial, &self.destination).map_err(|e| {
             std::io::Error::new(
                 e.kind(),
@@ -54,7 +77,8 @@ impl PartialFile {
     /// Writes `bytes` to `destination` through a temporary file.
     pub fn write(destination: &Path, bytes: &[u8]) -> std::io::Result<()> {
         let file = Self::new(destination);
-        std::fs::write(file.partial(), bytes)
+        file.create()
+            .and_then(|mut f| std::io::Write::write_all(&mut f, bytes))
             .map_err(|e| std::io::Error::new(e.kind(), format!("cannot write {}: {e}", file.partial().display())))?;
         file.commit()
     }

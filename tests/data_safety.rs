@@ -130,12 +130,17 @@ fn sigint_during_settling_stops_promptly_and_the_file_is_no_bed() {
     let stopped_in = clock.elapsed();
     assert_eq!(out.status.code(), Some(130), "{}", describe("prepare after SIGINT", &out));
     assert!(stopped_in < Duration::from_secs(5), "prepare took {stopped_in:?} to stop after SIGINT");
-    assert!(String::from_utf8_lossy(&out.stderr).contains("before the bed settled"), "{}", describe("prepare", &out));
-    // The recording is finished (nothing recorded is lost) and says it is no bed.
-    let recording = plunge_tools::recording::Recording::open(&dir.join("bed.mcap")).expect("readable");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("before the bed settled") && stderr.contains("kept as"), "{}", describe("prepare", &out));
+    // The recording is finished (nothing recorded is lost), says it is no bed, and keeps its
+    // temporary name, so that it never replaces a bed.
+    assert!(!dir.join("bed.mcap").exists(), "no bed under the bed's name");
+    let kept = plunge::output::PartialFile::leftovers(&dir.join("bed.mcap")).pop().expect("the kept recording");
+    let recording = plunge_tools::recording::Recording::open(&kept).expect("readable");
     assert!(recording.is_finished(), "the stopped preparation's recording has its summary");
-    let out = output("run on it", plunge_cmd(dir.path()).args(run_args("bed.mcap", "run.mcap")));
-    refused("run on an interrupted preparation", &out, &["bed.mcap", "not a settled bed", "interrupted"]);
+    std::fs::rename(&kept, dir.join("stopped.mcap")).expect("rename");
+    let out = output("run on it", plunge_cmd(dir.path()).args(run_args("stopped.mcap", "run.mcap")));
+    refused("run on an interrupted preparation", &out, &["stopped.mcap", "not a settled bed", "interrupted"]);
 }
 
 #[test]
@@ -230,4 +235,31 @@ fn huge_gravity_stops_with_the_disc_that_left_the_box() {
         "{}",
         describe("huge gravity", &out)
     );
+}
+
+#[test]
+fn an_unfinished_recording_resumes_only_when_asked() {
+    let dir = scene_and_bed("resume-unfinished");
+    let mut run = run_args("bed.mcap", "run.mcap");
+    run.extend(["--time-cap-s", "3e-4", "--checkpoint-interval-s", "5e-5"]);
+    run_ok("run", plunge_cmd(dir.path()).args(&run));
+    // Cut as a killed writer leaves it: no footer, the last chunks gone.
+    let bytes = std::fs::read(dir.join("run.mcap")).expect("run");
+    std::fs::write(dir.join("cut.mcap"), &bytes[..bytes.len() * 3 / 5]).expect("write");
+    let out = output("resume cut", plunge_cmd(dir.path()).args(["resume", "cut.mcap", "-o", "resumed.mcap"]));
+    refused("resume of an unfinished recording", &out, &["cut.mcap", "not finished", "--allow-unfinished"]);
+    let out = run_ok(
+        "resume cut --allow-unfinished",
+        plunge_cmd(dir.path()).args(["resume", "cut.mcap", "--allow-unfinished", "-o", "resumed.mcap", "--json"]),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let step: u64 = stderr
+        .split("resuming from step ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{}", describe("resume", &out)));
+    assert!(step > 0, "resumed from a checkpoint after the start, before the cut ({step})");
+    let resumed = plunge_tools::recording::Recording::open(&dir.join("resumed.mcap")).expect("the continuation is whole");
+    assert!(resumed.is_finished());
 }

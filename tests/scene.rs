@@ -376,3 +376,9 @@ fn small_fixture_validates() {
     // The bed's material is still the paper's.
     assert_eq!(s.laws, paper().laws);
 }
+
+#[test]
+fn a_skin_of_a_diameter_or_more_is_invalid() {
+    // A disc crossing its radius in one step is caught at a rebuild, forced by half the skin.
+    assert_invalid("[time]\nskin_m = 0.001\n", "time.skin_m", &["0.001", "diameter"]);
+}

@@ -42,13 +42,18 @@ impl PrepareCmd {
     }
 }
 
+/// Where the finished recording of a preparation that did not settle was kept.
+fn kept_as(kept: Option<std::path::PathBuf>) -> String {
+    kept.map_or_else(String::new, |p| format!("its recording (finished, no bed) is kept as {}", p.display()))
+}
+
 /// The error of a preparation stopped by a signal at `time_s` of settling.
 fn interrupted(path: &Path, time_s: f64) -> anyhow::Error {
     anyhow::anyhow!(
         "{}: stopped by {} at t = {time_s} s of settling, before the bed settled{}",
         path.display(),
         signals::name(),
-        if is_csv(path) { " (nothing written)" } else { ": the recording is finished, but it holds no bed" }
+        if is_csv(path) { " (nothing written)" } else { "" }
     )
 }
 
@@ -95,19 +100,21 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbos
                 recorder.finish(&bed.world, dt)?;
                 bed
             }
+            // Nothing recorded is lost: the file is finished with the state reached and says it
+            // is no bed, but keeps its temporary name, so that it never replaces a bed.
             Err(PrepareError::Interrupted { world, time_s }) => {
-                // Nothing recorded is lost: the file is finished with the state reached, and
-                // says it is no bed.
+                let kept = recorder.unpublish();
                 let outcome = [(STOP_REASON.to_string(), "interrupted".to_string()), ("time_s".to_string(), time_s.to_string())];
                 recorder.metadata(OUTCOME, outcome.into())?;
                 recorder.finish(&world, dt)?;
-                return Err(interrupted(path, time_s));
+                return Err(interrupted(path, time_s).context(kept_as(kept)));
             }
             Err(e) => {
+                let kept = recorder.unpublish();
                 let _ = recorder.log(0, 0.0, plunge::record::LogLevel::Error, e.to_string());
                 let _ = recorder.metadata(OUTCOME, [("error".to_string(), e.to_string())].into());
                 recorder.close()?;
-                return Err(e.into());
+                return Err(anyhow::Error::new(e).context(kept_as(kept)));
             }
         }
     };

@@ -60,6 +60,10 @@ impl RunCmd {
             }
         }
         let (bed, bed_path) = load_bed(&scene, self.bed.as_deref(), &self.out_dir, &self.record)?;
+        if !self.no_record {
+            // The bed just prepared may be the output under another spelling.
+            refuse_same_file(&bed_path, "bed", &path)?;
+        }
         report_step("impact step", &scene.time);
         eprintln!(
             "impact at {} m/s on {} discs, time cap {} s…",

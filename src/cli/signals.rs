@@ -13,13 +13,18 @@ static STOP: LazyLock<Arc<AtomicBool>> = LazyLock::new(|| Arc::new(AtomicBool::n
 /// The number of the last stop signal received (0: none).
 static SIGNAL: LazyLock<Arc<AtomicUsize>> = LazyLock::new(|| Arc::new(AtomicUsize::new(0)));
 
+/// Set by the first SIGINT: a second one ends the process at once.
+static INTERRUPTED_ONCE: LazyLock<Arc<AtomicBool>> = LazyLock::new(|| Arc::new(AtomicBool::new(false)));
+
 /// Installs the handlers.
 pub fn install() -> std::io::Result<()> {
-    // Registered before the flag, so it sees the flag as the previous SIGINT left it.
-    signal_hook::flag::register_conditional_shutdown(SIGINT, 128 + SIGINT, Arc::clone(&STOP))?;
+    // Registered before the flag it reads, so it sees the flag as the previous SIGINT left it.
+    signal_hook::flag::register_conditional_shutdown(SIGINT, 128 + SIGINT, Arc::clone(&INTERRUPTED_ONCE))?;
+    signal_hook::flag::register(SIGINT, Arc::clone(&INTERRUPTED_ONCE))?;
     for signal in [SIGINT, SIGTERM, SIGHUP] {
-        signal_hook::flag::register(signal, Arc::clone(&STOP))?;
+        // The signal's number first: whoever sees the stop flag can name the signal.
         signal_hook::flag::register_usize(signal, Arc::clone(&SIGNAL), signal as usize)?;
+        signal_hook::flag::register(signal, Arc::clone(&STOP))?;
     }
     Ok(())
 }

@@ -150,13 +150,17 @@ impl SweepCmd {
         let jobs = match &self.sweep {
             Some(path) => {
                 let jobs = SweepFile::from_path(path)?.jobs(&out);
+                // Checked before the manifest is written, so a bad sweep file leaves the old one.
                 check_distinct_outputs(&jobs)?;
                 Manifest::write(&out, &jobs).with_context(|| format!("cannot write {}", Manifest::path(&out).display()))?;
                 jobs
             }
-            None => Manifest::read(&out).context("no sweep file given, so the sweep folder's manifest is needed")?,
+            None => {
+                let jobs = Manifest::read(&out).context("no sweep file given, so the sweep folder's manifest is needed")?;
+                check_distinct_outputs(&jobs)?;
+                jobs
+            }
         };
-        check_distinct_outputs(&jobs)?;
         if let Some(task) = self.task {
             let job = jobs.get(task).with_context(|| format!("--task {task}: the manifest has {} lines", jobs.len()))?;
             let ran = run_job_noting_failure(job).with_context(|| format!("task {task} ({})", job.output.display()))?;

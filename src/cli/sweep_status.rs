@@ -56,8 +56,8 @@ pub fn run_state(job: &SweepJob) -> RunState {
             .metadata()
             .ok()
             .and_then(|m| {
-                let o = m.get("outcome")?;
-                o.get("error").cloned().or_else(|| o.get("stop_reason").map(|r| format!("stopped: {r}")))
+                let o = m.get(OUTCOME)?;
+                o.get("error").cloned().or_else(|| o.get(STOP_REASON).map(|r| format!("stopped: {r}")))
             })
             .unwrap_or_else(|| "finished recording without an outcome".into()),
         _ => "unfinished recording (killed, timed out, or still running)".into(),

@@ -56,7 +56,12 @@ pub fn read_bed(path: &Path) -> Result<CheckpointData, RecordError> {
 pub fn checkpoint_of(recording: &Recording, step: Option<u64>) -> Result<CheckpointData, RecordError> {
     let name = recording.path().to_string();
     let mut found = None;
-    for message in recording.messages(&[topics::CHECKPOINT])? {
+    // An unfinished file (opened as such) gives its checkpoints before the damage.
+    let (messages, damage) = recording.messages_before_damage(&[topics::CHECKPOINT])?;
+    if let Some(damage) = damage.filter(|_| recording.is_finished()) {
+        return Err(damage.into());
+    }
+    for message in messages {
         let decode_error = |reason: String| RecordError::Decode {
             path: name.clone(),
             topic: topics::CHECKPOINT.into(),

@@ -133,6 +133,12 @@ impl Recorder {
         self.close()
     }
 
+    /// Leaves the file under its temporary name when it is finished: for a recording that
+    /// must not replace its destination (a preparation that did not settle). Returns that name.
+    pub fn unpublish(&mut self) -> Option<std::path::PathBuf> {
+        self.writer.unpublish()
+    }
+
     /// Finishes the file without a final state (the last state recorded stays the last).
     pub fn close(mut self) -> Result<RecordingSummary, RecordError> {
         self.flush_contacts()?;

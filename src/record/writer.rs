@@ -73,7 +73,7 @@ impl WriterThread {
     pub fn spawn(start: RecordingStart) -> Result<Self, RecordError> {
         let partial = PartialFile::new(&start.path);
         let io = |source| RecordError::Io { path: partial.partial().display().to_string(), source };
-        let file = File::create(partial.partial()).map_err(io)?;
+        let file = partial.create().map_err(io)?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(start.options.zstd_level)
@@ -115,18 +115,31 @@ impl WriterThread {
         self.sender.as_ref().ok_or(RecordError::WriterGone)?.send(packet).map_err(|_| RecordError::WriterGone)
     }
 
-    /// Finishes the file (summary, indexes), renames it onto its destination and reports what
-    /// was written. A file whose writing failed keeps its temporary name (the error names it).
+    /// Leaves the file under its temporary name when finished (for a file that must not
+    /// replace its destination, such as a preparation that did not settle); returns that name.
+    pub fn unpublish(&mut self) -> Option<PathBuf> {
+        self.file.as_mut().map(|f| {
+            f.unpublish();
+            f.partial().to_path_buf()
+        })
+    }
+
+    /// Finishes the file (summary, indexes), renames it onto its destination (unless
+    /// [`unpublish`](Self::unpublish)ed) and reports what was written. A file whose writing
+    /// failed keeps its temporary name (the error names it).
     pub fn finish(&mut self) -> Result<WriteStats, RecordError> {
         if let Some(sender) = self.sender.take() {
             // A writer that already stopped has its error waiting in the join below.
             let _ = sender.send(Packet::Finish);
         }
+        // Taken first: whatever happens below, the file is renamed at most once, and only
+        // after a writer that finished it without error.
+        let file = self.file.take();
         let stats = match self.handle.take() {
             Some(handle) => handle.join().map_err(|_| RecordError::WriterPanicked)??,
             None => WriteStats::default(),
         };
-        if let Some(file) = self.file.take() {
+        if let Some(file) = file {
             let destination = file.destination().display().to_string();
             file.commit().map_err(|source| RecordError::Io { path: destination, source })?;
         }

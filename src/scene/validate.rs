@@ -280,6 +280,12 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let step = time_step(time.dt_s, time.steps_per_contact, allow_unstable, &derived, "time")?;
     let settle_step = time_step(None, settle.steps_per_contact, allow_unstable, &derived, "settle")?;
     let skin = positive(need(time.skin_m, "time.skin_m")?, "time.skin_m")?;
+    // A disc that moves more than its radius in one step is caught when the lists are
+    // rebuilt, which a move of half the skin forces: so the skin must stay below a diameter.
+    let smallest_radius = bed_radius.min(p_radius);
+    if skin >= 2.0 * smallest_radius {
+        return Err(invalid("time.skin_m", format!("{skin} m is not below the smallest disc's diameter {} m", 2.0 * smallest_radius)));
+    }
 
     let fraction = need(stop.arrest_velocity_fraction, "stop.arrest_velocity_fraction")?;
     if !(fraction.is_finite() && fraction > 0.0 && fraction < 1.0) {

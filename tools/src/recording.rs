@@ -99,19 +99,30 @@ impl Recording {
     /// Every message of `topics`, in log-time order (ties in file order), reading only the
     /// chunks that hold them.
     pub fn messages(&self, topics: &[&str]) -> Result<Vec<RecordedMessage>, RecordingError> {
+        match self.messages_before_damage(topics)? {
+            (messages, None) => Ok(messages),
+            (_, Some(damage)) => Err(damage),
+        }
+    }
+
+    /// As [`messages`](Self::messages), but a read that ends at damage (an unfinished file read
+    /// with `allow_unfinished`) returns the messages before it, with the damage.
+    pub fn messages_before_damage(&self, topics: &[&str]) -> Result<(Vec<RecordedMessage>, Option<RecordingError>), RecordingError> {
         let exact: Vec<String> = topics.iter().map(|t| format!("^{}$", regex::escape(t))).collect();
         let filter = crate::replay::MessageFilter::new(&exact, &[], 0, None)?;
         let mut out = Vec::new();
         for m in self.file.messages(&filter) {
-            let m = m?;
-            out.push(RecordedMessage {
-                topic: m.channel.topic.clone(),
-                sequence: m.sequence,
-                log_time_ns: m.log_time,
-                data: m.data.into_owned(),
-            });
+            match m {
+                Ok(m) => out.push(RecordedMessage {
+                    topic: m.channel.topic.clone(),
+                    sequence: m.sequence,
+                    log_time_ns: m.log_time,
+                    data: m.data.into_owned(),
+                }),
+                Err(e) => return Ok((out, Some(e.into()))),
+            }
         }
-        Ok(out)
+        Ok((out, None))
     }
 
     /// The first and the last message of `topic`. With a summary only the chunks that can

@@ -133,7 +133,7 @@ impl McapFile {
         let unreadable = |at: u64, e: String| ReplayError::Unavailable { path: self.name.clone(), reason: format!("attachment at byte {at}: {e}") };
         if let Some(summary) = &self.summary {
             let Some(index) = summary.attachment_indexes.iter().find(|a| a.name == name) else { return Ok(None) };
-            if !index.offset.checked_add(index.length).is_some_and(|end| end <= self.bytes.len() as u64) || index.length < 9 {
+            if !integrity::index_in_file(index.offset, index.length, self.bytes.len()) {
                 return Err(unreadable(index.offset, format!("its index (length {}) points outside the file", index.length)));
             }
             let a = mcap::read::attachment(&self.bytes, index).map_err(|e| unreadable(index.offset, e.to_string()))?;
@@ -199,8 +199,7 @@ impl McapFile {
         let mut out = BTreeMap::new();
         if let Some(summary) = self.summary.as_ref().filter(|s| !s.metadata_indexes.is_empty()) {
             for index in &summary.metadata_indexes {
-                let in_file = index.offset.checked_add(index.length).is_some_and(|end| end <= self.bytes.len() as u64);
-                if !in_file || index.length < 9 {
+                if !integrity::index_in_file(index.offset, index.length, self.bytes.len()) {
                     return Err(ReplayError::Unavailable {
                         path: self.name.clone(),
                         reason: format!("metadata index `{}` points outside the file (byte {}, length {})", index.name, index.offset, index.length),

@@ -14,8 +14,7 @@ use std::sync::Arc;
 use mcap::records::{op, ChunkHeader, ChunkIndex, Record};
 use mcap::{Channel, Message, McapError};
 
-/// The MCAP magic that starts and ends a file.
-pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+use mcap::MAGIC;
 
 /// Largest uncompressed chunk accepted (1 GiB): plunge writes chunks of a few MiB (one viewer
 /// scene of a 100,000-disc bed is about 12 MB); a larger declared size is damage.
@@ -155,11 +154,11 @@ pub fn chunk_messages(
     let mut at = 0usize;
     while at < plain.len() {
         let opcode = plain[at];
-        let len = u64_at(&plain, at + 1)
+        let body = u64_at(&plain, at + 1)
             .and_then(|l| usize::try_from(l).ok())
-            .filter(|l| at + RECORD_PREFIX + l <= plain.len())
+            .and_then(|l| plain.get(at + RECORD_PREFIX..(at + RECORD_PREFIX).checked_add(l)?))
             .ok_or_else(|| format!("record at byte {at} of the chunk runs past its end"))?;
-        let body = &plain[at + RECORD_PREFIX..at + RECORD_PREFIX + len];
+        let len = body.len();
         add_record(opcode, body, channels, schemas.as_deref_mut(), &mut messages)
             .map_err(|e| format!("record at byte {at} of the chunk: {e}"))?;
         at += RECORD_PREFIX + len;
@@ -207,6 +206,12 @@ pub fn add_record(
         _ => {}
     }
     Ok(())
+}
+
+/// Whether a record that an index puts at `offset` with `length` bytes lies in a file of
+/// `file_len` bytes and can hold a record prefix.
+pub fn index_in_file(offset: u64, length: u64, file_len: usize) -> bool {
+    length >= RECORD_PREFIX as u64 && offset.checked_add(length).is_some_and(|end| end <= file_len as u64)
 }
 
 /// The little-endian u64 at `at`, if the bytes are there.

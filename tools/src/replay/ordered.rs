@@ -160,17 +160,23 @@ fn linear_messages(bytes: &[u8], filter: &MessageFilter) -> (Vec<Message<'static
     let mut channels = HashMap::new();
     let mut messages = Vec::new();
     let mut damage = None;
+    let keeps = |m: &Message<'_>| filter.keeps_topic(&m.channel.topic) && filter.keeps_time(m.log_time);
     for record in integrity::top_level_records(bytes) {
         let result = record.and_then(|r| {
             let read = if r.opcode == op::CHUNK {
                 match mcap::parse_record(r.opcode, r.body) {
                     Ok(Record::Chunk { header, data }) => integrity::chunk_messages(&header, &data, &mut channels, Some(&mut schemas))
-                        .map(|ms| messages.extend(ms)),
+                        .map(|ms| messages.extend(ms.into_iter().filter(|m| keeps(m)))),
                     Ok(_) => Ok(()),
                     Err(e) => Err(e.to_string()),
                 }
             } else {
-                integrity::add_record(r.opcode, r.body, &mut channels, Some(&mut schemas), &mut messages)
+                let before = messages.len();
+                let read = integrity::add_record(r.opcode, r.body, &mut channels, Some(&mut schemas), &mut messages);
+                if messages.len() > before && !keeps(&messages[before]) {
+                    messages.truncate(before);
+                }
+                read
             };
             read.map_err(|e| format!("record at byte {}: {e}", r.at))
         });
@@ -179,7 +185,6 @@ fn linear_messages(bytes: &[u8], filter: &MessageFilter) -> (Vec<Message<'static
             break;
         }
     }
-    messages.retain(|m| filter.keeps_topic(&m.channel.topic) && filter.keeps_time(m.log_time));
     messages.sort_by_key(|m| m.log_time);
     (messages, damage)
 }
