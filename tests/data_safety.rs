@@ -263,3 +263,12 @@ fn an_unfinished_recording_resumes_only_when_asked() {
     let resumed = plunge_tools::recording::Recording::open(&dir.join("resumed.mcap")).expect("the continuation is whole");
     assert!(resumed.is_finished());
 }
+
+#[test]
+fn a_bed_without_gravity_is_refused_for_what_it_is() {
+    let dir = TempDir::new("zero-gravity");
+    dir.write("scene.toml", &scene_toml(|t| set(t, "gravity", "acceleration_m_per_s2", toml::Value::from(vec![0.0, 0.0]))));
+    let out = output("prepare", plunge_cmd(dir.path()).args(["prepare", "--scene", "scene.toml", "-o", "bed.mcap"]));
+    refused("settling without gravity", &out, &["gravity.acceleration_m_per_s2", "cannot settle"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("kinetic energy per disc"), "{}", describe("prepare", &out));
+}

@@ -50,6 +50,12 @@ pub enum PrepareError<E: std::error::Error + 'static> {
     /// The settling run failed.
     #[error("settling: {0}")]
     Step(#[from] StepError<E>),
+    /// Gravity does not pull the discs toward the floor, so they cannot settle on it.
+    #[error("a bed cannot settle: gravity.acceleration_m_per_s2 = [{}, {}] m/s² does not pull the discs down onto the floor (its y component must be < 0)", gravity_m_per_s2[0], gravity_m_per_s2[1])]
+    NoGravity {
+        /// The scene's gravity (m/s²).
+        gravity_m_per_s2: [f64; 2],
+    },
     /// A stop was requested (`interrupt` set) before the bed settled.
     #[error("stopped at t = {time_s} s of settling, before the bed settled")]
     Interrupted {
@@ -104,6 +110,9 @@ pub fn settle<S: StepSink>(
     interrupt: &AtomicBool,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<SettledBed, PrepareError<S::Error>> {
+    if scene.gravity_m_per_s2.y >= 0.0 {
+        return Err(PrepareError::NoGravity { gravity_m_per_s2: scene.gravity_m_per_s2.to_array() });
+    }
     let top_m = world.particles.position_m.iter().map(|p| p.y).fold(0.0, f64::max);
     // Nothing can be settled before the highest disc could have fallen to the floor.
     let min_time_s = (2.0 * top_m / scene.gravity_m_per_s2.length().max(f64::MIN_POSITIVE)).sqrt();
