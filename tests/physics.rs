@@ -54,7 +54,7 @@ struct Harness {
 
 impl Harness {
     fn new(discs: &[DiscSpec], laws: PairLaws, walls: Vec<Wall>, gravity: DVec2, dt_s: f64, options: ContactOptions) -> Self {
-        let config = StepperConfig { dt_s, gravity_m_per_s2: gravity, skin_m: 0.1e-3, laws, options, walls, parallel_min_discs: PARALLEL_MIN_DISCS, sleep: None };
+        let config = StepperConfig { dt_s, gravity_m_per_s2: gravity, skin_m: 0.1e-3, laws, options, walls, parallel_min_discs: PARALLEL_MIN_DISCS, sleep: None, kernel: Default::default() };
         let mut stepper = Stepper::new(config);
         let mut world = World::new(Particles::new(discs, None));
         stepper.prime(&mut world);

@@ -3,6 +3,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --workspace
+# The unchecked contact kernel against the checked one in a debug build, where every unchecked
+# access asserts its bound (src/physics/kernel.rs).
+cargo test -p plunge --test kernel
 # The committed generated schema code and .bfbs must match what flatc 25.12.19 makes now.
 schemas/generate.sh --check
 # Independent Python readers (the mcap package, Foxglove's official FlatBuffers classes and

@@ -87,6 +87,7 @@ pub fn stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
         walls: scene.walls(),
         parallel_min_discs: crate::physics::stepper::PARALLEL_MIN_DISCS,
         sleep: None,
+        kernel: crate::physics::kernel::Kernel::default(),
     }
 }
 

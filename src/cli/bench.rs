@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use plunge::bed::BedState;
+use plunge::physics::kernel::Kernel;
 use plunge::physics::{StepSink, StepView};
 use plunge::record::{ProjectileContext, RecorderOptions};
 use plunge::run::Impact;
@@ -30,6 +31,10 @@ pub struct BenchCmd {
     /// Repetitions of the whole set of modes.
     #[arg(long, default_value_t = 1)]
     repeat: u32,
+    /// Bed–bed kernels to compare, interleaved with the recording modes: unchecked (the
+    /// default) and checked (the bounds-checked reference; the same bits).
+    #[arg(long, value_delimiter = ',', default_value = "unchecked")]
+    kernel: Vec<String>,
 }
 
 /// A sink that asks for contact events and drops them: the kernel's share of recording.
@@ -50,16 +55,25 @@ impl BenchCmd {
         let (bed, _) = super::run::load_bed(&scene, Some(&self.bed), Path::new("."), &Default::default())?;
         let dir = std::env::temp_dir().join(format!("plunge-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
+        let kernels: Vec<Kernel> = self
+            .kernel
+            .iter()
+            .map(|k| match k.as_str() {
+                "unchecked" => Ok(Kernel::Unchecked),
+                "checked" => Ok(Kernel::Checked),
+                other => anyhow::bail!("--kernel: unknown kernel {other:?} (unchecked, checked)"),
+            })
+            .collect::<anyhow::Result<_>>()?;
         for repetition in 0..self.repeat {
-            for mode in &self.recording {
-                let (seconds, bytes, last) = self.time_mode(&scene, &bed, mode, &dir)?;
+            for (mode, (kernel, name)) in self.recording.iter().flat_map(|m| kernels.iter().zip(&self.kernel).map(move |k| (m, k))) {
+                let (seconds, bytes, last) = self.time_mode(&scene, &bed, mode, *kernel, &dir)?;
                 println!(
-                    "repeat={repetition} recording={mode} plunge_steps_per_s={:.1} file_mb={:.3} writer_mb_per_s={:.1}",
+                    "repeat={repetition} recording={mode} kernel={name} plunge_steps_per_s={:.1} file_mb={:.3} writer_mb_per_s={:.1}",
                     self.steps as f64 / seconds,
                     bytes as f64 / 1e6,
                     bytes as f64 / 1e6 / seconds
                 );
-                if repetition == 0 && mode == &self.recording[0] {
+                if repetition == 0 && mode == &self.recording[0] && name == &self.kernel[0] {
                     println!("atoms={}", last.world.particles.len());
                     println!("neighbour_rebuilds={}", last.stepper.rebuilds());
                     println!("candidate_pairs={}", last.world.contacts.bed.second.len());
@@ -76,8 +90,9 @@ impl BenchCmd {
 
     /// Runs `steps` steps in `mode`; returns wall seconds (recording finished included),
     /// file bytes and the final state.
-    fn time_mode(&self, scene: &Scene, bed: &BedState, mode: &str, dir: &Path) -> anyhow::Result<(f64, u64, Impact)> {
+    fn time_mode(&self, scene: &Scene, bed: &BedState, mode: &str, kernel: Kernel, dir: &Path) -> anyhow::Result<(f64, u64, Impact)> {
         let mut impact = Impact::launch(scene, bed);
+        impact.stepper.set_kernel(kernel);
         let dt = scene.time.dt_s;
         let options = match mode {
             "off" | "contacts" => None,

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use super::contacts::{ContactEvent, ContactMemory, PairList};
 use super::forces::{disc_pair, ForceContext};
+use super::kernel::{Checked, Kernel, Lookup, Unchecked};
 use super::law::{ContactLaw, ContactTally};
 use super::particles::{Accumulators, Kinematics, Particles};
 
@@ -31,9 +32,17 @@ pub struct BedBlocks {
     rows_per_block: usize,
     /// Pairs spanning more than a block, as (row, pair index), ascending.
     far: Vec<(u32, u32)>,
+    /// Whether the indexed list holds the unchecked kernel's invariant ([`super::kernel`]).
+    validated: bool,
 }
 
 impl BedBlocks {
+    /// Whether the indexed pair list holds the unchecked kernel's invariant (it always should:
+    /// the neighbour search builds it so).
+    pub fn validated(&self) -> bool {
+        self.validated
+    }
+
     /// Lays out the blocks of a freshly built pair list (call after every neighbour rebuild).
     pub fn index(&mut self, list: &PairList) {
         let rows = list.first.len().saturating_sub(1);
@@ -57,6 +66,7 @@ impl BedBlocks {
         self.rows = rows;
         self.pairs = list.second.len();
         self.rows_per_block = b;
+        self.validated = valid_pair_list(list);
     }
 
     /// Clears the bed discs' accumulators and evaluates every bed–bed pair into them, tallies
@@ -81,9 +91,23 @@ impl BedBlocks {
         let law = &ctx.laws.bed_bed;
         let (kinematics, asleep, mut acc) = particles.kernel_views();
         let (first, second) = (&list.first, &list.second);
+        // The unchecked kernel only on a list `index` validated, with arrays as long as its rows
+        // (the invariant of `super::kernel`); otherwise the checked reference.
+        let unchecked = ctx.kernel == Kernel::Unchecked
+            && self.validated
+            && kinematics.position_m.len().min(kinematics.velocity_m_per_s.len()).min(kinematics.omega_rad_per_s.len()) >= rows
+            && kinematics.radius_m.len().min(kinematics.inv_radius_per_m.len()) >= rows
+            && acc.force_n.len() >= rows
+            && acc.torque_n_m.len() >= rows
+            && acc.first == 0;
         let run = |index: usize, memory: &mut [ContactMemory], acc: &mut Accumulators<'_>, tally: &mut ContactTally, events: &mut Vec<ContactEvent>| {
             let rows_of_block = index * b..((index + 1) * b).min(rows);
-            near_pairs::<EVENTS, FRICTION, SLEEP>(kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
+            if unchecked {
+                let l = Unchecked::for_validated_pair_list();
+                near_pairs::<EVENTS, FRICTION, SLEEP, _>(l, kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
+            } else {
+                near_pairs::<EVENTS, FRICTION, SLEEP, _>(Checked, kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
+            }
         };
         let mut memories: Vec<&mut [ContactMemory]> = Vec::with_capacity(blocks);
         let mut rest = &mut list.memory[..];
@@ -139,17 +163,31 @@ impl BedBlocks {
             if SLEEP && asleep[i as usize] && asleep[j] {
                 continue;
             }
-            disc_pair::<EVENTS, FRICTION>(&kinematics, &mut acc, i as usize, j, &mut list.memory[k as usize], law, ctx, &mut t, events);
+            disc_pair::<EVENTS, FRICTION, _>(Checked, &kinematics, &mut acc, i as usize, j, &mut list.memory[k as usize], law, ctx, &mut t, events);
         }
         tally.merge(&t);
     }
+}
+
+/// Whether `list` holds the invariant of the unchecked kernel ([`super::kernel`]): row starts
+/// non-decreasing from 0 to the number of pairs, every partner after its row and in the bed.
+fn valid_pair_list(list: &PairList) -> bool {
+    let rows = list.first.len().saturating_sub(1);
+    list.first.first() == Some(&0)
+        && list.first.last().is_some_and(|&end| end as usize == list.second.len())
+        && list.memory.len() == list.second.len()
+        && (0..rows).all(|i| {
+            let (a, b) = (list.first[i] as usize, list.first[i + 1] as usize);
+            a <= b && b <= list.second.len() && list.second[a..b].iter().all(|&j| (j as usize) > i && (j as usize) < rows)
+        })
 }
 
 /// The pairs of the bed rows `rows` that span at most `b` discs (with `SLEEP`, but for those
 /// of two sleeping discs), with `memory` the rows' pair memory. Everything it reads comes by
 /// value, so that the stores into `acc` cannot make the compiler reload it.
 #[allow(clippy::too_many_arguments)]
-fn near_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool>(
+fn near_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool, L: Lookup>(
+    l: L,
     kinematics: Kinematics<'_>,
     asleep: &[bool],
     acc: &mut Accumulators<'_>,
@@ -165,10 +203,10 @@ fn near_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool>(
 ) {
     let base = first[rows.start] as usize;
     for i in rows {
-        for k in first[i] as usize..first[i + 1] as usize {
-            let j = second[k] as usize;
+        for k in l.at(first, i) as usize..l.at(first, i + 1) as usize {
+            let j = l.at(second, k) as usize;
             if j - i <= b && !(SLEEP && asleep[i] && asleep[j]) {
-                disc_pair::<EVENTS, FRICTION>(&kinematics, acc, i, j, &mut memory[k - base], &law, &ctx, tally, events);
+                disc_pair::<EVENTS, FRICTION, L>(l, &kinematics, acc, i, j, l.at_mut(memory, k - base), &law, &ctx, tally, events);
             }
         }
     }

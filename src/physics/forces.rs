@@ -7,6 +7,7 @@
 
 use glam::DVec2;
 
+use super::kernel::{Checked, Kernel, Lookup};
 use super::contacts::{wall_body, ContactEvent, ContactEventKind, ContactMemory, ContactSet, PartnerList};
 use super::bed_blocks::BedBlocks;
 use super::law::{ContactLaw, ContactOptions, ContactState, ContactTally};
@@ -43,6 +44,8 @@ pub struct ForceContext<'a> {
     pub options: ContactOptions,
     /// Step (s); zero evaluates forces without advancing springs.
     pub dt_s: f64,
+    /// Indexing of the bed–bed loop.
+    pub kernel: Kernel,
 }
 
 /// Clears the accumulators and evaluates every contact once; returns the step's tally.
@@ -100,11 +103,12 @@ pub fn evaluate<const EVENTS: bool>(
     tally
 }
 
-/// Geometry of disc `j` against disc `i` if they overlap (normal i→j).
+/// Geometry of disc `j` against disc `i` if they overlap (normal i→j), read through `l`.
 #[inline(always)]
-pub(super) fn disc_contact(p: &Kinematics<'_>, i: usize, j: usize) -> Option<ContactState> {
-    let d = p.position_m[j] - p.position_m[i];
-    let reach = p.radius_m[i] + p.radius_m[j];
+pub(super) fn disc_contact<L: Lookup>(l: L, p: &Kinematics<'_>, i: usize, j: usize) -> Option<ContactState> {
+    let (ri, rj) = (l.at(p.radius_m, i), l.at(p.radius_m, j));
+    let d = l.at(p.position_m, j) - l.at(p.position_m, i);
+    let reach = ri + rj;
     let dist2 = d.length_squared();
     if dist2 >= reach * reach {
         return None;
@@ -112,20 +116,21 @@ pub(super) fn disc_contact(p: &Kinematics<'_>, i: usize, j: usize) -> Option<Con
     let dist = dist2.sqrt();
     let normal = d / dist;
     let tangent = normal.perp();
-    let relative = p.velocity_m_per_s[j] - p.velocity_m_per_s[i];
+    let relative = l.at(p.velocity_m_per_s, j) - l.at(p.velocity_m_per_s, i);
     Some(ContactState {
         normal,
         overlap_m: reach - dist,
         normal_velocity_m_per_s: relative.dot(normal),
-        slip_velocity_m_per_s: relative.dot(tangent)
-            - (p.omega_rad_per_s[i] * p.radius_m[i] + p.omega_rad_per_s[j] * p.radius_m[j]),
-        inv_smaller_radius_per_m: p.inv_radius_per_m[i].max(p.inv_radius_per_m[j]),
+        slip_velocity_m_per_s: relative.dot(tangent) - (l.at(p.omega_rad_per_s, i) * ri + l.at(p.omega_rad_per_s, j) * rj),
+        inv_smaller_radius_per_m: l.at(p.inv_radius_per_m, i).max(l.at(p.inv_radius_per_m, j)),
     })
 }
 
 /// Applies a contact force on `j` (and its reaction on `i`), with the friction torques.
 #[inline(always)]
-fn apply_pair<const FRICTION: bool>(
+#[allow(clippy::too_many_arguments)]
+fn apply_pair<const FRICTION: bool, L: Lookup>(
+    l: L,
     p: &Kinematics<'_>,
     acc: &mut Accumulators<'_>,
     i: usize,
@@ -136,11 +141,11 @@ fn apply_pair<const FRICTION: bool>(
 ) {
     let force = normal * normal_n + normal.perp() * tangential_n;
     let (a, b) = (i - acc.first, j - acc.first);
-    acc.force_n[b] += force;
-    acc.force_n[a] -= force;
+    *l.at_mut(acc.force_n, b) += force;
+    *l.at_mut(acc.force_n, a) -= force;
     if FRICTION {
-        acc.torque_n_m[a] -= tangential_n * p.radius_m[i];
-        acc.torque_n_m[b] -= tangential_n * p.radius_m[j];
+        *l.at_mut(acc.torque_n_m, a) -= tangential_n * l.at(p.radius_m, i);
+        *l.at_mut(acc.torque_n_m, b) -= tangential_n * l.at(p.radius_m, j);
     }
 }
 
@@ -187,7 +192,8 @@ fn disc_event(p: &Kinematics<'_>, kind: ContactEventKind, i: usize, j: usize, pe
 /// tally and (with `EVENTS`) its events.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn disc_pair<const EVENTS: bool, const FRICTION: bool>(
+pub(super) fn disc_pair<const EVENTS: bool, const FRICTION: bool, L: Lookup>(
+    l: L,
     p: &Kinematics<'_>,
     acc: &mut Accumulators<'_>,
     i: usize,
@@ -198,10 +204,10 @@ pub(super) fn disc_pair<const EVENTS: bool, const FRICTION: bool>(
     tally: &mut ContactTally,
     events: &mut Vec<ContactEvent>,
 ) {
-    match disc_contact(p, i, j) {
+    match disc_contact(l, p, i, j) {
         Some(c) => {
             let f = law.force::<FRICTION>(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
-            apply_pair::<FRICTION>(p, acc, i, j, c.normal, f.normal_n, f.tangential_n);
+            apply_pair::<FRICTION, L>(l, p, acc, i, j, c.normal, f.normal_n, f.tangential_n);
             if EVENTS {
                 touched(memory, f.normal_n, |n| disc_event(p, ContactEventKind::Begin, i, j, n), events);
             }
@@ -226,7 +232,7 @@ fn body_pairs<const EVENTS: bool, const FRICTION: bool>(
     let law = &ctx.laws.projectile_bed;
     let (kinematics, _, mut acc) = p.kernel_views();
     for (j, memory) in list.index.iter().zip(list.memory.iter_mut()) {
-        disc_pair::<EVENTS, FRICTION>(&kinematics, &mut acc, body, *j as usize, memory, law, ctx, tally, events);
+        disc_pair::<EVENTS, FRICTION, _>(Checked, &kinematics, &mut acc, body, *j as usize, memory, law, ctx, tally, events);
     }
 }
 

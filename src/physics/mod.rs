@@ -6,6 +6,9 @@ pub mod contacts;
 pub mod energy;
 pub mod error;
 pub mod forces;
+// The one module allowed `unsafe` (unchecked indexing of the contact kernel; see its docs).
+#[allow(unsafe_code)]
+pub mod kernel;
 pub mod law;
 pub mod neighbours;
 pub mod particles;

@@ -22,6 +22,7 @@ use glam::DVec2;
 
 use super::contacts::{ContactSet, PairList};
 use super::forces::{disc_contact, wall_contact, ForceContext};
+use super::kernel::Checked;
 use super::law::{ContactForce, ContactLaw, ContactOptions, ContactState, ContactTally};
 use super::particles::Particles;
 
@@ -284,7 +285,7 @@ fn held_load(i: usize, particles: &Particles, inputs: &SleepInputs<'_>) -> HeldL
             continue;
         }
         let (first, second) = (i.min(j), i.max(j));
-        if let Some(c) = disc_contact(&kinematics, first, second) {
+        if let Some(c) = disc_contact(Checked, &kinematics, first, second) {
             // The law gives the force on the second disc.
             let sign = if i == second { 1.0 } else { -1.0 };
             add(&c, &ctx.laws.bed_bed, contacts.bed.memory[k as usize].spring_m, sign, 0.5, 1);

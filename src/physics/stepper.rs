@@ -20,6 +20,7 @@ use super::contacts::{ContactEvent, ContactSet};
 use super::energy::EnergyLedger;
 use super::error::StepError;
 use super::forces::{evaluate, ForceContext, PairLaws};
+use super::kernel::Kernel;
 use super::law::{ContactOptions, ContactTally};
 use super::neighbours::NeighbourBuilder;
 use super::particles::Particles;
@@ -47,11 +48,13 @@ pub struct StepperConfig {
     pub parallel_min_discs: usize,
     /// Whether and when bed discs at rest fall asleep ([`super::sleep`]); `None`: never.
     pub sleep: Option<SleepConfig>,
+    /// Indexing of the bed–bed loop (the same bits either way; [`super::kernel`]).
+    pub kernel: Kernel,
 }
 
 impl StepperConfig {
     fn force_context(&self, dt_s: f64) -> ForceContext<'_> {
-        ForceContext { walls: &self.walls, laws: &self.laws, options: self.options, dt_s }
+        ForceContext { walls: &self.walls, laws: &self.laws, options: self.options, dt_s, kernel: self.kernel }
     }
 }
 
@@ -136,6 +139,16 @@ impl Stepper {
             blocks: BedBlocks::default(),
             incidence: Incidence::default(),
         }
+    }
+
+    /// Chooses the indexing of the bed–bed loop (the same bits either way).
+    pub fn set_kernel(&mut self, kernel: Kernel) {
+        self.config.kernel = kernel;
+    }
+
+    /// Whether the bed–bed loop runs the unchecked kernel (chosen, on a validated pair list).
+    pub fn uses_unchecked_kernel(&self) -> bool {
+        self.config.kernel == Kernel::Unchecked && self.blocks.validated()
     }
 
     /// The configuration.

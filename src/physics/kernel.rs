@@ -1,0 +1,77 @@
+//! How the contact kernel reads and writes its arrays: [`Checked`] indexing (the safe
+//! reference) or [`Unchecked`] indexing (the fast path of the bed–bed loop), behind one
+//! [`Lookup`] trait so that both run the very same arithmetic, in the same order, and give
+//! the same bits (tests/kernel.rs holds them to it).
+//!
+//! This is the one module of the crate allowed `unsafe` code. Its invariant: [`Unchecked`] is
+//! used only by the bed–bed loop of [`super::bed_blocks::BedBlocks::bed_pairs`], on a pair list
+//! that [`super::bed_blocks::BedBlocks::index`] validated when it was built (row starts
+//! non-decreasing from 0 to the number of pairs, every partner after its row and inside the
+//! bed), with the bed's arrays at least as long as its rows and accumulators that cover every
+//! disc a block writes. Every index it is given is then in bounds, which each access also
+//! checks with a `debug_assert!` (tests run in debug too).
+
+use serde::{Deserialize, Serialize};
+
+/// Which indexing the bed–bed loop uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Kernel {
+    /// Bounds-checked indexing: the reference.
+    Checked,
+    /// Unchecked indexing on a validated pair list (the default; the same bits).
+    #[default]
+    Unchecked,
+}
+
+/// Element access of the kernel's slices.
+pub(crate) trait Lookup: Copy + Send + Sync {
+    /// `s[i]`.
+    fn at<T: Copy>(self, s: &[T], i: usize) -> T;
+    /// `&mut s[i]`.
+    fn at_mut<T>(self, s: &mut [T], i: usize) -> &mut T;
+}
+
+/// Bounds-checked access (panics out of bounds).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Checked;
+
+impl Lookup for Checked {
+    #[inline(always)]
+    fn at<T: Copy>(self, s: &[T], i: usize) -> T {
+        s[i]
+    }
+
+    #[inline(always)]
+    fn at_mut<T>(self, s: &mut [T], i: usize) -> &mut T {
+        &mut s[i]
+    }
+}
+
+/// Unchecked access, for the validated bed–bed loop only (see the module invariant).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Unchecked(());
+
+impl Unchecked {
+    /// The token of the module invariant: made only where it is established
+    /// (`BedBlocks::bed_pairs`, on a list `BedBlocks::index` validated).
+    pub(crate) fn for_validated_pair_list() -> Self {
+        Self(())
+    }
+}
+
+impl Lookup for Unchecked {
+    #[inline(always)]
+    fn at<T: Copy>(self, s: &[T], i: usize) -> T {
+        debug_assert!(i < s.len(), "kernel index {i} out of bounds ({})", s.len());
+        // SAFETY: `i < s.len()` by the module invariant: indices come from a pair list that
+        // `BedBlocks::index` validated and arrays that `BedBlocks::bed_pairs` checked against it.
+        unsafe { *s.get_unchecked(i) }
+    }
+
+    #[inline(always)]
+    fn at_mut<T>(self, s: &mut [T], i: usize) -> &mut T {
+        debug_assert!(i < s.len(), "kernel index {i} out of bounds ({})", s.len());
+        // SAFETY: as in `at`: `i < s.len()` by the module invariant.
+        unsafe { s.get_unchecked_mut(i) }
+    }
+}
