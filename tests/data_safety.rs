@@ -272,3 +272,11 @@ fn a_bed_without_gravity_is_refused_for_what_it_is() {
     refused("settling without gravity", &out, &["gravity.acceleration_m_per_s2", "cannot settle"]);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("kinetic energy per disc"), "{}", describe("prepare", &out));
 }
+
+#[test]
+fn an_absurd_thread_count_is_refused() {
+    let dir = TempDir::new("threads");
+    let out = output("--threads 100000", plunge_cmd(dir.path()).args(["--threads", "100000", "scene"]));
+    assert_eq!(out.status.code(), Some(2), "{}", describe("--threads 100000", &out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--threads 100000"), "{}", describe("--threads", &out));
+}

@@ -33,6 +33,7 @@ use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+use rand::Rng;
 use serde_json::Value;
 
 const STATS: &str = env!("CARGO_BIN_EXE_plunge-stats");
@@ -47,25 +48,11 @@ const MAGIC_LEN: usize = 8;
 const PREFIX_LEN: usize = 9;
 
 // ---------------------------------------------------------------------------------------
-// Deterministic noise.
+// Deterministic noise: ChaCha8 (portable, the same stream everywhere), as the pour uses.
 
-/// SplitMix64: a fixed, platform-independent stream of pseudo-random numbers.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `lo..hi` (`hi > lo`).
-    fn range(&mut self, lo: usize, hi: usize) -> usize {
-        assert!(hi > lo, "empty range {lo}..{hi}");
-        lo + (self.next_u64() % (hi - lo) as u64) as usize
-    }
+/// A seeded generator of damage positions.
+fn noise(seed: u64) -> rand_chacha::ChaCha8Rng {
+    rand::SeedableRng::seed_from_u64(seed)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -408,18 +395,6 @@ impl Case {
     }
 }
 
-/// CRC-32 (IEEE 802.3, reflected, as MCAP uses).
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0_u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
-        }
-    }
-    !crc
-}
-
 /// `bytes` (the intact file with some bytes changed in place, not moved) with the data end's
 /// data-section CRC and the footer's summary CRC recomputed at their places in `layout` (the
 /// intact file's records).
@@ -427,7 +402,7 @@ fn with_crcs_recomputed(mut bytes: Vec<u8>, layout: &[Record]) -> Vec<u8> {
     let find = |opcode: u8| layout.iter().find(|r| r.opcode == opcode).copied();
     if let Some(data_end) = find(0x0F) {
         if data_end.body() + 4 <= bytes.len() {
-            let crc = crc32(&bytes[..data_end.offset]);
+            let crc = crc32fast::hash(&bytes[..data_end.offset]);
             bytes[data_end.body()..data_end.body() + 4].copy_from_slice(&crc.to_le_bytes());
         }
     }
@@ -438,7 +413,7 @@ fn with_crcs_recomputed(mut bytes: Vec<u8>, layout: &[Record]) -> Vec<u8> {
             let summary_start =
                 u64::from_le_bytes(bytes[footer.body()..footer.body() + 8].try_into().expect("8 bytes"));
             if summary_start > 0 && summary_start <= footer.offset as u64 {
-                let crc = crc32(&bytes[summary_start as usize..crc_at]);
+                let crc = crc32fast::hash(&bytes[summary_start as usize..crc_at]);
                 bytes[crc_at..crc_at + 4].copy_from_slice(&crc.to_le_bytes());
             }
         }
@@ -592,10 +567,10 @@ fn truncations() -> Vec<Case> {
     cases.push(Case::damaged(format!("cut-at-{data_end}-no-trailing-magic"), bytes[..data_end].to_vec()));
     cases.push(Case::damaged("cut-last-byte", bytes[..bytes.len() - 1].to_vec()));
     // Seeded offsets strictly inside records (in the prefix or the body).
-    let mut rng = SplitMix64(SEED ^ 0x7472_756E);
+    let mut rng = noise(SEED ^ 0x7472_756E);
     for _ in 0..10 {
-        let r = base.records[rng.range(0, base.records.len())];
-        let at = rng.range(r.offset + 1, r.end());
+        let r = base.records[rng.random_range(0..base.records.len())];
+        let at = rng.random_range(r.offset + 1..r.end());
         cases.push(Case::damaged(
             format!("cut-inside-{}-{}+{}", kind(r.opcode), r.offset, at - r.offset),
             bytes[..at].to_vec(),
@@ -613,16 +588,16 @@ fn flipped(bytes: &[u8], at: usize, mask: u8) -> Vec<u8> {
 fn flips() -> Vec<Case> {
     let base = baseline();
     let bytes = &base.bytes;
-    let mut rng = SplitMix64(SEED ^ 0x666C_6970);
+    let mut rng = noise(SEED ^ 0x666C_6970);
     let mut positions: Vec<(String, usize)> = Vec::new();
-    positions.push(("leading-magic".into(), rng.range(0, MAGIC_LEN)));
-    positions.push(("trailing-magic".into(), rng.range(bytes.len() - MAGIC_LEN, bytes.len())));
+    positions.push(("leading-magic".into(), rng.random_range(0..MAGIC_LEN)));
+    positions.push(("trailing-magic".into(), rng.random_range(bytes.len() - MAGIC_LEN..bytes.len())));
     for (opcode, name) in KINDS {
         let of_kind: Vec<&Record> = base.records.iter().filter(|r| r.opcode == opcode).collect();
         assert!(!of_kind.is_empty(), "run.mcap has no {name} record");
         for _ in 0..3 {
-            let r = of_kind[rng.range(0, of_kind.len())];
-            let at = rng.range(r.offset, r.end());
+            let r = of_kind[rng.random_range(0..of_kind.len())];
+            let at = rng.random_range(r.offset..r.end());
             positions.push((format!("{name}-{}+{}", r.offset, at - r.offset), at));
         }
     }
@@ -779,4 +754,16 @@ fn stats_on_several_files_reports_the_bad_one_and_keeps_the_good_ones() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn plots_onto_a_file_name_the_path() {
+    let dir = temp_root().join("plot-onto-file");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let file = dir.join("figs");
+    std::fs::write(&file, "a file, not a folder").expect("write");
+    let outcome = run(STATS, &[golden_run().into(), "--plot".into(), file.clone().into()]);
+    let stderr = &outcome.stderr;
+    assert_eq!(outcome.code, Some(1), "{stderr}");
+    assert!(stderr.contains(&file.display().to_string()) && stderr.contains("--plot"), "{stderr}");
 }
