@@ -108,8 +108,7 @@ impl Recording {
     /// As [`messages`](Self::messages), but a read that ends at damage (an unfinished file read
     /// with `allow_unfinished`) returns the messages before it, with the damage.
     pub fn messages_before_damage(&self, topics: &[&str]) -> Result<(Vec<RecordedMessage>, Option<RecordingError>), RecordingError> {
-        let exact: Vec<String> = topics.iter().map(|t| format!("^{}$", regex::escape(t))).collect();
-        let filter = crate::replay::MessageFilter::new(&exact, &[], 0, None)?;
+        let filter = crate::replay::MessageFilter::exact_topics(topics);
         let mut out = Vec::new();
         for m in self.file.messages(&filter) {
             match m {

@@ -39,6 +39,12 @@ impl MessageFilter {
         Self::default()
     }
 
+    /// The messages of exactly these topics, at any time.
+    pub fn exact_topics(topics: &[&str]) -> Self {
+        let exact: Vec<String> = topics.iter().map(|t| format!("^{}$", regex::escape(t))).collect();
+        Self::new(&exact, &[], 0, None).expect("escaped topics are valid regexes")
+    }
+
     /// A filter from include and exclude regexes (possibly empty) and a log-time range.
     pub fn new(include: &[String], exclude: &[String], start_ns: u64, end_ns: Option<u64>) -> Result<Self> {
         if let Some(end) = end_ns {

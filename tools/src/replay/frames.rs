@@ -1,7 +1,6 @@
 //! The `/particles/state` frames of a recording: where each one is, and the frame at or just
 //! before a simulated time, decompressing only the chunks of the frames asked for.
 
-use mcap::read::{MessageStream, Options};
 use mcap::records::MessageIndexEntry;
 use plunge_schemas::{plunge as pb, topics};
 
@@ -9,6 +8,8 @@ use super::decode::particle_frame;
 use super::decoded::ParticleFrame;
 use super::error::{ReplayError, Result};
 use super::file::McapFile;
+use super::filter::MessageFilter;
+
 
 /// Two times closer than this are the same instant (s): a frame whose accumulated time is
 /// `T + 1e-18 s` counts as "at `T`". Far below any time step, far above rounding errors.
@@ -82,17 +83,12 @@ impl<'a> FrameCatalogue<'a> {
     }
 
     fn from_linear_read(file: &McapFile) -> Vec<(u64, Locator)> {
-        let mut entries = Vec::new();
-        if let Ok(stream) = MessageStream::new_with_options(file.bytes(), Options::IgnoreEndMagic.into()) {
-            // A damaged tail ends the list; the frames before it stay usable.
-            for message in stream.map_while(|m| m.ok()) {
-                if message.channel.topic == topics::PARTICLES_STATE {
-                    entries.push((message.log_time, Locator::Linear { ordinal: entries.len() }));
-                }
-            }
-        }
-        entries.sort_by_key(|(t, _)| *t);
-        entries
+        // A damaged tail ends the list; the frames before it stay usable.
+        file.messages(&MessageFilter::exact_topics(&[topics::PARTICLES_STATE]))
+            .map_while(|m| m.ok())
+            .enumerate()
+            .map(|(ordinal, m)| (m.log_time, Locator::Linear { ordinal }))
+            .collect()
     }
 
     /// Number of frames.
@@ -139,13 +135,7 @@ impl<'a> FrameCatalogue<'a> {
                 self.decode(&message)
             }
             Locator::Linear { ordinal } => {
-                let stream = MessageStream::new_with_options(self.file.bytes(), Options::IgnoreEndMagic.into())
-                    .map_err(|e| self.file.mcap_error(e))?;
-                let message = stream
-                    .map_while(|m| m.ok())
-                    .filter(|m| m.channel.topic == topics::PARTICLES_STATE)
-                    .nth(*ordinal)
-                    .ok_or_else(missing)?;
+                let message = self.file.messages(&MessageFilter::exact_topics(&[topics::PARTICLES_STATE])).map_while(|m| m.ok()).nth(*ordinal).ok_or_else(missing)?;
                 self.decode(&message)
             }
         }
