@@ -5,7 +5,8 @@
 use glam::DVec2;
 use plunge::physics::stepper::PARALLEL_MIN_DISCS;
 use plunge::physics::{
-    ContactLaw, ContactOptions, DiscSpec, PairLaws, Particles, Stepper, StepperConfig, Wall, World,
+    ContactLaw, ContactOptions, ContactState, ContactTally, CoulombLimit, DiscSpec, LeverArm, PairLaws, Particles, Stepper,
+    StepperConfig, Wall, World,
 };
 use plunge::scene::PairDerived;
 
@@ -451,4 +452,124 @@ fn frictionless_scene_runs_the_kernel_without_friction_and_matches_the_general_o
     assert_eq!(special.ledger.dissipated_friction_j, 0.0);
     // Rest under gravity with friction for comparison: the general kernel does store springs.
     assert!(!falling_gas(0.1).contacts.springs(None).is_empty());
+}
+
+// ---------------------------------------------------------------------------------------
+// Conventions of LAMMPS `pair granular`: the lever arm and the Coulomb cap of a pulling contact.
+// ---------------------------------------------------------------------------------------
+
+/// Two overlapping discs of different radii, sliding past each other: the torque of each
+/// after one step, under the given lever arm, with the contact's δ and tangential force.
+fn one_contact_torques(lever_arm: LeverArm) -> ([f64; 2], f64, f64) {
+    let law = bed_law();
+    let (r0, r1) = (RADIUS_M, 0.75 * RADIUS_M);
+    let overlap = 0.2 * r1;
+    let mut small = disc(r0 + r1 - overlap, 0.0, 0.0, 0.01);
+    small.radius_m = r1;
+    small.mass_kg *= 0.5625;
+    let discs = [disc(0.0, 0.0, 0.0, -0.01), small];
+    let options = ContactOptions { lever_arm, ..ContactOptions::default() };
+    let mut h = Harness::new(&discs, laws(law, wall_law()), vec![], DVec2::ZERO, 1e-7, options);
+    h.step();
+    let p = &h.world.particles;
+    let d = p.position_m[1] - p.position_m[0];
+    let tangent = (d / d.length()).perp();
+    let tangential_n = p.contact_force_n[1].dot(tangent);
+    (
+        [p.contact_torque_n_m[0], p.contact_torque_n_m[1]],
+        r0 + r1 - d.length(),
+        tangential_n,
+    )
+}
+
+#[test]
+fn contact_point_lever_arm_puts_each_torque_at_r_minus_half_the_overlap() {
+    let (radius, delta, ft) = one_contact_torques(LeverArm::Radius);
+    let (contact_point, delta_cp, ft_cp) = one_contact_torques(LeverArm::ContactPoint);
+    // The lever arm changes no force in the first step (the state it starts from is the same).
+    assert_eq!((delta, ft), (delta_cp, ft_cp));
+    assert!(ft.abs() > 1e-6, "the contact has a tangential force ({ft} N)");
+    let radii = [RADIUS_M, 0.75 * RADIUS_M];
+    for k in 0..2 {
+        let at_radius = -ft * radii[k];
+        let at_contact_point = -ft * (radii[k] - 0.5 * delta);
+        assert!((radius[k] - at_radius).abs() <= 1e-12 * at_radius.abs(), "disc {k}: {} vs −F_t r = {at_radius}", radius[k]);
+        assert!(
+            (contact_point[k] - at_contact_point).abs() <= 1e-12 * at_contact_point.abs(),
+            "disc {k}: {} vs −F_t (r − δ/2) = {at_contact_point}",
+            contact_point[k]
+        );
+    }
+}
+
+#[test]
+fn a_pulling_contact_keeps_a_coulomb_cap_only_with_total_magnitude() {
+    let law = bed_law();
+    // Separating fast at a small overlap: the dashpot outweighs the spring, F_n < 0.
+    let contact = ContactState {
+        normal: DVec2::X,
+        overlap_m: 1e-7,
+        normal_velocity_m_per_s: 1.0,
+        slip_velocity_m_per_s: 0.0,
+        inv_smaller_radius_per_m: 1.0 / RADIUS_M,
+    };
+    let expected_normal = law.normal_stiffness_n_per_m * 1e-7 - law.normal_damping_n_s_per_m;
+    assert!(expected_normal < 0.0);
+    let force = |coulomb_limit| {
+        let options = ContactOptions { attractive_normal: true, coulomb_limit, ..ContactOptions::default() };
+        let mut spring_m = 1e-5; // far above any cap
+        let f = law.force::<true>(options, &contact, &mut spring_m, 1e-7, &mut ContactTally::default());
+        (f, spring_m)
+    };
+    let (total, spring_total) = force(CoulombLimit::Total);
+    assert_eq!(total.normal_n, expected_normal);
+    assert_eq!((total.tangential_n, spring_total), (0.0, 0.0), "\"total\": a pulling contact has no friction");
+    let (magnitude, spring_magnitude) = force(CoulombLimit::TotalMagnitude);
+    let cap = law.friction_coefficient * expected_normal.abs();
+    assert_eq!(magnitude.tangential_n, -cap, "\"total_magnitude\": capped at μ|F_n|, opposing the spring");
+    assert_eq!(spring_magnitude, cap / law.tangential_stiffness_n_per_m);
+}
+
+/// A frictional, undamped gas of spinning discs hit hard enough for large overlaps:
+/// (worst |total − start| / start, |lever-arm work| / start, worst error without booking it).
+/// Sliding makes the balance error first order in dt (6.8e-3 at N = 1000, 6.6e-4 at
+/// N = 10,000), while the lever-arm work does not shrink with dt: N = 10,000 separates them.
+fn spinning_gas_energy(lever_arm: LeverArm) -> (f64, f64, f64) {
+    let law = ContactLaw { normal_damping_n_s_per_m: 0.0, friction_coefficient: 0.5, ..bed_law() };
+    let d = PairDerived::new(&law, (mass(), RADIUS_M), Some((mass(), RADIUS_M)), false);
+    let width = 8e-3;
+    let mut walls = Wall::open_box(width).to_vec();
+    walls.push(Wall { name: "top", point_m: DVec2::new(0.0, width), inward_normal: DVec2::NEG_Y });
+    let discs: Vec<DiscSpec> = (0..25)
+        .map(|k| {
+            let (i, j) = ((k % 5) as f64, (k / 5) as f64);
+            let angle = 2.399963 * k as f64;
+            let mut s = disc(1e-3 + 1.5e-3 * i, 1e-3 + 1.5e-3 * j, 3.0 * angle.cos(), 3.0 * angle.sin());
+            s.omega_rad_per_s = 4000.0 * (1.3 * k as f64).sin();
+            s
+        })
+        .collect();
+    let options = ContactOptions { lever_arm, ..ContactOptions::default() };
+    let mut h = Harness::new(&discs, laws(law, ContactLaw { normal_damping_n_s_per_m: 0.0, ..wall_law() }), walls, DVec2::ZERO, d.contact_time_s / 10000.0, options);
+    let e0 = h.world.ledger.total_j();
+    let (mut worst, mut worst_unbooked) = (0.0f64, 0.0f64);
+    while h.time_s() < 5e-3 {
+        h.step();
+        let total = h.world.ledger.total_j();
+        worst = worst.max((total - e0).abs());
+        worst_unbooked = worst_unbooked.max((total + h.world.ledger.lever_arm_work_j - e0).abs());
+    }
+    (worst / e0, h.world.ledger.lever_arm_work_j.abs() / e0, worst_unbooked / e0)
+}
+
+#[test]
+fn contact_point_lever_arm_work_is_booked_so_the_balance_still_measures_integration() {
+    let (error_radius, work_radius, _) = spinning_gas_energy(LeverArm::Radius);
+    assert_eq!(work_radius, 0.0, "no lever-arm work at the radius");
+    let (error, work, unbooked) = spinning_gas_energy(LeverArm::ContactPoint);
+    eprintln!("balance error: radius {error_radius:.3e}, contact point {error:.3e} (unbooked {unbooked:.3e}); lever-arm work {work:.3e} of the start energy");
+    // Measured: errors 6.6e-4 (radius) and 6.0e-4 (contact point), 8.8e-3 unbooked, work 9.3e-3.
+    assert!(work > 10.0 * error, "the lever-arm work ({work:e}) matters against the balance error ({error:e})");
+    assert!(unbooked > 10.0 * error, "without booking it, the balance would be off ({unbooked:e} vs {error:e})");
+    assert!(error < 1.5 * error_radius, "booked, the balance is as good as at the radius ({error:e} vs {error_radius:e})");
 }

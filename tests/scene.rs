@@ -6,6 +6,7 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
+use plunge::physics::{ContactOptions, CoulombLimit, LeverArm};
 use plunge::scene::file::SceneFile;
 use plunge::scene::{Scene, SceneError, StepChoice};
 
@@ -358,6 +359,29 @@ fn paper_fixture_writes_out_every_field() {
         }
         assert!(line.contains('#'), "paper.toml line {}: no comment with the unit: {line}", i + 1);
     }
+}
+
+/// A LAMMPS recipe validates, has the given conventions, and is the paper scene in
+/// everything else: putting the paper's model options back gives exactly the preset.
+#[track_caller]
+fn assert_lammps_recipe(name: &str, attractive_normal: bool, coulomb_limit: CoulombLimit) {
+    let path = fixture(name);
+    let recipe = Scene::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let want = ContactOptions { attractive_normal, coulomb_limit, lever_arm: LeverArm::ContactPoint };
+    assert_eq!(recipe.options, want, "{name}: conventions");
+    let mut file = recipe.effective_file.clone();
+    let model = file.model.as_mut().expect("model");
+    model.attractive_normal = Some(false);
+    model.coulomb_limit = Some(CoulombLimit::Total);
+    model.lever_arm = Some(LeverArm::Radius);
+    let text = toml::to_string(&file).expect("serialises");
+    assert_eq!(scene(&text).expect("validates"), paper(), "{name} differs from the paper scene beyond its [model] options");
+}
+
+#[test]
+fn lammps_recipes_differ_from_the_paper_scene_only_in_their_conventions() {
+    assert_lammps_recipe("lammps-granular.toml", true, CoulombLimit::TotalMagnitude);
+    assert_lammps_recipe("lammps-granular-limit-damping.toml", false, CoulombLimit::Total);
 }
 
 #[test]

@@ -233,6 +233,7 @@ fn energy_round_trip() {
         max_overlap_ratio: 0.01,
         contact_count: 1234,
         slept_j: 2.0e-9,
+        lever_arm_work_j: -3.5e-8,
     };
     let root = plunge::Energy::create(&mut fbb, &args);
     plunge::finish_energy_buffer(&mut fbb, root);
@@ -249,7 +250,7 @@ fn energy_round_trip() {
         (e.balance_error_j(), e.max_overlap_ratio()),
         (-1.0e-12, 0.01)
     );
-    assert_eq!((e.contact_count(), e.slept_j()), (1234, 2.0e-9));
+    assert_eq!((e.contact_count(), e.slept_j(), e.lever_arm_work_j()), (1234, 2.0e-9, -3.5e-8));
 }
 
 #[test]
@@ -295,6 +296,7 @@ fn checkpoint_round_trip_is_bit_exact() {
         asleep: Some(fbb.create_vector(&[true, false, true, false, false])),
         calm_steps: Some(fbb.create_vector(&[0u32, 7, 0, u32::MAX, 1])),
         slept_j: 0.7,
+        lever_arm_work_j: 0.25,
     };
     let root = plunge::Checkpoint::create(&mut fbb, &args);
     plunge::finish_checkpoint_buffer(&mut fbb, root);
@@ -341,6 +343,7 @@ fn checkpoint_round_trip_is_bit_exact() {
     let asleep: Vec<bool> = c.asleep().expect("asleep").iter().collect();
     let calm: Vec<u32> = c.calm_steps().expect("calm_steps").iter().collect();
     assert_eq!((asleep, calm, c.slept_j()), (vec![true, false, true, false, false], vec![0, 7, 0, u32::MAX, 1], 0.7));
+    assert_eq!(c.lever_arm_work_j(), 0.25);
 }
 
 #[test]

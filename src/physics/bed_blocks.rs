@@ -75,7 +75,7 @@ impl BedBlocks {
     /// `parallel`, each phase's blocks run on the rayon pool. With `SLEEP`, pairs of two
     /// sleeping discs are skipped.
     #[allow(clippy::too_many_arguments)]
-    pub fn bed_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool>(
+    pub fn bed_pairs<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool, const SLEEP: bool>(
         &self,
         particles: &mut Particles,
         list: &mut PairList,
@@ -104,9 +104,9 @@ impl BedBlocks {
             let rows_of_block = index * b..((index + 1) * b).min(rows);
             if unchecked {
                 let l = Unchecked::for_validated_pair_list();
-                near_pairs::<EVENTS, FRICTION, SLEEP, _>(l, kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
+                near_pairs::<EVENTS, FRICTION, CONTACT_POINT, SLEEP, _>(l, kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
             } else {
-                near_pairs::<EVENTS, FRICTION, SLEEP, _>(Checked, kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
+                near_pairs::<EVENTS, FRICTION, CONTACT_POINT, SLEEP, _>(Checked, kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
             }
         };
         let mut memories: Vec<&mut [ContactMemory]> = Vec::with_capacity(blocks);
@@ -163,7 +163,7 @@ impl BedBlocks {
             if SLEEP && asleep[i as usize] && asleep[j] {
                 continue;
             }
-            disc_pair::<EVENTS, FRICTION, _>(Checked, &kinematics, &mut acc, i as usize, j, &mut list.memory[k as usize], law, ctx, &mut t, events);
+            disc_pair::<EVENTS, FRICTION, CONTACT_POINT, _>(Checked, &kinematics, &mut acc, i as usize, j, &mut list.memory[k as usize], law, ctx, &mut t, events);
         }
         tally.merge(&t);
     }
@@ -186,7 +186,7 @@ fn valid_pair_list(list: &PairList) -> bool {
 /// of two sleeping discs), with `memory` the rows' pair memory. Everything it reads comes by
 /// value, so that the stores into `acc` cannot make the compiler reload it.
 #[allow(clippy::too_many_arguments)]
-fn near_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool, L: Lookup>(
+fn near_pairs<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool, const SLEEP: bool, L: Lookup>(
     l: L,
     kinematics: Kinematics<'_>,
     asleep: &[bool],
@@ -206,7 +206,7 @@ fn near_pairs<const EVENTS: bool, const FRICTION: bool, const SLEEP: bool, L: Lo
         for k in l.at(first, i) as usize..l.at(first, i + 1) as usize {
             let j = l.at(second, k) as usize;
             if j - i <= b && !(SLEEP && asleep[i] && asleep[j]) {
-                disc_pair::<EVENTS, FRICTION, L>(l, &kinematics, acc, i, j, l.at_mut(memory, k - base), &law, &ctx, tally, events);
+                disc_pair::<EVENTS, FRICTION, CONTACT_POINT, L>(l, &kinematics, acc, i, j, l.at_mut(memory, k - base), &law, &ctx, tally, events);
             }
         }
     }

@@ -18,6 +18,10 @@ pub struct EnergyLedger {
     pub dissipated_friction_j: f64,
     /// Kinetic energy taken from discs as they fell asleep, so far (J; zero without sleeping).
     pub slept_j: f64,
+    /// Work done on the discs by pair friction torques beyond the work of the slip, so far
+    /// (J; zero unless `model.lever_arm = "contact_point"`, where the torques act at r − δ/2
+    /// but the slip is measured at r). An energy source of the model, not of the integration.
+    pub lever_arm_work_j: f64,
 }
 
 impl EnergyLedger {
@@ -26,9 +30,11 @@ impl EnergyLedger {
         self.kinetic_j + self.rotational_j + self.gravitational_j + self.elastic_j
     }
 
-    /// Mechanical energy plus everything dissipated: constant for an exact integration (J).
+    /// Mechanical energy plus everything dissipated, less the lever-arm work: constant for an
+    /// exact integration (J).
     pub fn total_j(&self) -> f64 {
         self.mechanical_j() + self.dissipated_normal_j + self.dissipated_friction_j + self.slept_j
+            - self.lever_arm_work_j
     }
 
     /// Energy that can move things: kinetic + rotational + elastic (J).

@@ -2,20 +2,22 @@
 //! accumulated into the particles' contact force and torque, with contact events on request.
 //!
 //! Each loop is compiled twice through `EVENTS`: without events the peak-force memory is
-//! never touched, so a run that records no contacts pays nothing for them; and twice through
-//! `FRICTION`: a pair type without friction has no tangential spring, slider or torque.
+//! never touched, so a run that records no contacts pays nothing for them; twice through
+//! `FRICTION`: a pair type without friction has no tangential spring, slider or torque; and
+//! the pair loops twice through `CONTACT_POINT` (the lever arm r − δ/2 and its work), so the
+//! default lever arm costs nothing for the option.
 
 use glam::DVec2;
 
 use super::kernel::{Checked, Kernel, Lookup};
 use super::contacts::{wall_body, ContactEvent, ContactEventKind, ContactMemory, ContactSet, PartnerList};
 use super::bed_blocks::BedBlocks;
-use super::law::{ContactLaw, ContactOptions, ContactState, ContactTally};
+use super::law::{ContactForce, ContactLaw, ContactOptions, ContactState, ContactTally, LeverArm};
 use super::particles::{Accumulators, Kinematics, Particles};
 use super::walls::Wall;
 
 /// The contact laws of the three pair types.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct PairLaws {
     /// Bed disc against bed disc.
     pub bed_bed: ContactLaw,
@@ -69,7 +71,9 @@ pub fn evaluate<const EVENTS: bool>(
     particles.contact_force_n[bed..].fill(DVec2::ZERO);
     particles.contact_torque_n_m[bed..].fill(0.0);
     let mut tally = ContactTally::default();
-    // Each pair type's loop is compiled with or without the tangential spring, as its law needs.
+    // Each pair type's loop is compiled with or without the tangential spring, as its law
+    // needs, and the pair loops with the lever arm of the scene.
+    let contact_point = ctx.options.lever_arm == LeverArm::ContactPoint;
     macro_rules! with_friction {
         ($law:expr, $($call:ident)::+, $args:tt) => {
             if $law.has_friction() {
@@ -79,22 +83,33 @@ pub fn evaluate<const EVENTS: bool>(
             }
         };
     }
-    // The bed–bed loop is also compiled with or without the sleeping-pair test.
-    macro_rules! bed_pairs {
-        ($friction:literal, $sleep:literal) => {
-            blocks.bed_pairs::<EVENTS, $friction, $sleep>(particles, &mut contacts.bed, ctx, &mut tally, events, parallel)
+    macro_rules! with_lever_arm {
+        ($law:expr, $($call:ident)::+, $args:tt) => {
+            match ($law.has_friction(), contact_point) {
+                (true, false) => $($call)::+::<EVENTS, true, false> $args,
+                (true, true) => $($call)::+::<EVENTS, true, true> $args,
+                (false, _) => $($call)::+::<EVENTS, false, false> $args,
+            }
         };
     }
-    match (ctx.laws.bed_bed.has_friction(), sleeping) {
-        (true, true) => bed_pairs!(true, true),
-        (true, false) => bed_pairs!(true, false),
-        (false, true) => bed_pairs!(false, true),
-        (false, false) => bed_pairs!(false, false),
+    // The bed–bed loop is also compiled with or without the sleeping-pair test.
+    macro_rules! bed_pairs {
+        ($friction:literal, $contact_point:literal, $sleep:literal) => {
+            blocks.bed_pairs::<EVENTS, $friction, $contact_point, $sleep>(particles, &mut contacts.bed, ctx, &mut tally, events, parallel)
+        };
+    }
+    match (ctx.laws.bed_bed.has_friction(), contact_point, sleeping) {
+        (true, false, true) => bed_pairs!(true, false, true),
+        (true, false, false) => bed_pairs!(true, false, false),
+        (true, true, true) => bed_pairs!(true, true, true),
+        (true, true, false) => bed_pairs!(true, true, false),
+        (false, _, true) => bed_pairs!(false, false, true),
+        (false, _, false) => bed_pairs!(false, false, false),
     }
     if let Some(p) = particles.projectile() {
         let before = tally.contact_count;
         let list = &mut contacts.projectile;
-        with_friction!(ctx.laws.projectile_bed, body_pairs, (particles, p, list, ctx, &mut tally, events));
+        with_lever_arm!(ctx.laws.projectile_bed, body_pairs, (particles, p, list, ctx, &mut tally, events));
         tally.projectile_contact_count = tally.contact_count - before;
     }
     for (w, (wall, list)) in ctx.walls.iter().zip(contacts.walls.iter_mut()).enumerate() {
@@ -126,26 +141,38 @@ pub(super) fn disc_contact<L: Lookup>(l: L, p: &Kinematics<'_>, i: usize, j: usi
     })
 }
 
-/// Applies a contact force on `j` (and its reaction on `i`), with the friction torques.
+/// Applies a contact force on `j` (and its reaction on `i`), with the friction torques at
+/// the lever arms r (or, with `CONTACT_POINT`, r − δ/2, booking the torques' work beyond the
+/// slip's).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn apply_pair<const FRICTION: bool, L: Lookup>(
+fn apply_pair<const FRICTION: bool, const CONTACT_POINT: bool, L: Lookup>(
     l: L,
     p: &Kinematics<'_>,
     acc: &mut Accumulators<'_>,
     i: usize,
     j: usize,
-    normal: DVec2,
-    normal_n: f64,
-    tangential_n: f64,
+    contact: &ContactState,
+    force: ContactForce,
+    ctx: &ForceContext<'_>,
+    tally: &mut ContactTally,
 ) {
-    let force = normal * normal_n + normal.perp() * tangential_n;
+    let normal = contact.normal;
+    let tangential_n = force.tangential_n;
+    let total = normal * force.normal_n + normal.perp() * tangential_n;
     let (a, b) = (i - acc.first, j - acc.first);
-    *l.at_mut(acc.force_n, b) += force;
-    *l.at_mut(acc.force_n, a) -= force;
+    *l.at_mut(acc.force_n, b) += total;
+    *l.at_mut(acc.force_n, a) -= total;
     if FRICTION {
-        *l.at_mut(acc.torque_n_m, a) -= tangential_n * l.at(p.radius_m, i);
-        *l.at_mut(acc.torque_n_m, b) -= tangential_n * l.at(p.radius_m, j);
+        let lever = if CONTACT_POINT { LeverArm::ContactPoint } else { LeverArm::Radius };
+        let overlap_m = contact.overlap_m;
+        *l.at_mut(acc.torque_n_m, a) -= tangential_n * lever.pair_arm_m(l.at(p.radius_m, i), overlap_m);
+        *l.at_mut(acc.torque_n_m, b) -= tangential_n * lever.pair_arm_m(l.at(p.radius_m, j), overlap_m);
+        if CONTACT_POINT {
+            // Torque power −F_t·(a_i ω_i + a_j ω_j) against the slip's −F_t·(r_i ω_i + r_j ω_j).
+            let spin_sum = l.at(p.omega_rad_per_s, i) + l.at(p.omega_rad_per_s, j);
+            tally.lever_arm_work_j += tangential_n * 0.5 * overlap_m * spin_sum * ctx.dt_s;
+        }
     }
 }
 
@@ -192,7 +219,7 @@ fn disc_event(p: &Kinematics<'_>, kind: ContactEventKind, i: usize, j: usize, pe
 /// tally and (with `EVENTS`) its events.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn disc_pair<const EVENTS: bool, const FRICTION: bool, L: Lookup>(
+pub(super) fn disc_pair<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool, L: Lookup>(
     l: L,
     p: &Kinematics<'_>,
     acc: &mut Accumulators<'_>,
@@ -207,7 +234,7 @@ pub(super) fn disc_pair<const EVENTS: bool, const FRICTION: bool, L: Lookup>(
     match disc_contact(l, p, i, j) {
         Some(c) => {
             let f = law.force::<FRICTION>(ctx.options, &c, &mut memory.spring_m, ctx.dt_s, tally);
-            apply_pair::<FRICTION, L>(l, p, acc, i, j, c.normal, f.normal_n, f.tangential_n);
+            apply_pair::<FRICTION, CONTACT_POINT, L>(l, p, acc, i, j, &c, f, ctx, tally);
             if EVENTS {
                 touched(memory, f.normal_n, |n| disc_event(p, ContactEventKind::Begin, i, j, n), events);
             }
@@ -221,7 +248,7 @@ pub(super) fn disc_pair<const EVENTS: bool, const FRICTION: bool, L: Lookup>(
     }
 }
 
-fn body_pairs<const EVENTS: bool, const FRICTION: bool>(
+fn body_pairs<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
     p: &mut Particles,
     body: usize,
     list: &mut PartnerList,
@@ -232,7 +259,7 @@ fn body_pairs<const EVENTS: bool, const FRICTION: bool>(
     let law = &ctx.laws.projectile_bed;
     let (kinematics, _, mut acc) = p.kernel_views();
     for (j, memory) in list.index.iter().zip(list.memory.iter_mut()) {
-        disc_pair::<EVENTS, FRICTION, _>(Checked, &kinematics, &mut acc, body, *j as usize, memory, law, ctx, tally, events);
+        disc_pair::<EVENTS, FRICTION, CONTACT_POINT, _>(Checked, &kinematics, &mut acc, body, *j as usize, memory, law, ctx, tally, events);
     }
 }
 

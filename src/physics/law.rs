@@ -16,11 +16,13 @@
 //!   elastic part only ([`CoulombLimit::Elastic`]).
 //! - The spring resets to zero when the discs separate (δ ≤ 0); the energy it held is booked as
 //!   friction loss.
-//! - Branch lengths to the contact point are the radii, as in LAMMPS's `gran/*` pair styles
-//!   and `fix wall/gran` (its newer `pair granular` uses r − δ/2). The radii stay meaningful
-//!   under the paper's very large overlaps, where r − δ/2 of a bed grain can turn negative.
-//! - With an attractive normal force allowed, the Coulomb cap of a pulling contact is zero
-//!   (LAMMPS uses |F_n| instead).
+//! - The lever arm of a pair's friction torque is the radius by default, as in LAMMPS's
+//!   `gran/*` pair styles and `fix wall/gran` ([`LeverArm::Radius`]); LAMMPS's `pair granular`
+//!   uses r − δ/2 ([`LeverArm::ContactPoint`]; walls keep r). The slip velocity uses the radii
+//!   either way. The radii stay meaningful under the paper's very large overlaps, where
+//!   r − δ/2 of a bed grain can turn negative.
+//! - With an attractive normal force allowed, the Coulomb cap of a pulling contact is zero by
+//!   default; [`CoulombLimit::TotalMagnitude`] uses |F_n| as LAMMPS does.
 
 use glam::DVec2;
 
@@ -45,6 +47,33 @@ pub enum CoulombLimit {
     Total,
     /// |F_t| ≤ μ·k_n δ, the elastic part only.
     Elastic,
+    /// |F_t| ≤ μ·|k_n δ − c_n v_n|: as `Total`, but a pulling contact (possible only with
+    /// an attractive normal force) keeps a cap, as in LAMMPS `pair granular`.
+    TotalMagnitude,
+}
+
+/// Where a pair contact's tangential force acts for the torque it exerts on each disc.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LeverArm {
+    /// At the radius r (LAMMPS `gran/*` and `fix wall/gran`; the default).
+    #[default]
+    Radius,
+    /// At the middle of the overlap, r − δ/2 from each centre (LAMMPS `pair granular`).
+    /// Walls keep r. The slip velocity still uses r, so the torques do more (or less) work
+    /// than the slip: [`ContactTally::lever_arm_work_j`] books the difference.
+    ContactPoint,
+}
+
+impl LeverArm {
+    /// Distance from a disc's centre to where a pair contact's tangential force acts (m).
+    #[inline(always)]
+    pub fn pair_arm_m(self, radius_m: f64, overlap_m: f64) -> f64 {
+        match self {
+            LeverArm::Radius => radius_m,
+            LeverArm::ContactPoint => radius_m - 0.5 * overlap_m,
+        }
+    }
 }
 
 /// Model conventions shared by every contact.
@@ -54,11 +83,13 @@ pub struct ContactOptions {
     pub attractive_normal: bool,
     /// Which normal force caps the tangential force.
     pub coulomb_limit: CoulombLimit,
+    /// Lever arm of the friction torque of pair contacts.
+    pub lever_arm: LeverArm,
 }
 
 impl Default for ContactOptions {
     fn default() -> Self {
-        Self { attractive_normal: false, coulomb_limit: CoulombLimit::Total }
+        Self { attractive_normal: false, coulomb_limit: CoulombLimit::Total, lever_arm: LeverArm::Radius }
     }
 }
 
@@ -72,6 +103,9 @@ pub struct ContactTally {
     pub dissipated_normal_j: f64,
     /// Energy dissipated by Coulomb sliding and springs released at separation (J).
     pub dissipated_friction_j: f64,
+    /// Work done on the discs by pair friction torques beyond the work the slip accounts for
+    /// (J; nonzero only with [`LeverArm::ContactPoint`]).
+    pub lever_arm_work_j: f64,
     /// Largest overlap divided by the smaller radius of its pair.
     pub max_overlap_ratio: f64,
     /// Number of touching pairs (walls included).
@@ -86,6 +120,7 @@ impl ContactTally {
         self.elastic_j += other.elastic_j;
         self.dissipated_normal_j += other.dissipated_normal_j;
         self.dissipated_friction_j += other.dissipated_friction_j;
+        self.lever_arm_work_j += other.lever_arm_work_j;
         self.max_overlap_ratio = self.max_overlap_ratio.max(other.max_overlap_ratio);
         self.contact_count += other.contact_count;
         self.projectile_contact_count += other.projectile_contact_count;
@@ -160,6 +195,7 @@ impl ContactLaw {
         let cap_normal_n = match options.coulomb_limit {
             CoulombLimit::Total => normal_n,
             CoulombLimit::Elastic => elastic_normal_n,
+            CoulombLimit::TotalMagnitude => normal_n.abs(),
         };
         let cap_n = self.friction_coefficient * cap_normal_n.max(0.0);
         if tangential_n.abs() > cap_n {

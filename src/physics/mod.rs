@@ -21,7 +21,7 @@ pub use contacts::{ContactEvent, ContactEventKind, ContactMemory, ContactSet, Sp
 pub use energy::EnergyLedger;
 pub use error::StepError;
 pub use forces::{ForceContext, PairLaws};
-pub use law::{ContactLaw, ContactOptions, ContactTally, CoulombLimit};
+pub use law::{ContactForce, ContactLaw, ContactOptions, ContactState, ContactTally, CoulombLimit, LeverArm};
 pub use particles::{DiscSpec, Particles};
 pub use sink::{StepSink, StepView};
 pub use sleep::SleepConfig;

@@ -270,11 +270,12 @@ fn held_load(i: usize, particles: &Particles, inputs: &SleepInputs<'_>) -> HeldL
     let (contacts, ctx) = (inputs.contacts, &inputs.laws);
     let mut load = HeldLoad::default();
     let kinematics = particles.kinematics();
-    let mut add = |c: &ContactState, law: &ContactLaw, spring_m: f64, force_sign: f64, share: f64, half_contacts: u32| {
+    // `arm_m`: where the tangential force acts on disc i (a pair's lever arm, or the radius).
+    let mut add = |c: &ContactState, law: &ContactLaw, spring_m: f64, force_sign: f64, share: f64, half_contacts: u32, arm_m: f64| {
         let mut tally = ContactTally::default();
         let f = static_force(law, ctx.options, c, spring_m, &mut tally);
         load.force_n += force_sign * (c.normal * f.normal_n + c.normal.perp() * f.tangential_n);
-        load.torque_n_m -= f.tangential_n * particles.radius_m[i];
+        load.torque_n_m -= f.tangential_n * arm_m;
         load.elastic_j += share * tally.elastic_j;
         load.max_overlap_ratio = load.max_overlap_ratio.max(tally.max_overlap_ratio);
         load.half_contacts += half_contacts;
@@ -288,13 +289,14 @@ fn held_load(i: usize, particles: &Particles, inputs: &SleepInputs<'_>) -> HeldL
         if let Some(c) = disc_contact(Checked, &kinematics, first, second) {
             // The law gives the force on the second disc.
             let sign = if i == second { 1.0 } else { -1.0 };
-            add(&c, &ctx.laws.bed_bed, contacts.bed.memory[k as usize].spring_m, sign, 0.5, 1);
+            let arm_m = ctx.options.lever_arm.pair_arm_m(particles.radius_m[i], c.overlap_m);
+            add(&c, &ctx.laws.bed_bed, contacts.bed.memory[k as usize].spring_m, sign, 0.5, 1, arm_m);
         }
     }
     for (wall, list) in ctx.walls.iter().zip(&contacts.walls) {
         if let Ok(slot) = list.index.binary_search(&(i as u32)) {
             if let Some(c) = wall_contact(particles, wall, i) {
-                add(&c, &ctx.laws.wall, list.memory[slot].spring_m, 1.0, 1.0, 2);
+                add(&c, &ctx.laws.wall, list.memory[slot].spring_m, 1.0, 1.0, 2, particles.radius_m[i]);
             }
         }
     }

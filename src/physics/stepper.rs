@@ -307,6 +307,7 @@ impl Stepper {
         ledger.elastic_j = world.tally.elastic_j;
         ledger.dissipated_normal_j += world.tally.dissipated_normal_j;
         ledger.dissipated_friction_j += world.tally.dissipated_friction_j;
+        ledger.lever_arm_work_j += world.tally.lever_arm_work_j;
         self.check(world, total_before_j)?;
         let view = world.view(dt, &self.events);
         sink.end_step(&view).map_err(StepError::Sink)

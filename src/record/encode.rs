@@ -229,6 +229,7 @@ pub fn energy(fbb: &mut FlatBufferBuilder<'_>, e: &EnergyData) -> Vec<u8> {
             max_overlap_ratio: e.max_overlap_ratio,
             contact_count: e.contact_count,
             slept_j: l.slept_j,
+            lever_arm_work_j: l.lever_arm_work_j,
         },
     );
     fbb.finish(root, None);
@@ -321,6 +322,7 @@ pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8
             asleep,
             calm_steps,
             slept_j: l.slept_j,
+            lever_arm_work_j: l.lever_arm_work_j,
         },
     );
     fbb.finish(root, None);

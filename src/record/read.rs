@@ -149,6 +149,7 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
             dissipated_normal_j: c.dissipated_normal_j(),
             dissipated_friction_j: c.dissipated_friction_j(),
             slept_j: c.slept_j(),
+            lever_arm_work_j: c.lever_arm_work_j(),
         },
         calm_steps,
     })

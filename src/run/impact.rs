@@ -167,6 +167,7 @@ impl Impact {
             },
             dissipated_normal_j: ledger.dissipated_normal_j,
             dissipated_friction_j: ledger.dissipated_friction_j,
+            lever_arm_work_j: ledger.lever_arm_work_j,
             mean_asleep_fraction: self.asleep_disc_steps as f64 / (steps.max(1) * p.bed_len().max(1) as u64) as f64,
             dt_s: scene.time.dt_s,
             steps_per_contact: scene.time.steps_per_contact,

@@ -39,6 +39,8 @@ pub struct RunSummary {
     pub dissipated_normal_j: f64,
     /// Energy dissipated by friction (J).
     pub dissipated_friction_j: f64,
+    /// Work of pair friction torques beyond the slip's (J; 0 unless `lever_arm = "contact_point"`).
+    pub lever_arm_work_j: f64,
     /// Mean fraction of the bed discs asleep over the run's steps (0 without sleeping).
     pub mean_asleep_fraction: f64,
     /// Time step (s).

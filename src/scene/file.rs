@@ -136,9 +136,14 @@ pub struct ModelFile {
     /// Whether the normal force may pull at the end of a contact (default false).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub attractive_normal: Option<bool>,
-    /// Which normal force caps friction: "total" (spring + dashpot, default) or "elastic".
+    /// Which normal force caps friction: "total" (spring + dashpot, default; a pulling
+    /// contact has no friction), "total_magnitude" (|spring + dashpot|, as LAMMPS) or "elastic".
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coulomb_limit: Option<crate::physics::CoulombLimit>,
+    /// Lever arm of a pair contact's friction torque: "radius" (default) or "contact_point"
+    /// (r − δ/2, as LAMMPS `pair granular`; walls keep r).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lever_arm: Option<crate::physics::LeverArm>,
 }
 
 /// `[contact]`: contact laws.

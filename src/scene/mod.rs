@@ -182,8 +182,9 @@ pub struct Scene {
     pub thickness_m: f64,
     /// Contact conventions.
     pub options: ContactOptions,
-    /// Contact laws.
-    #[serde(skip)]
+    /// Contact laws (under `contact`, as in the scene file, so that a recording's `scene`
+    /// metadata has `contact.bed_bed.normal_stiffness_n_per_m` etc.).
+    #[serde(rename = "contact")]
     pub laws: PairLaws,
     /// Impact-run time step.
     pub time: TimeStep,

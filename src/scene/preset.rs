@@ -5,7 +5,7 @@ use super::file::{
     BedFile, BoxFile, ContactsFile, GravityFile, LawFile, ModelFile, ProjectileFile, SceneFile, SettleFile,
     SleepFile, StopFile, TimeFile, WallName,
 };
-use crate::physics::CoulombLimit;
+use crate::physics::{CoulombLimit, LeverArm};
 
 /// Table 1 of the paper, dimensionless, and the scales that make it SI.
 pub mod table1 {
@@ -107,6 +107,7 @@ pub fn paper() -> SceneFile {
             thickness_m: None,
             attractive_normal: Some(false),
             coulomb_limit: Some(CoulombLimit::Total),
+            lever_arm: Some(LeverArm::Radius),
         }),
         contact: Some(ContactsFile {
             bed_bed: Some(law(KN_PP, CN_PP, KT_PP, MU_PP)),

@@ -250,6 +250,7 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let options = ContactOptions {
         attractive_normal: need(model.attractive_normal, "model.attractive_normal")?,
         coulomb_limit: need(model.coulomb_limit, "model.coulomb_limit")?,
+        lever_arm: need(model.lever_arm, "model.lever_arm")?,
     };
 
     // The effective file spells out the defaults derived from other fields.

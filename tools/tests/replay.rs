@@ -150,6 +150,7 @@ fn energy(fbb: &mut FlatBufferBuilder<'_>) -> Vec<u8> {
             max_overlap_ratio: e[7],
             contact_count: 7,
             slept_j: 0.0,
+            lever_arm_work_j: 0.0,
         },
     );
     fbb.finish(root, None);

@@ -361,6 +361,7 @@ fn energy_message(fbb: &mut FlatBufferBuilder<'_>, step: u64, e: &EnergyValues) 
             max_overlap_ratio: e.overlap,
             contact_count: 7,
             slept_j: 0.0,
+            lever_arm_work_j: 0.0,
         },
     );
     fbb.finish(root, None);

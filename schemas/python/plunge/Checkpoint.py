@@ -503,8 +503,16 @@ class Checkpoint(object):
             return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
         return 0.0
 
+    # Ledger: work done on the discs by pair friction torques beyond the work of the slip, since the start (J).
+    # Checkpoint
+    def LeverArmWorkJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(54))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return 0.0
+
 def CheckpointStart(builder):
-    builder.StartObject(25)
+    builder.StartObject(26)
 
 def Start(builder):
     CheckpointStart(builder)
@@ -742,6 +750,12 @@ def CheckpointAddSleptJ(builder, sleptJ):
 
 def AddSleptJ(builder, sleptJ):
     CheckpointAddSleptJ(builder, sleptJ)
+
+def CheckpointAddLeverArmWorkJ(builder, leverArmWorkJ):
+    builder.PrependFloat64Slot(25, leverArmWorkJ, 0.0)
+
+def AddLeverArmWorkJ(builder, leverArmWorkJ):
+    CheckpointAddLeverArmWorkJ(builder, leverArmWorkJ)
 
 def CheckpointEnd(builder):
     return builder.EndObject()

@@ -122,8 +122,16 @@ class Energy(object):
             return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
         return 0.0
 
+    # Work done on the discs by pair friction torques beyond the work of the slip, since the start; zero unless the scene's lever arm is "contact_point"; the balance error subtracts it (J).
+    # Energy
+    def LeverArmWorkJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(28))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return 0.0
+
 def EnergyStart(builder):
-    builder.StartObject(12)
+    builder.StartObject(13)
 
 def Start(builder):
     EnergyStart(builder)
@@ -199,6 +207,12 @@ def EnergyAddSleptJ(builder, sleptJ):
 
 def AddSleptJ(builder, sleptJ):
     EnergyAddSleptJ(builder, sleptJ)
+
+def EnergyAddLeverArmWorkJ(builder, leverArmWorkJ):
+    builder.PrependFloat64Slot(12, leverArmWorkJ, 0.0)
+
+def AddLeverArmWorkJ(builder, leverArmWorkJ):
+    EnergyAddLeverArmWorkJ(builder, leverArmWorkJ)
 
 def EnergyEnd(builder):
     return builder.EndObject()

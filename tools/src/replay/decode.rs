@@ -152,6 +152,7 @@ pub(crate) fn energy(e: &pb::Energy<'_>) -> Energy {
         dissipated_normal_j: e.dissipated_normal_j(),
         dissipated_friction_j: e.dissipated_friction_j(),
         slept_j: e.slept_j(),
+        lever_arm_work_j: e.lever_arm_work_j(),
         balance_error_j: e.balance_error_j(),
         max_overlap_ratio: e.max_overlap_ratio(),
         contact_count: e.contact_count(),

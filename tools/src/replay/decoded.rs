@@ -217,6 +217,9 @@ pub struct Energy {
     pub dissipated_friction_j: f64,
     /// Kinetic energy taken from discs as they fell asleep so far (J; zero without sleeping).
     pub slept_j: f64,
+    /// Work of pair friction torques beyond the slip's so far (J; zero unless the lever arm
+    /// is "contact_point").
+    pub lever_arm_work_j: f64,
     /// Energy balance error (J).
     pub balance_error_j: f64,
     /// Largest overlap / smaller radius.

@@ -45,6 +45,7 @@ impl<'a> Checkpoint<'a> {
   pub const VT_ASLEEP: ::flatbuffers::VOffsetT = 48;
   pub const VT_CALM_STEPS: ::flatbuffers::VOffsetT = 50;
   pub const VT_SLEPT_J: ::flatbuffers::VOffsetT = 52;
+  pub const VT_LEVER_ARM_WORK_J: ::flatbuffers::VOffsetT = 54;
 
   #[inline]
   pub unsafe fn init_from_table(table: ::flatbuffers::Table<'a>) -> Self {
@@ -56,6 +57,7 @@ impl<'a> Checkpoint<'a> {
     args: &'args CheckpointArgs<'args>
   ) -> ::flatbuffers::WIPOffset<Checkpoint<'bldr>> {
     let mut builder = CheckpointBuilder::new(_fbb);
+    builder.add_lever_arm_work_j(args.lever_arm_work_j);
     builder.add_slept_j(args.slept_j);
     builder.add_dissipated_friction_j(args.dissipated_friction_j);
     builder.add_dissipated_normal_j(args.dissipated_normal_j);
@@ -285,6 +287,14 @@ impl<'a> Checkpoint<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<f64>(Checkpoint::VT_SLEPT_J, Some(0.0)).unwrap()}
   }
+  /// Ledger: work done on the discs by pair friction torques beyond the work of the slip, since the start (J).
+  #[inline]
+  pub fn lever_arm_work_j(&self) -> f64 {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Checkpoint::VT_LEVER_ARM_WORK_J, Some(0.0)).unwrap()}
+  }
 }
 
 impl ::flatbuffers::Verifiable for Checkpoint<'_> {
@@ -318,6 +328,7 @@ impl ::flatbuffers::Verifiable for Checkpoint<'_> {
      .visit_field::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'_, bool>>>("asleep", Self::VT_ASLEEP, false)?
      .visit_field::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'_, u32>>>("calm_steps", Self::VT_CALM_STEPS, false)?
      .visit_field::<f64>("slept_j", Self::VT_SLEPT_J, false)?
+     .visit_field::<f64>("lever_arm_work_j", Self::VT_LEVER_ARM_WORK_J, false)?
      .finish();
     Ok(())
   }
@@ -348,6 +359,7 @@ pub struct CheckpointArgs<'a> {
     pub asleep: Option<::flatbuffers::WIPOffset<::flatbuffers::Vector<'a, bool>>>,
     pub calm_steps: Option<::flatbuffers::WIPOffset<::flatbuffers::Vector<'a, u32>>>,
     pub slept_j: f64,
+    pub lever_arm_work_j: f64,
 }
 impl<'a> Default for CheckpointArgs<'a> {
   #[inline]
@@ -378,6 +390,7 @@ impl<'a> Default for CheckpointArgs<'a> {
       asleep: None,
       calm_steps: None,
       slept_j: 0.0,
+      lever_arm_work_j: 0.0,
     }
   }
 }
@@ -488,6 +501,10 @@ impl<'a: 'b, 'b, A: ::flatbuffers::Allocator + 'a> CheckpointBuilder<'a, 'b, A> 
     self.fbb_.push_slot::<f64>(Checkpoint::VT_SLEPT_J, slept_j, 0.0);
   }
   #[inline]
+  pub fn add_lever_arm_work_j(&mut self, lever_arm_work_j: f64) {
+    self.fbb_.push_slot::<f64>(Checkpoint::VT_LEVER_ARM_WORK_J, lever_arm_work_j, 0.0);
+  }
+  #[inline]
   pub fn new(_fbb: &'b mut ::flatbuffers::FlatBufferBuilder<'a, A>) -> CheckpointBuilder<'a, 'b, A> {
     let start = _fbb.start_table();
     CheckpointBuilder {
@@ -530,6 +547,7 @@ impl ::core::fmt::Debug for Checkpoint<'_> {
       ds.field("asleep", &self.asleep());
       ds.field("calm_steps", &self.calm_steps());
       ds.field("slept_j", &self.slept_j());
+      ds.field("lever_arm_work_j", &self.lever_arm_work_j());
       ds.finish()
   }
 }

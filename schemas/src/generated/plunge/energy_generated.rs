@@ -32,6 +32,7 @@ impl<'a> Energy<'a> {
   pub const VT_MAX_OVERLAP_RATIO: ::flatbuffers::VOffsetT = 22;
   pub const VT_CONTACT_COUNT: ::flatbuffers::VOffsetT = 24;
   pub const VT_SLEPT_J: ::flatbuffers::VOffsetT = 26;
+  pub const VT_LEVER_ARM_WORK_J: ::flatbuffers::VOffsetT = 28;
 
   #[inline]
   pub unsafe fn init_from_table(table: ::flatbuffers::Table<'a>) -> Self {
@@ -43,6 +44,7 @@ impl<'a> Energy<'a> {
     args: &'args EnergyArgs
   ) -> ::flatbuffers::WIPOffset<Energy<'bldr>> {
     let mut builder = EnergyBuilder::new(_fbb);
+    builder.add_lever_arm_work_j(args.lever_arm_work_j);
     builder.add_slept_j(args.slept_j);
     builder.add_max_overlap_ratio(args.max_overlap_ratio);
     builder.add_balance_error_j(args.balance_error_j);
@@ -155,6 +157,14 @@ impl<'a> Energy<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<f64>(Energy::VT_SLEPT_J, Some(0.0)).unwrap()}
   }
+  /// Work done on the discs by pair friction torques beyond the work of the slip, since the start; zero unless the scene's lever arm is "contact_point"; the balance error subtracts it (J).
+  #[inline]
+  pub fn lever_arm_work_j(&self) -> f64 {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Energy::VT_LEVER_ARM_WORK_J, Some(0.0)).unwrap()}
+  }
 }
 
 impl ::flatbuffers::Verifiable for Energy<'_> {
@@ -175,6 +185,7 @@ impl ::flatbuffers::Verifiable for Energy<'_> {
      .visit_field::<f64>("max_overlap_ratio", Self::VT_MAX_OVERLAP_RATIO, false)?
      .visit_field::<u32>("contact_count", Self::VT_CONTACT_COUNT, false)?
      .visit_field::<f64>("slept_j", Self::VT_SLEPT_J, false)?
+     .visit_field::<f64>("lever_arm_work_j", Self::VT_LEVER_ARM_WORK_J, false)?
      .finish();
     Ok(())
   }
@@ -192,6 +203,7 @@ pub struct EnergyArgs {
     pub max_overlap_ratio: f64,
     pub contact_count: u32,
     pub slept_j: f64,
+    pub lever_arm_work_j: f64,
 }
 impl<'a> Default for EnergyArgs {
   #[inline]
@@ -209,6 +221,7 @@ impl<'a> Default for EnergyArgs {
       max_overlap_ratio: 0.0,
       contact_count: 0,
       slept_j: 0.0,
+      lever_arm_work_j: 0.0,
     }
   }
 }
@@ -267,6 +280,10 @@ impl<'a: 'b, 'b, A: ::flatbuffers::Allocator + 'a> EnergyBuilder<'a, 'b, A> {
     self.fbb_.push_slot::<f64>(Energy::VT_SLEPT_J, slept_j, 0.0);
   }
   #[inline]
+  pub fn add_lever_arm_work_j(&mut self, lever_arm_work_j: f64) {
+    self.fbb_.push_slot::<f64>(Energy::VT_LEVER_ARM_WORK_J, lever_arm_work_j, 0.0);
+  }
+  #[inline]
   pub fn new(_fbb: &'b mut ::flatbuffers::FlatBufferBuilder<'a, A>) -> EnergyBuilder<'a, 'b, A> {
     let start = _fbb.start_table();
     EnergyBuilder {
@@ -296,6 +313,7 @@ impl ::core::fmt::Debug for Energy<'_> {
       ds.field("max_overlap_ratio", &self.max_overlap_ratio());
       ds.field("contact_count", &self.contact_count());
       ds.field("slept_j", &self.slept_j());
+      ds.field("lever_arm_work_j", &self.lever_arm_work_j());
       ds.finish()
   }
 }
