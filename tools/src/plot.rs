@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::stats::GroupStats;
+use crate::stats::{GroupStats, SpeedPoint};
 
 /// A plot that could not be drawn or written.
 #[derive(Debug, thiserror::Error)]
@@ -120,13 +120,18 @@ fn draw_loglog<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The points of `g` with a mean (at least one run counted): (point, mean, CI half-width), in mm.
+fn measured(g: &GroupStats) -> Vec<(&SpeedPoint, f64, Option<f64>)> {
+    g.points.iter().filter_map(|p| Some((p, p.mean_max_depth_m? * 1e3, p.ci95_max_depth_m.map(|c| c * 1e3)))).collect()
+}
+
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats], log_axes: bool) -> DrawResult<DB> {
     root.fill(&WHITE)?;
-    let points = || groups.iter().flat_map(|g| g.points.iter());
-    let v_max = points().map(|p| p.impact_speed_m_per_s).fold(1.0, f64::max) * 1.1;
-    let v_min = points().map(|p| p.impact_speed_m_per_s).fold(f64::INFINITY, f64::min).min(v_max / 2.0) / 1.2;
-    let d_max = points().map(|p| (p.mean_max_depth_m + p.ci95_max_depth_m) * 1e3).fold(1.0, f64::max) * 1.1;
-    let d_min = points().map(|p| (p.mean_max_depth_m * 1e3).max(1e-3)).fold(f64::INFINITY, f64::min).min(d_max / 2.0) / 1.5;
+    let all: Vec<_> = groups.iter().flat_map(measured).collect();
+    let v_max = all.iter().map(|(p, ..)| p.impact_speed_m_per_s).fold(1.0, f64::max) * 1.1;
+    let v_min = all.iter().map(|(p, ..)| p.impact_speed_m_per_s).fold(f64::INFINITY, f64::min).min(v_max / 2.0) / 1.2;
+    let d_max = all.iter().map(|(_, m, c)| m + c.unwrap_or(0.0)).fold(1.0, f64::max) * 1.1;
+    let d_min = all.iter().map(|(_, m, _)| m.max(1e-3)).fold(f64::INFINITY, f64::min).min(d_max / 2.0) / 1.5;
     let caption = if log_axes { "Max depth vs impact speed (log-log, power-law fits)" } else { "Max depth vs impact speed" };
     let mut builder = ChartBuilder::on(root);
     builder.caption(caption, ("sans-serif", 24)).margin(20).x_label_area_size(45).y_label_area_size(60);
@@ -140,8 +145,8 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
                 .draw()?;
             for (k, g) in groups.iter().enumerate() {
                 let colour = COLOURS[k % COLOURS.len()];
-                let series: Vec<(f64, f64)> =
-                    g.points.iter().map(|p| (p.impact_speed_m_per_s, p.mean_max_depth_m * 1e3)).collect();
+                let points = measured(g);
+                let series: Vec<(f64, f64)> = points.iter().map(|(p, m, _)| (p.impact_speed_m_per_s, *m)).collect();
                 let label = match &g.fit {
                     Some(f) => match f.exponent_ci95 {
                         Some((lo, hi)) => format!("{}: b = {:.3} [{:.3}, {:.3}]", g.group, f.exponent, lo, hi),
@@ -153,15 +158,27 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
                     .draw_series(series.iter().map(|(x, y)| Circle::new((*x, *y), 4, colour.filled())))?
                     .label(label)
                     .legend(move |(x, y)| Circle::new((x, y), 4, colour.filled()));
-                chart.draw_series(g.points.iter().filter(|p| p.ci95_max_depth_m > 0.0).map(|p| {
-                    let (v, m, c) = (p.impact_speed_m_per_s, p.mean_max_depth_m * 1e3, p.ci95_max_depth_m * 1e3);
-                    PathElement::new(vec![(v, (m - c).max(d_min)), (v, m + c)], colour)
+                chart.draw_series(points.iter().filter_map(|(p, m, c)| {
+                    let c = (*c)?;
+                    let v = p.impact_speed_m_per_s;
+                    Some(PathElement::new(vec![(v, (m - c).max(d_min)), (v, m + c)], colour))
+                }))?;
+                // n (and the runs left out as not arrested) beside every point.
+                chart.draw_series(points.iter().map(|(p, m, _)| {
+                    let text = if p.not_arrested > 0 && p.runs > 0 {
+                        format!("{} (+{} n.a.)", p.runs, p.not_arrested)
+                    } else {
+                        p.runs.to_string()
+                    };
+                    Text::new(text, (p.impact_speed_m_per_s, *m), ("sans-serif", 11).into_font().color(&colour))
                 }))?;
                 if log_axes {
                     if let Some(f) = &g.fit {
+                        // Over the fitted speeds only.
+                        let (lo, hi) = f.speed_range_m_per_s;
                         let curve: Vec<(f64, f64)> = (0..=50)
                             .map(|i| {
-                                let v = v_min * (v_max / v_min).powf(i as f64 / 50.0);
+                                let v = lo * (hi / lo).powf(i as f64 / 50.0);
                                 (v, f.prefactor * v.powf(f.exponent) * 1e3)
                             })
                             .collect();

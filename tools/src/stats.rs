@@ -1,6 +1,10 @@
 //! Ensembles over bed seeds: mean ± 95 % confidence interval of the max depth per impact
 //! speed, a power-law fit depth = A·v^b in log space with a bootstrap CI on b, and local
 //! slopes d ln(depth) / d ln(v) between neighbouring speeds (crossovers show as changes).
+//!
+//! Only arrested runs enter the means and the fit unless [`FitOptions::include_not_arrested`]:
+//! a run stopped by the time cap, the floor or the user has a depth that is a bound, not a
+//! measurement. Every point says how many runs it has and how many were left out.
 
 use std::collections::BTreeMap;
 
@@ -8,24 +12,47 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::analysis::descent::StopReason;
 use crate::analysis::RunStats;
 
 /// Bootstrap resamples for the CI on b.
 pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+
+/// Which runs and speeds the ensembles and the power-law fit use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct FitOptions {
+    /// Lowest impact speed in the fit (m/s; `None`: no bound).
+    pub min_speed_m_per_s: Option<f64>,
+    /// Highest impact speed in the fit (m/s; `None`: no bound).
+    pub max_speed_m_per_s: Option<f64>,
+    /// Also average runs that were not arrested (time cap, bottomed out, interrupted).
+    pub include_not_arrested: bool,
+}
+
+impl FitOptions {
+    fn in_range(&self, speed_m_per_s: f64) -> bool {
+        self.min_speed_m_per_s.is_none_or(|lo| speed_m_per_s >= lo) && self.max_speed_m_per_s.is_none_or(|hi| speed_m_per_s <= hi)
+    }
+}
 
 /// The ensemble at one impact speed.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SpeedPoint {
     /// Impact speed (m/s).
     pub impact_speed_m_per_s: f64,
-    /// Runs (bed seeds).
+    /// Runs (bed seeds) in the mean.
     pub runs: usize,
-    /// Mean max depth (m).
-    pub mean_max_depth_m: f64,
-    /// Sample standard deviation (m; 0 for one run).
-    pub std_max_depth_m: f64,
-    /// Half-width of the 95 % CI of the mean, Student t (m; 0 for one run).
-    pub ci95_max_depth_m: f64,
+    /// Runs at this speed that were not arrested (counted in `runs` only with
+    /// `include_not_arrested`).
+    pub not_arrested: usize,
+    /// Mean max depth (m; `None` without runs).
+    pub mean_max_depth_m: Option<f64>,
+    /// Sample standard deviation (m; `None` below two runs).
+    pub std_max_depth_m: Option<f64>,
+    /// Half-width of the 95 % CI of the mean, Student t (m; `None` below two runs).
+    pub ci95_max_depth_m: Option<f64>,
+    /// Whether the point is in the power-law fit (it has runs and is in the speed range).
+    pub in_fit: bool,
 }
 
 /// depth = A·v^b, fitted by least squares on (ln v, ln depth) of the ensemble means.
@@ -39,6 +66,10 @@ pub struct PowerLaw {
     pub exponent_ci95: Option<(f64, f64)>,
     /// R² of the log-log fit.
     pub r_squared: f64,
+    /// Speeds in the fit; with two the line passes through both (R² = 1 says nothing).
+    pub points: usize,
+    /// Lowest and highest speed in the fit (m/s).
+    pub speed_range_m_per_s: (f64, f64),
 }
 
 /// A group of runs (one projectile size, say) and what its ensemble says.
@@ -48,7 +79,7 @@ pub struct GroupStats {
     pub group: String,
     /// One point per impact speed, ascending.
     pub points: Vec<SpeedPoint>,
-    /// The power-law fit, with two speeds or more.
+    /// The power-law fit, with two fitted speeds or more.
     pub fit: Option<PowerLaw>,
     /// (geometric mean speed (m/s), local exponent) between neighbouring speeds.
     pub local_slopes: Vec<(f64, f64)>,
@@ -98,40 +129,55 @@ fn power_law(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
 
 /// The statistics of one group of runs. Runs are matched across speeds by bed seed for the
 /// bootstrap (one resample draws seeds, and every speed uses the runs of those seeds).
-pub fn group_stats(group: &str, runs: &[&RunStats]) -> GroupStats {
+pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> GroupStats {
     let mut by_speed: BTreeMap<u64, Vec<&RunStats>> = BTreeMap::new();
     for r in runs {
         by_speed.entry(r.impact_speed_m_per_s.to_bits()).or_default().push(r);
     }
     let mut speeds: Vec<(f64, Vec<&RunStats>)> = by_speed.into_values().map(|v| (v[0].impact_speed_m_per_s, v)).collect();
     speeds.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let counted = |r: &&&RunStats| options.include_not_arrested || r.stop_reason == StopReason::Arrested;
     let points: Vec<SpeedPoint> = speeds
         .iter()
-        .map(|(v, rs)| {
-            let n = rs.len();
-            let mean = rs.iter().map(|r| r.max_depth_m).sum::<f64>() / n as f64;
-            let std = if n > 1 {
-                (rs.iter().map(|r| (r.max_depth_m - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-            } else {
-                0.0
-            };
+        .map(|(v, all)| {
+            let depths: Vec<f64> = all.iter().filter(counted).map(|r| r.max_depth_m).collect();
+            let n = depths.len();
+            let mean = (n > 0).then(|| depths.iter().sum::<f64>() / n as f64);
+            let std = mean.filter(|_| n > 1).map(|m| (depths.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt());
             SpeedPoint {
                 impact_speed_m_per_s: *v,
                 runs: n,
+                not_arrested: all.iter().filter(|r| r.stop_reason != StopReason::Arrested).count(),
                 mean_max_depth_m: mean,
                 std_max_depth_m: std,
-                ci95_max_depth_m: if n > 1 { t95(n - 1) * std / (n as f64).sqrt() } else { 0.0 },
+                ci95_max_depth_m: std.map(|s| t95(n - 1) * s / (n as f64).sqrt()),
+                in_fit: n > 0 && options.in_range(*v),
             }
         })
         .collect();
-    let means: Vec<(f64, f64)> = points.iter().map(|p| (p.impact_speed_m_per_s, p.mean_max_depth_m)).collect();
+    let fitted: Vec<(f64, Vec<&RunStats>)> = speeds
+        .iter()
+        .zip(&points)
+        .filter(|(_, p)| p.in_fit)
+        .map(|((v, all), _)| (*v, all.iter().filter(counted).copied().collect()))
+        .collect();
+    // Log space: only positive speeds and depths can be fitted.
+    let means: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.in_fit)
+        .filter_map(|p| Some((p.impact_speed_m_per_s, p.mean_max_depth_m?)))
+        .filter(|(v, d)| *v > 0.0 && *d > 0.0)
+        .collect();
     let fit = power_law(&means).map(|(prefactor, exponent, r_squared)| PowerLaw {
         prefactor,
         exponent,
-        exponent_ci95: bootstrap_exponent(&speeds),
+        exponent_ci95: bootstrap_exponent(&fitted),
         r_squared,
+        points: means.len(),
+        speed_range_m_per_s: (means[0].0, means[means.len() - 1].0),
     });
-    let local_slopes = means
+    let all_means: Vec<(f64, f64)> = points.iter().filter_map(|p| Some((p.impact_speed_m_per_s, p.mean_max_depth_m?))).collect();
+    let local_slopes = all_means
         .windows(2)
         .filter(|w| w[0].1 > 0.0 && w[1].1 > 0.0)
         .map(|w| ((w[0].0 * w[1].0).sqrt(), (w[1].1 / w[0].1).ln() / (w[1].0 / w[0].0).ln()))

@@ -14,7 +14,7 @@ use plunge_schemas::{plunge as pb, schema, topics, MESSAGE_ENCODING, SCHEMA_ENCO
 use plunge_tools::analysis::descent::StopReason;
 use plunge_tools::analysis::{analyse, RunStats};
 use plunge_tools::recording::Recording;
-use plunge_tools::stats::{group_stats, t95};
+use plunge_tools::stats::{group_stats, t95, FitOptions};
 
 // ---------------------------------------------------------------------------------------
 // Deterministic noise.
@@ -672,7 +672,7 @@ fn power_law_exponent_and_its_bootstrap_interval() {
     // ~1.3 %, so over ln(40/5) ≈ 2.1 the exponent is good to ~0.01.
     let runs = power_law_runs(0.05);
     let refs: Vec<&RunStats> = runs.iter().collect();
-    let g = group_stats("D = 4 mm", &refs);
+    let g = group_stats("D = 4 mm", &refs, &FitOptions::default());
     assert_eq!(g.group, "D = 4 mm");
     let fit = g.fit.expect("a power-law fit");
     let (lo, hi) = fit.exponent_ci95.expect("a bootstrap CI");
@@ -686,7 +686,7 @@ fn power_law_exponent_and_its_bootstrap_interval() {
     // Without noise the fit is exact and every resample gives the same exponent.
     let runs = power_law_runs(0.0);
     let refs: Vec<&RunStats> = runs.iter().collect();
-    let fit = group_stats("exact", &refs).fit.expect("a power-law fit");
+    let fit = group_stats("exact", &refs, &FitOptions::default()).fit.expect("a power-law fit");
     assert!((fit.exponent - EXPONENT).abs() < 1e-12, "b = {}", fit.exponent);
     assert!(close(fit.prefactor, PREFACTOR, 1e-11), "A = {}", fit.prefactor);
     assert!((fit.r_squared - 1.0).abs() < 1e-12, "R² = {}", fit.r_squared);
@@ -707,7 +707,7 @@ fn grouped_statistics_match_a_hand_computation() {
     assert_eq!(t95(4), 2.776);
     let runs = power_law_runs(0.05);
     let refs: Vec<&RunStats> = runs.iter().collect();
-    let g = group_stats("g", &refs);
+    let g = group_stats("g", &refs, &FitOptions::default());
     assert_eq!(g.points.len(), SPEEDS.len());
     let mut means = Vec::new();
     for (p, v) in g.points.iter().zip(SPEEDS) {
@@ -715,9 +715,9 @@ fn grouped_statistics_match_a_hand_computation() {
         let (mean, std, ci) = hand_point(&depths);
         assert_eq!(p.impact_speed_m_per_s, v);
         assert_eq!(p.runs, 5);
-        assert_close("mean", p.mean_max_depth_m, mean, 1e-12);
-        assert_close("std", p.std_max_depth_m, std, 1e-12);
-        assert_close("ci95", p.ci95_max_depth_m, ci, 1e-12);
+        assert_close("mean", p.mean_max_depth_m.expect("mean"), mean, 1e-12);
+        assert_close("std", p.std_max_depth_m.expect("std"), std, 1e-12);
+        assert_close("ci95", p.ci95_max_depth_m.expect("ci"), ci, 1e-12);
         assert!(std > 0.0);
         means.push(mean);
     }
@@ -743,16 +743,85 @@ fn grouped_statistics_match_a_hand_computation() {
         .flat_map(|(k, d)| [mk(10.0, k as u64, d + 1.0), mk(5.0, k as u64, *d)])
         .collect();
     let refs: Vec<&RunStats> = round.iter().collect();
-    let g = group_stats("round", &refs);
+    let g = group_stats("round", &refs, &FitOptions::default());
     let p = &g.points[0];
     assert_eq!((p.impact_speed_m_per_s, p.runs), (5.0, 5));
-    assert_close("mean", p.mean_max_depth_m, 3e-3, 1e-12);
-    assert_close("std", p.std_max_depth_m, 2.5f64.sqrt() * 1e-3, 1e-12);
-    assert_close("ci95", p.ci95_max_depth_m, 2.776 / 2f64.sqrt() * 1e-3, 1e-12);
-    assert_close("mean at 10 m/s", g.points[1].mean_max_depth_m, 4e-3, 1e-12);
+    assert_close("mean", p.mean_max_depth_m.expect("mean"), 3e-3, 1e-12);
+    assert_close("std", p.std_max_depth_m.expect("std"), 2.5f64.sqrt() * 1e-3, 1e-12);
+    assert_close("ci95", p.ci95_max_depth_m.expect("ci"), 2.776 / 2f64.sqrt() * 1e-3, 1e-12);
+    assert_close("mean at 10 m/s", g.points[1].mean_max_depth_m.expect("mean"), 4e-3, 1e-12);
     assert_eq!(g.local_slopes.len(), 1);
     assert_close("slope speed", g.local_slopes[0].0, 50f64.sqrt(), 1e-12);
     assert_close("local slope", g.local_slopes[0].1, (4.0f64 / 3.0).ln() / 2f64.ln(), 1e-12);
+}
+
+#[test]
+fn runs_that_were_not_arrested_are_counted_but_kept_out_of_means_and_fits() {
+    let runs = power_law_runs(0.0);
+    // The 40 m/s run of seed 11 hit the time cap at a tenth of its depth, and the 20 m/s run of
+    // seed 12 bottomed out 50 % deeper: neither depth is a measurement.
+    let mut spoilt = runs.clone();
+    for r in spoilt.iter_mut() {
+        if (r.impact_speed_m_per_s, r.seed) == (40.0, 11) {
+            r.stop_reason = StopReason::NotArrested;
+            r.max_depth_m *= 0.1;
+        }
+        if (r.impact_speed_m_per_s, r.seed) == (20.0, 12) {
+            r.stop_reason = StopReason::BottomedOut;
+            r.max_depth_m *= 1.5;
+        }
+    }
+    let refs: Vec<&RunStats> = spoilt.iter().collect();
+    let g = group_stats("g", &refs, &FitOptions::default());
+    let at = |v: f64| g.points.iter().find(|p| p.impact_speed_m_per_s == v).expect("point");
+    assert_eq!((at(40.0).runs, at(40.0).not_arrested), (4, 1));
+    assert_eq!((at(20.0).runs, at(20.0).not_arrested), (4, 1));
+    assert_eq!((at(5.0).runs, at(5.0).not_arrested), (5, 0));
+    // Noise-free arrested runs: the means and the fit are exact again.
+    assert_close("mean at 40 m/s", at(40.0).mean_max_depth_m.expect("mean"), PREFACTOR * 40f64.sqrt(), 1e-12);
+    let fit = g.fit.expect("fit");
+    assert!((fit.exponent - EXPONENT).abs() < 1e-12, "b = {}", fit.exponent);
+
+    // Asked to, they are averaged in, and the fit moves.
+    let options = FitOptions { include_not_arrested: true, ..FitOptions::default() };
+    let g = group_stats("g", &refs, &options);
+    let p40 = g.points.iter().find(|p| p.impact_speed_m_per_s == 40.0).expect("point");
+    assert_eq!((p40.runs, p40.not_arrested), (5, 1));
+    assert!((g.fit.expect("fit").exponent - EXPONENT).abs() > 0.01);
+
+    // A speed whose every run was not arrested has no mean, no CI and is not fitted.
+    for r in spoilt.iter_mut().filter(|r| r.impact_speed_m_per_s == 5.0) {
+        r.stop_reason = StopReason::Interrupted;
+    }
+    let refs: Vec<&RunStats> = spoilt.iter().collect();
+    let g = group_stats("g", &refs, &FitOptions::default());
+    let p5 = &g.points[0];
+    assert_eq!((p5.impact_speed_m_per_s, p5.runs, p5.not_arrested, p5.in_fit), (5.0, 0, 5, false));
+    assert_eq!((p5.mean_max_depth_m, p5.ci95_max_depth_m), (None, None));
+    let fit = g.fit.expect("fit");
+    assert_eq!((fit.points, fit.speed_range_m_per_s), (3, (10.0, 40.0)));
+}
+
+#[test]
+fn the_fit_speed_range_selects_points_and_a_one_run_point_has_no_ci() {
+    let runs = power_law_runs(0.05);
+    let refs: Vec<&RunStats> = runs.iter().collect();
+    let options = FitOptions { min_speed_m_per_s: Some(10.0), max_speed_m_per_s: Some(20.0), ..FitOptions::default() };
+    let g = group_stats("g", &refs, &options);
+    let in_fit: Vec<f64> = g.points.iter().filter(|p| p.in_fit).map(|p| p.impact_speed_m_per_s).collect();
+    assert_eq!(in_fit, vec![10.0, 20.0]);
+    assert_eq!(g.points.len(), 4, "the table keeps every speed");
+    let fit = g.fit.expect("fit");
+    assert_eq!((fit.points, fit.speed_range_m_per_s), (2, (10.0, 20.0)));
+    // Two points: the fit is the line through their means.
+    let (m10, m20) = (g.points[1].mean_max_depth_m.expect("mean"), g.points[2].mean_max_depth_m.expect("mean"));
+    assert_close("two-point exponent", fit.exponent, (m20 / m10).ln() / 2f64.ln(), 1e-12);
+
+    // One seed: points without spread have no CI (not a CI of zero).
+    let one: Vec<&RunStats> = runs.iter().filter(|r| r.seed == SEEDS[0]).collect();
+    let g = group_stats("g", &one, &FitOptions::default());
+    assert!(g.points.iter().all(|p| p.runs == 1 && p.std_max_depth_m.is_none() && p.ci95_max_depth_m.is_none()));
+    assert_eq!(g.fit.expect("fit").exponent_ci95, None);
 }
 
 // ---------------------------------------------------------------------------------------

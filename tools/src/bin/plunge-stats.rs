@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use plunge_tools::analysis::{analyse, RunStats};
 use plunge_tools::recording::Recording;
-use plunge_tools::stats::{group_stats, GroupStats};
+use plunge_tools::stats::{group_stats, FitOptions, GroupStats};
 
 /// Penetration-depth statistics of plunge impact recordings (SI units; depths in m unless a
 /// column says mm).
@@ -30,6 +30,31 @@ struct Args {
     /// Write Figure 2 (depth vs speed) and Figure 3 (log-log with fits) as SVG into this folder.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Lowest impact speed in the power-law fit (m/s); the table still lists every speed.
+    #[arg(long)]
+    fit_min_speed_m_per_s: Option<f64>,
+    /// Highest impact speed in the power-law fit (m/s).
+    #[arg(long)]
+    fit_max_speed_m_per_s: Option<f64>,
+    /// Average and fit runs that were not arrested too (stopped by the time cap, the floor or
+    /// the user: their depth is a bound). Default: arrested runs only, the others counted.
+    #[arg(long)]
+    include_not_arrested: bool,
+}
+
+impl Args {
+    fn fit_options(&self) -> FitOptions {
+        FitOptions {
+            min_speed_m_per_s: self.fit_min_speed_m_per_s,
+            max_speed_m_per_s: self.fit_max_speed_m_per_s,
+            include_not_arrested: self.include_not_arrested,
+        }
+    }
+}
+
+/// Millimetres with `decimals`, or "n/a".
+fn mm(value_m: Option<f64>, decimals: usize) -> String {
+    value_m.map_or("n/a".to_string(), |v| format!("{:.decimals$}", v * 1e3))
 }
 
 const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual";
@@ -100,25 +125,35 @@ fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &st
     }
     for g in groups {
         println!("\n{group_by} = {}", g.group);
-        println!("  {:>8} {:>5} {:>12} {:>12}", "v0_m/s", "runs", "mean_depth_mm", "ci95_mm");
+        println!("  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}", "v0_m/s", "n", "not_arrested", "mean_depth_mm", "ci95_mm", "fit");
         for p in &g.points {
             println!(
-                "  {:>8} {:>5} {:>12.4} {:>12.4}",
+                "  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}",
                 p.impact_speed_m_per_s,
                 p.runs,
-                p.mean_max_depth_m * 1e3,
-                p.ci95_max_depth_m * 1e3
+                p.not_arrested,
+                mm(p.mean_max_depth_m, 4),
+                mm(p.ci95_max_depth_m, 4),
+                if p.in_fit { "yes" } else { "no" }
             );
         }
         match &g.fit {
-            Some(f) => println!(
-                "  power law depth = {:.4e}·v^b: b = {:.4}{} (R² = {:.4})",
-                f.prefactor,
-                f.exponent,
-                f.exponent_ci95.map_or(" (one seed: no CI)".to_string(), |(lo, hi)| format!(", 95 % CI [{lo:.4}, {hi:.4}]")),
-                f.r_squared
-            ),
-            None => println!("  power law: needs two speeds or more"),
+            Some(f) => {
+                println!(
+                    "  power law depth = {:.4e}·v^b over {} speeds, {}–{} m/s: b = {:.4}{} (R² = {:.4})",
+                    f.prefactor,
+                    f.points,
+                    f.speed_range_m_per_s.0,
+                    f.speed_range_m_per_s.1,
+                    f.exponent,
+                    f.exponent_ci95.map_or(" (one seed: no CI)".to_string(), |(lo, hi)| format!(", 95 % CI [{lo:.4}, {hi:.4}]")),
+                    f.r_squared
+                );
+                if f.points == 2 {
+                    println!("  note: a line through two points fits them exactly; R² = 1 tests nothing");
+                }
+            }
+            None => println!("  power law: needs two fitted speeds or more"),
         }
         if !g.local_slopes.is_empty() {
             let slopes: Vec<String> = g.local_slopes.iter().map(|(v, s)| format!("{v:.1} m/s: {s:.3}")).collect();
@@ -151,12 +186,12 @@ fn main() -> ExitCode {
         .iter()
         .map(|label| {
             let members: Vec<&RunStats> = runs.iter().filter(|(g, _)| g == label).map(|(_, r)| r).collect();
-            group_stats(label, &members)
+            group_stats(label, &members, &args.fit_options())
         })
         .collect();
     if args.json {
         let all: Vec<&RunStats> = runs.iter().map(|(_, r)| r).collect();
-        println!("{}", serde_json::json!({ "group_by": args.group_by, "runs": all, "groups": groups }));
+        println!("{}", serde_json::json!({ "group_by": args.group_by, "fit_options": args.fit_options(), "runs": all, "groups": groups }));
     } else if args.csv {
         println!("{CSV_COLUMNS}");
         for (_, r) in &runs {
