@@ -130,8 +130,9 @@ def svg_plot(path, title, series, dt):
         parts.append(f'<text x="{px(tx):.1f}" y="{h - m + 18}" text-anchor="middle">{tx:.2f}</text>')
         parts.append(f'<text x="{m - 6}" y="{py(ty) + 4:.1f}" text-anchor="end">{ty:.2f}</text>')
     for c, (name, d) in enumerate(series):
-        pts = " ".join(f"{px(s * dt * 1e3):.1f},{py(v * 1e3):.1f}" for s, v in sorted(d.items())[::10])
-        dash = ' stroke-dasharray="6 4"' if c % 2 else ""
+        samples = sorted(d.items())
+        pts = " ".join(f"{px(s * dt * 1e3):.1f},{py(v * 1e3):.1f}" for s, v in samples[:: max(1, len(samples) // 600)])
+        dash = ' stroke-dasharray="6 4"' if c == 1 else ""
         parts.append(f'<polyline fill="none" stroke="{colours[c % 4]}" stroke-width="1.6"{dash} points="{pts}"/>')
         parts.append(f'<text x="{w - m - 150}" y="{h - m - 20 - 18 * c}" fill="{colours[c % 4]}">{name}</text>')
     parts.append("</svg>")
@@ -182,10 +183,14 @@ def main():
                 print(f"| {mu:g} | {clamp} | {speed:g} | {a * 1e3:.6f} | {b * 1e3:.6f} | {(a - b) / b * 100:+.2e} % "
                       f"| {worst:.2e} | {worst / b * 100:.2e} % | {len(dp)} / {len(dl)} |", flush=True)
                 if args.svg:
+                    # Beside the two codes: plunge with the other lever arm, to show what it changes.
+                    other = "radius" if args.lever_arm == "contact_point" else "contact_point"
+                    os_, oy, ov, _ = plunge_trajectory(bins, work, scene_file(work, clamp, mu, other), bed, speed, args.time_s)
                     Path(args.svg).mkdir(parents=True, exist_ok=True)
                     svg_plot(Path(args.svg) / f"xval-mu{mu:g}-clamp{clamp}-{speed:g}mps.svg",
-                             f"μ = {mu:g}, clamp {clamp}, {speed:g} m/s: plunge vs LAMMPS",
-                             [("plunge", dp), ("LAMMPS", dl)], dt)
+                             f"μ = {mu:g}, clamp {clamp}, {speed:g} m/s: plunge vs LAMMPS pair granular",
+                             [(f"plunge, lever arm {args.lever_arm}", dp), ("LAMMPS", dl),
+                              (f"plunge, lever arm {other}", depth(first_descent(os_, oy, ov)))], dt)
 
 
 if __name__ == "__main__":

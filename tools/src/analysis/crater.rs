@@ -1,20 +1,21 @@
 //! The bed's surface profile and the crater the impact leaves in it.
 
 /// Top (y + r) of the highest disc in each column one `column_m` wide across `[0, width_m)`;
-/// `NaN` for an empty column. `skip` excludes one disc (the projectile). Coordinates come as
-/// recorded in frames (f32) or as f64.
+/// `NaN` for an empty column. Only the discs `i` with `counts(i)` are surface (the
+/// projectile and grains in flight are not). Coordinates come as recorded in frames (f32)
+/// or as f64.
 pub fn surface_profile<T: Copy + Into<f64>>(
     x_m: &[T],
     y_m: &[T],
     radius_m: &[T],
     width_m: f64,
     column_m: f64,
-    skip: Option<usize>,
+    counts: impl Fn(usize) -> bool,
 ) -> Vec<f64> {
     let columns = (width_m / column_m).ceil().max(1.0) as usize;
     let mut top = vec![f64::NAN; columns];
     for i in 0..x_m.len() {
-        if Some(i) == skip {
+        if !counts(i) {
             continue;
         }
         let c = (x_m[i].into() / column_m).floor();
@@ -27,6 +28,40 @@ pub fn surface_profile<T: Copy + Into<f64>>(
         }
     }
     top
+}
+
+/// Which discs belong to the bed: those connected to the floor (y = 0) through discs that
+/// touch or nearly touch (a gap of at most `gap_m`). A grain in flight — ejecta above the
+/// bed, alone or in a clump — is not. `counts(i)` false leaves disc `i` out (the projectile).
+pub fn grounded<T: Copy + Into<f64>>(x_m: &[T], y_m: &[T], radius_m: &[T], gap_m: f64, counts: impl Fn(usize) -> bool) -> Vec<bool> {
+    let n = x_m.len().min(y_m.len()).min(radius_m.len());
+    let f64s = |v: &[T]| v[..n].iter().map(|a| (*a).into()).collect::<Vec<f64>>();
+    let (x, y, r) = (f64s(x_m), f64s(y_m), f64s(radius_m));
+    let cell = 2.0 * r.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max) + gap_m;
+    let key = |i: usize| ((x[i] / cell).floor() as i64, (y[i] / cell).floor() as i64);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = std::collections::HashMap::new();
+    for i in (0..n).filter(|&i| counts(i) && x[i].is_finite() && y[i].is_finite()) {
+        grid.entry(key(i)).or_default().push(i);
+    }
+    let mut bed = vec![false; n];
+    let mut stack: Vec<usize> = grid.values().flatten().copied().filter(|&i| y[i] - r[i] <= gap_m).collect();
+    for &i in &stack {
+        bed[i] = true;
+    }
+    while let Some(i) = stack.pop() {
+        let (cx, cy) = key(i);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &j in grid.get(&(cx + dx, cy + dy)).into_iter().flatten() {
+                    if !bed[j] && (x[j] - x[i]).hypot(y[j] - y[i]) <= r[i] + r[j] + gap_m {
+                        bed[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+    }
+    bed
 }
 
 /// Width of the crater (m): the contiguous run of columns around `impact_x_m` whose final
@@ -69,8 +104,21 @@ mod tests {
     }
 
     #[test]
+    fn grains_in_flight_are_not_part_of_the_bed() {
+        // A column of three touching discs on the floor, a clump of two touching discs in the
+        // air above it, and a projectile (left out) bridging them.
+        let x = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5];
+        let y = [0.5, 1.5, 2.5, 5.0, 6.0, 3.75];
+        let r = [0.5, 0.5, 0.5, 0.5, 0.5, 1.0];
+        let bed = grounded(&x, &y, &r, 0.05, |i| i != 5);
+        assert_eq!(bed, vec![true, true, true, false, false, false]);
+        // With the projectile counted it connects the clump to the bed.
+        assert_eq!(grounded(&x, &y, &r, 0.05, |_| true), vec![true; 6]);
+    }
+
+    #[test]
     fn profile_takes_the_highest_top_per_column_and_skips_the_projectile() {
-        let p = surface_profile(&[0.5, 0.6, 1.5, 1.5], &[1.0, 2.0, 1.0, 9.0], &[0.5; 4], 2.0, 1.0, Some(3));
+        let p = surface_profile(&[0.5, 0.6, 1.5, 1.5], &[1.0, 2.0, 1.0, 9.0], &[0.5; 4], 2.0, 1.0, |i| i != 3);
         assert_eq!(p, vec![2.5, 1.5]);
     }
 }

@@ -44,7 +44,9 @@ pub struct RunStats {
     pub stop_reason: StopReason,
     /// Largest upward acceleration of the projectile (m/s²).
     pub peak_deceleration_m_per_s2: f64,
-    /// Width of the crater in the final surface (m).
+    /// Width of the crater in the final surface of the bed (grains connected to the floor,
+    /// not ejecta in flight), where it lies half a grain diameter or more below the initial
+    /// surface (m).
     pub crater_width_m: f64,
     /// Launch kinetic energy ½ m v0² (J).
     pub launch_energy_j: f64,
@@ -164,10 +166,14 @@ pub fn analyse(rec: &Recording) -> Result<RunStats, RecordingError> {
 
     let (f0, f1) = samples::first_and_last_frames(rec)?;
     let column = p.grain_diameter;
-    // The projectile is the last disc of an impact recording's frames.
-    let initial = crater::surface_profile(&f0.x_m, &f0.y_m, &f0.radius_m, p.width, column, f0.x_m.len().checked_sub(1));
-    let final_surface =
-        crater::surface_profile(&f1.x_m, &f1.y_m, &f1.radius_m, p.width, column, f1.x_m.len().checked_sub(1));
+    // The projectile is the last disc of an impact recording's frames. On the last frame the
+    // surface is that of the bed: grains connected to the floor through grains within a tenth
+    // of a diameter of touching; ejecta still in flight are not surface.
+    let projectile = f0.x_m.len().checked_sub(1);
+    let initial = crater::surface_profile(&f0.x_m, &f0.y_m, &f0.radius_m, p.width, column, |i| Some(i) != projectile);
+    let projectile = f1.x_m.len().checked_sub(1);
+    let bed = crater::grounded(&f1.x_m, &f1.y_m, &f1.radius_m, 0.1 * column, |i| Some(i) != projectile);
+    let final_surface = crater::surface_profile(&f1.x_m, &f1.y_m, &f1.radius_m, p.width, column, |i| bed[i]);
     let crater_width_m = crater::crater_width_m(&initial, &final_surface, p.impact_x, column, 0.5 * column);
 
     let launch = 0.5 * p.mass * p.speed * p.speed;

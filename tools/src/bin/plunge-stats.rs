@@ -57,12 +57,13 @@ fn mm(value_m: Option<f64>, decimals: usize) -> String {
     value_m.map_or("n/a".to_string(), |v| format!("{:.decimals$}", v * 1e3))
 }
 
-const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual";
+const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual,drag_poor_fit,poncelet_alpha_per_m,poncelet_gamma_m_per_s2,poncelet_relative_residual";
 
 fn csv_row(r: &RunStats) -> String {
     let drag = r.drag.map_or([f64::NAN; 4], |d| [d.alpha_per_m, d.beta_per_s, d.gamma_m_per_s2, d.relative_residual]);
+    let poncelet = r.drag.map_or([f64::NAN; 3], |d| [d.poncelet.alpha_per_m, d.poncelet.gamma_m_per_s2, d.poncelet.relative_residual]);
     format!(
-        "{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.file,
         r.impact_speed_m_per_s,
         r.projectile_diameter_m,
@@ -85,7 +86,11 @@ fn csv_row(r: &RunStats) -> String {
         drag[0],
         drag[1],
         drag[2],
-        drag[3]
+        drag[3],
+        r.drag.is_some_and(|d| d.poor_fit),
+        poncelet[0],
+        poncelet[1],
+        poncelet[2]
     )
 }
 
@@ -122,6 +127,16 @@ fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &st
             r.max_overlap_ratio,
             r.energy_balance_error
         );
+    }
+    for (_, r) in runs {
+        if let Some(d) = r.drag.filter(|d| d.poor_fit) {
+            println!(
+                "warning: {}: eq. 1 (α, β, γ ≥ 0) leaves {:.0} % of the deceleration unexplained (Poncelet αv² + γ: {:.0} %): the drag law does not describe this descent",
+                r.file,
+                d.relative_residual * 100.0,
+                d.poncelet.relative_residual * 100.0
+            );
+        }
     }
     for g in groups {
         println!("\n{group_by} = {}", g.group);
