@@ -171,3 +171,53 @@ fn status_reports_a_failed_task_and_only_missing_arrays_list_just_the_tasks_to_r
     assert!(!out.join("runs").read_dir().expect("runs").any(|e| e.expect("entry").path().extension().is_some_and(|x| x == "failed")));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A resumed continuation and a slice say what they are, so `plunge-stats` keeps them out of
+/// ensembles; a copy of a run is the same impact as the run.
+#[test]
+fn resumed_and_sliced_recordings_are_not_complete_impacts_and_a_copy_is_a_duplicate() {
+    use plunge_tools::analysis::analyse;
+    use plunge_tools::provenance::{content_key, incomplete};
+    use plunge_tools::recording::Recording;
+    let dir = temp_dir("provenance");
+    let scene = fixture("scenes/small.toml");
+    run_ok(plunge().arg("run").arg("--scene").arg(&scene).arg("--out-dir").arg(&dir).args([
+        "-o",
+        "run.mcap",
+        "--time-cap-s",
+        "6e-4",
+        "--checkpoint-interval-s",
+        "2e-4",
+    ]));
+    let run = dir.join("run.mcap");
+    // Resume from the first checkpoint after the start.
+    let first_checkpoint = {
+        let rec = Recording::open(&run).expect("open");
+        let messages = rec.messages(&[plunge_schemas::topics::CHECKPOINT]).expect("checkpoints");
+        let steps = messages.iter().map(|m| plunge_schemas::plunge::root_as_checkpoint(&m.data).expect("checkpoint").step());
+        steps.into_iter().find(|s| *s > 0).expect("a checkpoint after the start")
+    };
+    run_ok(plunge().arg("resume").arg(&run).arg("-o").arg(dir.join("resumed.mcap")).args(["--step", &first_checkpoint.to_string()]));
+    let bytes = std::fs::read(&run).expect("run");
+    let mut sliced = std::fs::File::create(dir.join("sliced.mcap")).expect("create");
+    plunge_tools::slice::slice(&bytes, &plunge_tools::slice::SliceOptions::default(), &mut sliced).expect("slice");
+    drop(sliced);
+    std::fs::copy(&run, dir.join("copy.mcap")).expect("copy");
+
+    let what = |name: &str| {
+        let rec = Recording::open(&dir.join(name)).expect("open");
+        let metadata = rec.metadata().expect("metadata");
+        (incomplete(&metadata, analyse(&rec).expect("analyse").stop_reason), content_key(&metadata))
+    };
+    let (run_reason, run_key) = what("run.mcap");
+    assert_eq!(run_reason, None, "the run is complete");
+    let (resumed, resumed_key) = what("resumed.mcap");
+    let resumed = resumed.expect("resumed is partial");
+    assert!(resumed.contains("resumed from") && resumed.contains(&format!("step {first_checkpoint}")), "{resumed}");
+    assert_ne!(resumed_key, run_key, "the resumed run's parent is the run, not its bed");
+    assert!(what("sliced.mcap").0.expect("sliced is partial").starts_with("sliced"));
+    let (copy_reason, copy_key) = what("copy.mcap");
+    assert_eq!((copy_reason, copy_key.is_some()), (None, true));
+    assert_eq!(copy_key, run_key, "a copy is the same impact");
+    std::fs::remove_dir_all(&dir).ok();
+}

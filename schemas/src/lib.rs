@@ -88,6 +88,22 @@ pub mod topics {
     ];
 }
 
+/// Names of the metadata records and keys that say what a recording is, shared by the
+/// writer and the tools.
+pub mod metadata {
+    /// The record of a run's identity (kind, seed, speed, bed file and its SHA-256, …).
+    pub const RUN: &str = "run";
+    /// Key of [`RUN`]: the step a resumed run started from (its parent is `bed_file`, whose
+    /// SHA-256 is `bed_sha256`); absent for a run from step 0.
+    pub const RESUMED_AT_STEP: &str = "resumed_at_step";
+    /// The record of how a run ended (its summary, or `error`).
+    pub const OUTCOME: &str = "outcome";
+    /// Key of [`OUTCOME`] of a run that failed: the error.
+    pub const ERROR: &str = "error";
+    /// The validated scene, flattened.
+    pub const SCENE: &str = "scene";
+}
+
 /// The MCAP schema (name and `.bfbs` data) of each recorded root table.
 pub mod schema {
     /// What an MCAP Schema record needs: its name and data (encoding [`crate::SCHEMA_ENCODING`]).

@@ -135,6 +135,10 @@ pub fn record_run(scene: &Scene, mut impact: Impact, path: &Path, record: &Recor
     let options = record.options(RecorderOptions::impact())?;
     let mut run = run_metadata("impact", scene, &scene.time, Some(bed_path), &options);
     run.insert(SURFACE_KEY.into(), impact.surface_m.to_string());
+    if impact.world.step > 0 {
+        // Resumed: `bed_file` (and its SHA-256) is the parent recording.
+        run.insert(plunge_schemas::metadata::RESUMED_AT_STEP.into(), impact.world.step.to_string());
+    }
     let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
     let mut recorder = create_recorder(path, scene, options, dt, Some(context), run)?;
     recorder.start(&impact.world, dt)?;

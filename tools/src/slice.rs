@@ -17,6 +17,8 @@
 //!   plunge writes in log-time order anyway);
 //! - the output Header keeps the input's profile and library.
 //!
+//! Every slice gets a `plunge_slice` metadata record ([`SLICE_METADATA`]: its time range,
+//! decimation, topics and whether it was recovered), so that no tool takes it for a whole run.
 //! It differs from `mcap filter` here: metadata and attachments are kept unless excluded
 //! ([`SliceOptions::metadata`], [`SliceOptions::attachments`]); attachments are kept whatever
 //! their log time, because plunge attaches `scene.toml` at log time 0 and a time slice must not
@@ -58,6 +60,13 @@ pub const DECIMATED_TOPICS: [&str; 2] = [topics::PARTICLES_STATE, topics::PARTIC
 
 /// Size of the opcode and length fields that start every MCAP record (bytes).
 const RECORD_PREFIX: usize = 1 + 8;
+
+/// Name of the metadata record every slice carries: it is a part of another recording
+/// (its time range, decimation, whether every topic was kept and whether it was recovered
+/// from a damaged file).
+pub const SLICE_METADATA: &str = "plunge_slice";
+/// Key of [`SLICE_METADATA`]: "true" when the slice was salvaged from a damaged recording.
+pub const SLICE_RECOVERED: &str = "recovered_from_damage";
 
 /// What to keep and how to write it.
 #[derive(Clone, Debug)]
@@ -502,6 +511,19 @@ pub fn slice<W: Write + Seek>(input: &[u8], options: &SliceOptions, out: W) -> R
             error,
         }),
     };
+    // Say what the file is, so that plunge-stats never takes a part for a whole run.
+    let provenance = mcap::records::Metadata {
+        name: SLICE_METADATA.to_string(),
+        metadata: [
+            (SLICE_RECOVERED.to_string(), damage.is_some().to_string()),
+            ("start_log_time_ns".to_string(), options.time_range.start_ns.to_string()),
+            ("end_log_time_ns".to_string(), options.time_range.end_ns.map_or("none".to_string(), |t| t.to_string())),
+            ("every".to_string(), options.every.to_string()),
+            ("all_topics".to_string(), matches!(options.topics.0, TopicRule::All).to_string()),
+        ]
+        .into(),
+    };
+    slicer.writer.write_metadata(&provenance).map_err(SliceError::Write)?;
     let summary = slicer.writer.finish().map_err(SliceError::Write)?;
     Ok(SliceReport {
         messages_read: slicer.messages_read,

@@ -736,9 +736,17 @@ fn stats_on_several_files_reports_the_bad_one_and_keeps_the_good_ones() {
             Ok(json) => {
                 let runs = json["runs"].as_array().cloned().unwrap_or_default();
                 let files: Vec<&str> = runs.iter().filter_map(|r| r["file"].as_str()).collect();
-                let want = [good.to_str().expect("UTF-8"), good2.to_str().expect("UTF-8")];
+                // good2 is a copy of good: analysed, and counted once (left out as a duplicate).
+                let want = [good.to_str().expect("UTF-8")];
                 if files != want {
                     failures.push(fail(format!("runs of {files:?}, want {want:?}")));
+                }
+                let left_out = json["left_out"].as_array().cloned().unwrap_or_default();
+                let duplicate = left_out.iter().any(|l| {
+                    l["file"].as_str() == good2.to_str() && l["reason"].as_str().is_some_and(|r| r.contains("same impact"))
+                });
+                if left_out.len() != 1 || !duplicate {
+                    failures.push(fail(format!("left out {left_out:?}, want GOOD2 as a duplicate of GOOD")));
                 }
                 let expected = &base.stats["runs"][0];
                 for mut run in runs {

@@ -520,3 +520,23 @@ fn the_json_reader_is_exact() {
     );
     assert!(Parser::parse("[1,]").is_err() && Parser::parse("{\"a\":1}x").is_err());
 }
+
+/// A reader that closes its end of the pipe early (`plunge-stats … | head -1`) ends
+/// `plunge-stats` quietly, as it does `plunge-replay`: no panic, no error message.
+#[test]
+fn stats_stops_quietly_on_a_closed_pipe() {
+    for format in ["--csv", "--json"] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_plunge-stats"))
+            .arg(golden_run())
+            .arg(format)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn plunge-stats");
+        drop(child.stdout.take()); // the reader is gone before anything is written
+        let out = child.wait_with_output().expect("wait");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{format}: exit {:?}, stderr: {stderr}", out.status.code());
+        assert!(!stderr.contains("panicked") && !stderr.contains("error"), "{format}: {stderr}");
+    }
+}

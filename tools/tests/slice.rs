@@ -324,7 +324,10 @@ fn metadata_and_attachments_are_kept_by_default_and_dropped_on_request() {
     let (out, _) = sliced(&input, &SliceOptions::default());
     let summary = assert_valid(&out);
     let names: Vec<&str> = summary.metadata_indexes.iter().map(|m| m.name.as_str()).collect();
-    assert_eq!(names, ["scene", "run"]);
+    // The input's records, then the slice's own (it always says what it is).
+    assert_eq!(names, ["scene", "run", "plunge_slice"]);
+    let provenance = mcap::read::metadata(&out, &summary.metadata_indexes[2]).expect("metadata");
+    assert_eq!(provenance.metadata["recovered_from_damage"], "false");
     let scene = mcap::read::metadata(&out, &summary.metadata_indexes[0]).expect("metadata");
     assert_eq!(scene.metadata["seed"], "7");
     assert_eq!(summary.attachment_indexes.len(), 1);
@@ -339,12 +342,14 @@ fn metadata_and_attachments_are_kept_by_default_and_dropped_on_request() {
     let none = SliceOptions { metadata: false, attachments: false, ..SliceOptions::default() };
     let (out, report) = sliced(&input, &none);
     let summary = assert_valid(&out);
-    assert!(summary.metadata_indexes.is_empty() && summary.attachment_indexes.is_empty());
+    // Only the slice's own record is left of the metadata.
+    let names: Vec<&str> = summary.metadata_indexes.iter().map(|m| m.name.as_str()).collect();
+    assert!(names == ["plunge_slice"] && summary.attachment_indexes.is_empty(), "{names:?}");
     assert_eq!((report.metadata_kept, report.attachments_kept), (0, 0));
     assert_eq!(messages(&out), messages(&input));
     let only_attachments = SliceOptions { metadata: false, ..SliceOptions::default() };
     let summary = assert_valid(&sliced(&input, &only_attachments).0);
-    assert_eq!((summary.metadata_indexes.len(), summary.attachment_indexes.len()), (0, 1));
+    assert_eq!((summary.metadata_indexes.len(), summary.attachment_indexes.len()), (1, 1));
 }
 
 #[test]
@@ -575,7 +580,8 @@ fn the_binary_slices_a_file_end_to_end() {
     assert_eq!(states, (2..20).step_by(2).collect::<Vec<_>>());
     assert_eq!(kept.iter().filter(|m| m.topic == "/energy").count(), 18);
     assert_eq!(topics_of(&kept), ["/energy", "/particles/state"]);
-    assert!(summary.metadata_indexes.is_empty() && summary.attachment_indexes.len() == 1);
+    let names: Vec<&str> = summary.metadata_indexes.iter().map(|m| m.name.as_str()).collect();
+    assert!(names == ["plunge_slice"] && summary.attachment_indexes.len() == 1, "{names:?}");
     assert!(summary.chunk_indexes.iter().all(|c| c.compression == "lz4"));
     assert!(stderr.contains(&format!("kept {} of {} messages", kept.len(), messages(&input).len())), "{stderr}");
 

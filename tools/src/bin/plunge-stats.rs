@@ -1,11 +1,15 @@
 //! `plunge-stats FILES…`: penetration statistics from impact recordings alone — one row per
 //! run, ensembles over bed seeds per group with power-law fits, tables, CSV, JSON and plots.
 
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
 use plunge_tools::analysis::{analyse, RunStats};
+use plunge_tools::provenance;
 use plunge_tools::recording::Recording;
 use plunge_tools::stats::{group_stats, FitOptions, GroupStats};
 
@@ -40,6 +44,11 @@ struct Args {
     /// the user: their depth is a bound). Default: arrested runs only, the others counted.
     #[arg(long)]
     include_not_arrested: bool,
+    /// Analyse runs that are not complete impacts as if they were: failed, interrupted,
+    /// resumed (samples start at the resume), sliced or recovered files. Default: listed with
+    /// the reason and kept out of the groups.
+    #[arg(long)]
+    include_partial: bool,
 }
 
 impl Args {
@@ -55,6 +64,13 @@ impl Args {
 /// Millimetres with `decimals`, or "n/a".
 fn mm(value_m: Option<f64>, decimals: usize) -> String {
     value_m.map_or("n/a".to_string(), |v| format!("{:.decimals$}", v * 1e3))
+}
+
+/// `writeln!` into a String (which cannot fail).
+macro_rules! outln {
+    ($out:expr, $($arg:tt)*) => {
+        writeln!($out, $($arg)*).expect("writing to a String")
+    };
 }
 
 const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual,drag_poor_fit,poncelet_alpha_per_m,poncelet_gamma_m_per_s2,poncelet_relative_residual";
@@ -108,13 +124,14 @@ fn group_value(key: &str, stats: &RunStats, rec: &Recording) -> anyhow::Result<S
     value.get(key).map(|v| v.to_string()).ok_or_else(|| anyhow::anyhow!("--group-by: no column {key:?}"))
 }
 
-fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &str) {
-    println!(
+/// The readable report: the per-run table, warnings, then each group's points and fit.
+fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &str) {
+    outln!(out, 
         "{:<10} {:>8} {:>6} {:>9} {:>7} {:>9} {:>14} {:>9} {:>8} {:>8}",
         "group", "v0_m/s", "seed", "depth_mm", "depth_d", "t_max_ms", "stop", "crater_mm", "alpha", "E_err"
     );
     for (g, r) in runs {
-        println!(
+        outln!(out, 
             "{:<10} {:>8} {:>6} {:>9.3} {:>7.2} {:>9.4} {:>14} {:>9.2} {:>8.3} {:>8.1e}",
             g,
             r.impact_speed_m_per_s,
@@ -130,7 +147,7 @@ fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &st
     }
     for (_, r) in runs {
         if let Some(d) = r.drag.filter(|d| d.poor_fit) {
-            println!(
+            outln!(out, 
                 "warning: {}: eq. 1 (α, β, γ ≥ 0) leaves {:.0} % of the deceleration unexplained (Poncelet αv² + γ: {:.0} %): the drag law does not describe this descent",
                 r.file,
                 d.relative_residual * 100.0,
@@ -139,10 +156,10 @@ fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &st
         }
     }
     for g in groups {
-        println!("\n{group_by} = {}", g.group);
-        println!("  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}", "v0_m/s", "n", "not_arrested", "mean_depth_mm", "ci95_mm", "fit");
+        outln!(out, "\n{group_by} = {}", g.group);
+        outln!(out, "  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}", "v0_m/s", "n", "not_arrested", "mean_depth_mm", "ci95_mm", "fit");
         for p in &g.points {
-            println!(
+            outln!(out, 
                 "  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}",
                 p.impact_speed_m_per_s,
                 p.runs,
@@ -154,7 +171,7 @@ fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &st
         }
         match &g.fit {
             Some(f) => {
-                println!(
+                outln!(out, 
                     "  power law depth = {:.4e}·v^b over {} speeds, {}–{} m/s: b = {:.4}{} (R² = {:.4})",
                     f.prefactor,
                     f.points,
@@ -165,14 +182,14 @@ fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &st
                     f.r_squared
                 );
                 if f.points == 2 {
-                    println!("  note: a line through two points fits them exactly; R² = 1 tests nothing");
+                    outln!(out, "  note: a line through two points fits them exactly; R² = 1 tests nothing");
                 }
             }
-            None => println!("  power law: needs two fitted speeds or more"),
+            None => outln!(out, "  power law: needs two fitted speeds or more"),
         }
         if !g.local_slopes.is_empty() {
             let slopes: Vec<String> = g.local_slopes.iter().map(|(v, s)| format!("{v:.1} m/s: {s:.3}")).collect();
-            println!("  local slopes: {}", slopes.join(", "));
+            outln!(out, "  local slopes: {}", slopes.join(", "));
         }
     }
 }
@@ -180,14 +197,29 @@ fn print_table(runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &st
 fn main() -> ExitCode {
     let args = Args::parse();
     let mut runs: Vec<(String, RunStats)> = Vec::new();
+    let mut left_out: Vec<(String, String)> = Vec::new();
+    let mut seen: HashMap<String, String> = HashMap::new();
     let mut failed = 0;
     for file in &args.files {
         let outcome = Recording::open(file).map_err(anyhow::Error::from).and_then(|rec| {
             let stats = analyse(&rec)?;
-            Ok((group_value(&args.group_by, &stats, &rec)?, stats))
+            let metadata = rec.metadata()?;
+            let why = if args.include_partial { None } else { provenance::incomplete(&metadata, stats.stop_reason) };
+            let duplicate = provenance::content_key(&metadata).and_then(|key| match seen.get(&key) {
+                Some(first) => Some(format!("the same impact as {first} (same bed, scene and speed): counted once")),
+                None => {
+                    seen.insert(key, stats.file.clone());
+                    None
+                }
+            });
+            Ok((group_value(&args.group_by, &stats, &rec)?, stats, why.or(duplicate)))
         });
         match outcome {
-            Ok(run) => runs.push(run),
+            Ok((_, stats, Some(why))) => {
+                eprintln!("left out: {}: {why}", stats.file);
+                left_out.push((stats.file, why));
+            }
+            Ok((group, stats, None)) => runs.push((group, stats)),
             Err(e) => {
                 eprintln!("error: {e:#}");
                 failed += 1;
@@ -204,16 +236,29 @@ fn main() -> ExitCode {
             group_stats(label, &members, &args.fit_options())
         })
         .collect();
+    let mut out = String::new();
     if args.json {
         let all: Vec<&RunStats> = runs.iter().map(|(_, r)| r).collect();
-        println!("{}", serde_json::json!({ "group_by": args.group_by, "fit_options": args.fit_options(), "runs": all, "groups": groups }));
+        let left_out: Vec<_> = left_out.iter().map(|(file, reason)| serde_json::json!({ "file": file, "reason": reason })).collect();
+        outln!(
+            out,
+            "{}",
+            serde_json::json!({ "group_by": args.group_by, "fit_options": args.fit_options(), "runs": all, "left_out": left_out, "groups": groups })
+        );
     } else if args.csv {
-        println!("{CSV_COLUMNS}");
+        outln!(out, "{CSV_COLUMNS}");
         for (_, r) in &runs {
-            println!("{}", csv_row(r));
+            outln!(out, "{}", csv_row(r));
         }
     } else {
-        print_table(&runs, &groups, &args.group_by);
+        print_table(&mut out, &runs, &groups, &args.group_by);
+    }
+    // A reader that closed stdout early (`| head`) is not an error: stop quietly.
+    if let Err(e) = std::io::stdout().lock().write_all(out.as_bytes()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("error: cannot write the report: {e}");
+            return ExitCode::FAILURE;
+        }
     }
     if let Some(dir) = &args.plot {
         let result = std::fs::create_dir_all(dir)
