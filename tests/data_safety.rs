@@ -280,3 +280,25 @@ fn an_absurd_thread_count_is_refused() {
     assert_eq!(out.status.code(), Some(2), "{}", describe("--threads 100000", &out));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--threads 100000"), "{}", describe("--threads", &out));
 }
+
+/// A run's seed is its bed's (another `--seed` would pseudo-replicate one packing), and a
+/// bed poured for another scene is refused, naming the first value that differs.
+#[test]
+fn a_run_takes_its_beds_seed_and_refuses_another_scenes_bed() {
+    let dir = TempDir::new("bed-seed");
+    dir.write("scene.toml", &scene_toml(|_| {}));
+    run_ok("prepare", plunge_cmd(dir.path()).args(["prepare", "--scene", "scene.toml", "--seed", "3", "-o", "bed.mcap"]));
+    // Without --seed the run is seed 3, as its default file name and metadata say.
+    let mut args = vec!["run", "--scene", "scene.toml", "--bed", "bed.mcap", "--out-dir", ".", "--time-cap-s", "2e-4"];
+    run_ok("run on the seed-3 bed", plunge_cmd(dir.path()).args(&args));
+    let run = plunge_tools::recording::Recording::open(&dir.join("run-35mps-seed3.mcap")).expect("the run is named by the bed's seed");
+    assert_eq!(run.metadata().expect("metadata")["run"]["seed"], "3");
+    // Another seed for the same packing is refused.
+    args.extend(["--seed", "7", "-o", "seed7.mcap"]);
+    let out = output("run --seed 7", plunge_cmd(dir.path()).args(&args));
+    refused("run --seed 7 on a seed-3 bed", &out, &["--seed 7", "bed.mcap", "seed 3"]);
+    assert!(!dir.join("seed7.mcap").exists());
+    // The paper scene (2050 discs in a 50 mm box) on the small scene's bed (60 in 10 mm).
+    let out = output("paper on small bed", plunge_cmd(dir.path()).args(["run", "--bed", "bed.mcap", "--out-dir", ".", "-o", "paper.mcap"]));
+    refused("the paper scene on the small scene's bed", &out, &["bed.mcap", "not this scene's bed", "bed.count", "60", "2050"]);
+}

@@ -156,23 +156,34 @@ fn head_on_equal_discs_restitution_contact_time_and_momentum() {
     assert!(worst_drift <= 1e-14 * mass() * v0, "momentum drift {worst_drift}");
 }
 
+/// The walls of an 8 mm closed box.
+fn closed_box() -> Vec<Wall> {
+    let width = 8e-3;
+    let mut walls = Wall::open_box(width).to_vec();
+    walls.push(Wall { name: "top", point_m: DVec2::new(0.0, width), inward_normal: DVec2::NEG_Y });
+    walls
+}
+
+/// A 5×5 lattice of discs in the closed box with fixed, varied velocities of magnitude
+/// `speed_m_per_s` and spins up to `spin_rad_per_s` (no randomness needed).
+fn lattice_gas(speed_m_per_s: f64, spin_rad_per_s: f64) -> Vec<DiscSpec> {
+    (0..25)
+        .map(|k| {
+            let (i, j) = ((k % 5) as f64, (k / 5) as f64);
+            let angle = 2.399963 * k as f64;
+            let mut s = disc(1e-3 + 1.5e-3 * i, 1e-3 + 1.5e-3 * j, speed_m_per_s * angle.cos(), speed_m_per_s * angle.sin());
+            s.omega_rad_per_s = spin_rad_per_s * (1.3 * k as f64).sin();
+            s
+        })
+        .collect()
+}
+
 /// A frictionless, undamped gas of discs in a closed box: relative energy error over a run.
 fn elastic_gas_energy_error(steps_per_contact: f64) -> f64 {
     let law = ContactLaw { normal_damping_n_s_per_m: 0.0, friction_coefficient: 0.0, tangential_stiffness_n_per_m: 0.0, ..bed_law() };
     let d = PairDerived::new(&law, (mass(), RADIUS_M), Some((mass(), RADIUS_M)), false);
     let dt = d.contact_time_s / steps_per_contact;
-    let width = 8e-3;
-    let mut walls = Wall::open_box(width).to_vec();
-    walls.push(Wall { name: "top", point_m: DVec2::new(0.0, width), inward_normal: DVec2::NEG_Y });
-    // A 5×5 lattice with fixed, varied velocities (no randomness needed).
-    let discs: Vec<DiscSpec> = (0..25)
-        .map(|k| {
-            let (i, j) = ((k % 5) as f64, (k / 5) as f64);
-            let angle = 2.399963 * k as f64;
-            disc(1e-3 + 1.5e-3 * i, 1e-3 + 1.5e-3 * j, 0.3 * angle.cos(), 0.3 * angle.sin())
-        })
-        .collect();
-    let mut h = Harness::new(&discs, laws(law, law), walls, DVec2::ZERO, dt, ContactOptions::default());
+    let mut h = Harness::new(&lattice_gas(0.3, 0.0), laws(law, law), closed_box(), DVec2::ZERO, dt, ContactOptions::default());
     let e0 = h.world.ledger.total_j();
     let mut worst = 0.0f64;
     while h.time_s() < 0.02 {
@@ -537,20 +548,9 @@ fn a_pulling_contact_keeps_a_coulomb_cap_only_with_total_magnitude() {
 fn spinning_gas_energy(lever_arm: LeverArm) -> (f64, f64, f64) {
     let law = ContactLaw { normal_damping_n_s_per_m: 0.0, friction_coefficient: 0.5, ..bed_law() };
     let d = PairDerived::new(&law, (mass(), RADIUS_M), Some((mass(), RADIUS_M)), false);
-    let width = 8e-3;
-    let mut walls = Wall::open_box(width).to_vec();
-    walls.push(Wall { name: "top", point_m: DVec2::new(0.0, width), inward_normal: DVec2::NEG_Y });
-    let discs: Vec<DiscSpec> = (0..25)
-        .map(|k| {
-            let (i, j) = ((k % 5) as f64, (k / 5) as f64);
-            let angle = 2.399963 * k as f64;
-            let mut s = disc(1e-3 + 1.5e-3 * i, 1e-3 + 1.5e-3 * j, 3.0 * angle.cos(), 3.0 * angle.sin());
-            s.omega_rad_per_s = 4000.0 * (1.3 * k as f64).sin();
-            s
-        })
-        .collect();
     let options = ContactOptions { lever_arm, ..ContactOptions::default() };
-    let mut h = Harness::new(&discs, laws(law, ContactLaw { normal_damping_n_s_per_m: 0.0, ..wall_law() }), walls, DVec2::ZERO, d.contact_time_s / 10000.0, options);
+    let wall = ContactLaw { normal_damping_n_s_per_m: 0.0, ..wall_law() };
+    let mut h = Harness::new(&lattice_gas(3.0, 4000.0), laws(law, wall), closed_box(), DVec2::ZERO, d.contact_time_s / 10000.0, options);
     let e0 = h.world.ledger.total_j();
     let (mut worst, mut worst_unbooked) = (0.0f64, 0.0f64);
     while h.time_s() < 5e-3 {

@@ -41,9 +41,43 @@ pub struct RunCmd {
     json: bool,
 }
 
+/// Scene keys a bed must share with the scene it is used in: the grains, the box, gravity and
+/// the materials. (Conventions and the impact step may differ: the same bed under another
+/// contact convention is a legitimate study.)
+const BED_KEYS: [&str; 6] = ["bed.", "box.", "thickness_m", "gravity_m_per_s2", "contact.bed_bed.", "contact.wall."];
+
+/// The scene with the seed of the bed recording `bed` (a run's seed names its packing; another
+/// `--seed` is refused), after checking that the bed is this scene's: the first key of
+/// [`BED_KEYS`] whose value differs is named. Keys an older bed does not record are skipped;
+/// `None` for a bed without a recorded seed.
+fn scene_on_bed(scene_args: &SceneArgs, bed: &Path) -> anyhow::Result<Option<Scene>> {
+    let of_bed = plunge::record::read::bed_scene(bed)?;
+    let Some(seed) = of_bed.get("seed").and_then(|s| s.parse::<u64>().ok()) else {
+        return Ok(None);
+    };
+    if let Some(given) = scene_args.seed.filter(|s| *s != seed) {
+        anyhow::bail!("--seed {given}: the bed {} was poured with seed {seed}, which is the run's seed (drop --seed)", bed.display());
+    }
+    let scene = SceneArgs { seed: Some(seed), ..scene_args.clone() }.load()?;
+    let of_scene = flatten(&scene);
+    for (key, bed_value) in of_bed.iter().filter(|(k, _)| BED_KEYS.iter().any(|p| k.starts_with(p))) {
+        if let Some(scene_value) = of_scene.get(key).filter(|v| *v != bed_value) {
+            anyhow::bail!(
+                "the bed {} is not this scene's bed: {key} is {bed_value} in the bed and {scene_value} in the scene",
+                bed.display()
+            );
+        }
+    }
+    Ok(Some(scene))
+}
+
 impl RunCmd {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
-        let scene = self.scene.load()?;
+        // The scene is validated before any bed is read.
+        let mut scene = self.scene.load()?;
+        if let Some(bed) = self.bed.as_deref().filter(|b| !is_csv(b)) {
+            scene = scene_on_bed(&self.scene, bed)?.unwrap_or(scene);
+        }
         std::fs::create_dir_all(&self.out_dir)
             .with_context(|| format!("cannot create {}", self.out_dir.display()))?;
         let path = self.out_dir.join(self.output.clone().unwrap_or_else(|| {

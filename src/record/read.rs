@@ -52,6 +52,13 @@ pub fn read_bed(path: &Path) -> Result<CheckpointData, RecordError> {
     Ok(bed)
 }
 
+/// The scene a bed recording was prepared with, as its flattened `scene` metadata
+/// (`bed.radius_m`, `box.width_m`, `seed`, …).
+pub fn bed_scene(path: &Path) -> Result<std::collections::BTreeMap<String, String>, RecordError> {
+    let recording = Recording::open_with(path, true)?;
+    Ok(recording.metadata_so_far().get(plunge_schemas::metadata::SCENE).cloned().unwrap_or_default())
+}
+
 /// The checkpoint at `step` (or the last one) of `recording`.
 pub fn checkpoint_of(recording: &Recording, step: Option<u64>) -> Result<CheckpointData, RecordError> {
     let name = recording.path().to_string();
