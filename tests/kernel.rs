@@ -1,5 +1,6 @@
 //! The unchecked bed–bed kernel (physics::kernel) gives the checked reference's bits: a
-//! 65 m/s impact with the paper's contacts, and a frictionless one, stepped through both paths,
+//! 65 m/s impact with the paper's contacts, a frictionless one and one with LAMMPS's
+//! conventions (contact-point lever arm), stepped through both paths,
 //! end with every disc's position, velocity, angle, ω, force and torque, every spring and the
 //! ledger equal bit for bit. Also run in debug by tests/run.sh, where every unchecked access
 //! asserts its bound.
@@ -31,6 +32,15 @@ friction_coefficient = 0.0
 friction_coefficient = 0.0
 "#;
 
+/// The same scene with LAMMPS `pair granular`'s conventions (the kernel compiled with the
+/// contact-point lever arm; the normal force may pull).
+const LAMMPS_CONVENTIONS: &str = r#"
+[model]
+attractive_normal = true
+coulomb_limit = "total_magnitude"
+lever_arm = "contact_point"
+"#;
+
 /// Every number of the state, as bits.
 fn state_bits(world: &World) -> Vec<(&'static str, usize, u64)> {
     let p = &world.particles;
@@ -55,7 +65,7 @@ fn state_bits(world: &World) -> Vec<(&'static str, usize, u64)> {
         out.push(("spring", k, spring.to_bits()));
     }
     let l = &world.ledger;
-    for (name, v) in [("kinetic", l.kinetic_j), ("elastic", l.elastic_j), ("normal loss", l.dissipated_normal_j), ("friction loss", l.dissipated_friction_j)] {
+    for (name, v) in [("kinetic", l.kinetic_j), ("elastic", l.elastic_j), ("normal loss", l.dissipated_normal_j), ("friction loss", l.dissipated_friction_j), ("lever-arm work", l.lever_arm_work_j)] {
         out.push((name, 0, v.to_bits()));
     }
     out
@@ -80,7 +90,12 @@ fn checked_and_unchecked_kernels_give_the_same_bits() {
     let scene = Scene::from_toml(SCENE, "kernel test").expect("scene");
     let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state();
     let steps = if cfg!(debug_assertions) { 600 } else { 3000 };
-    for (what, text) in [("with friction", SCENE.to_string()), ("frictionless", format!("{SCENE}{FRICTIONLESS}"))] {
+    let cases = [
+        ("with friction", SCENE.to_string()),
+        ("frictionless", format!("{SCENE}{FRICTIONLESS}")),
+        ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}")),
+    ];
+    for (what, text) in cases {
         let scene = Scene::from_toml(&text, what).expect("scene");
         let (checked, touched) = run(&scene, &bed, Kernel::Checked, steps);
         let (unchecked, _) = run(&scene, &bed, Kernel::Unchecked, steps);
