@@ -1,9 +1,10 @@
-//! The unchecked bed–bed kernel (physics::kernel) gives the checked reference's bits: a
-//! 65 m/s impact with the paper's contacts, a frictionless one and one with LAMMPS's
-//! conventions (contact-point lever arm), stepped through both paths,
-//! end with every disc's position, velocity, angle, ω, force and torque, every spring and the
-//! ledger equal bit for bit. Also run in debug by tests/run.sh, where every unchecked access
-//! asserts its bound.
+//! The unchecked and the AVX2 bed–bed kernels (physics::kernel) give the checked reference's
+//! bits: a 65 m/s impact with the paper's contacts, a frictionless one and one with LAMMPS's
+//! conventions (contact-point lever arm, pulling contacts with a Coulomb cap), stepped through
+//! each path, end with every disc's position, velocity, angle, ω, force and torque, every
+//! spring and the ledger equal bit for bit. Also run in debug by tests/run.sh, where every
+//! unchecked access asserts its bound. (On a CPU without AVX2 the SIMD case runs the scalar
+//! unchecked path, and says so through `kernel_in_use`.)
 
 use plunge::physics::kernel::Kernel;
 use plunge::physics::World;
@@ -39,6 +40,12 @@ const LAMMPS_CONVENTIONS: &str = r#"
 attractive_normal = true
 coulomb_limit = "total_magnitude"
 lever_arm = "contact_point"
+"#;
+
+/// The same scene with the Coulomb cap on the elastic normal force only.
+const ELASTIC_CAP: &str = r#"
+[model]
+coulomb_limit = "elastic"
 "#;
 
 /// Every number of the state, as bits.
@@ -80,13 +87,14 @@ fn run(scene: &Scene, bed: &plunge::bed::BedState, kernel: Kernel, steps: u64) -
     for _ in 0..steps {
         impact.stepper.step(&mut impact.world, &mut ()).expect("step");
         most_touched = most_touched.max(impact.world.tally.projectile_contact_count);
-        assert_eq!(impact.stepper.uses_unchecked_kernel(), kernel == Kernel::Unchecked, "the path asked for is the path taken");
+        let expected = if kernel == Kernel::Simd && !plunge::physics::kernel::simd_available() { Kernel::Unchecked } else { kernel };
+        assert_eq!(impact.stepper.kernel_in_use(&impact.world), expected, "the path asked for is the path taken");
     }
     (impact.world, most_touched)
 }
 
 #[test]
-fn checked_and_unchecked_kernels_give_the_same_bits() {
+fn checked_unchecked_and_simd_kernels_give_the_same_bits() {
     let scene = Scene::from_toml(SCENE, "kernel test").expect("scene");
     let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state();
     let steps = if cfg!(debug_assertions) { 600 } else { 3000 };
@@ -94,15 +102,18 @@ fn checked_and_unchecked_kernels_give_the_same_bits() {
         ("with friction", SCENE.to_string()),
         ("frictionless", format!("{SCENE}{FRICTIONLESS}")),
         ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}")),
+        ("elastic Coulomb cap", format!("{SCENE}{ELASTIC_CAP}")),
     ];
     for (what, text) in cases {
         let scene = Scene::from_toml(&text, what).expect("scene");
         let (checked, touched) = run(&scene, &bed, Kernel::Checked, steps);
-        let (unchecked, _) = run(&scene, &bed, Kernel::Unchecked, steps);
         assert!(touched >= 3, "{what}: the projectile went into the bed ({touched} discs at most)");
-        let (a, b) = (state_bits(&checked), state_bits(&unchecked));
-        assert_eq!(a.len(), b.len(), "{what}: as many springs");
-        let differing: Vec<_> = a.iter().zip(&b).filter(|(x, y)| x != y).take(5).collect();
-        assert!(differing.is_empty(), "{what}: after {steps} steps the kernels differ: {differing:?}");
+        let a = state_bits(&checked);
+        for kernel in [Kernel::Unchecked, Kernel::Simd] {
+            let b = state_bits(&run(&scene, &bed, kernel, steps).0);
+            assert_eq!(a.len(), b.len(), "{what}: as many springs with {kernel:?}");
+            let differing: Vec<_> = a.iter().zip(&b).filter(|(x, y)| x != y).take(5).collect();
+            assert!(differing.is_empty(), "{what}: after {steps} steps {kernel:?} differs from the checked kernel: {differing:?}");
+        }
     }
 }

@@ -3,8 +3,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --workspace
-# The unchecked contact kernel against the checked one in a debug build, where every unchecked
-# access asserts its bound (src/physics/kernel.rs).
+# The unchecked and AVX2 contact kernels against the checked one in a debug build, where every
+# unchecked access asserts its bound (src/physics/kernel/).
 cargo test -p plunge --test kernel
 # The committed generated schema code and .bfbs must match what flatc 25.12.19 makes now.
 schemas/generate.sh --check

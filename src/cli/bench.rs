@@ -31,9 +31,10 @@ pub struct BenchCmd {
     /// Repetitions of the whole set of modes.
     #[arg(long, default_value_t = 1)]
     repeat: u32,
-    /// Bed–bed kernels to compare, interleaved with the recording modes: unchecked (the
-    /// default) and checked (the bounds-checked reference; the same bits).
-    #[arg(long, value_delimiter = ',', default_value = "unchecked")]
+    /// Bed–bed kernels to compare, interleaved with the recording modes: simd (the default:
+    /// four pairs at a time in AVX2, or unchecked where the CPU lacks it), unchecked (scalar)
+    /// and checked (the bounds-checked scalar reference); the same bits with each.
+    #[arg(long, value_delimiter = ',', default_value = "simd")]
     kernel: Vec<String>,
 }
 
@@ -59,9 +60,10 @@ impl BenchCmd {
             .kernel
             .iter()
             .map(|k| match k.as_str() {
+                "simd" => Ok(Kernel::Simd),
                 "unchecked" => Ok(Kernel::Unchecked),
                 "checked" => Ok(Kernel::Checked),
-                other => anyhow::bail!("--kernel: unknown kernel {other:?} (unchecked, checked)"),
+                other => anyhow::bail!("--kernel: unknown kernel {other:?} (simd, unchecked, checked)"),
             })
             .collect::<anyhow::Result<_>>()?;
         for repetition in 0..self.repeat {
@@ -75,6 +77,7 @@ impl BenchCmd {
                 );
                 if repetition == 0 && mode == &self.recording[0] && name == &self.kernel[0] {
                     println!("atoms={}", last.world.particles.len());
+                    println!("kernel_in_use={:?}", last.stepper.kernel_in_use(&last.world));
                     println!("neighbour_rebuilds={}", last.stepper.rebuilds());
                     println!("candidate_pairs={}", last.world.contacts.bed.second.len());
                     println!("contacts={}", last.world.tally.contact_count);

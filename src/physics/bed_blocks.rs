@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::contacts::{ContactEvent, ContactMemory, PairList};
 use super::forces::{disc_pair, ForceContext};
-use super::kernel::{Checked, Kernel, Lookup, Unchecked};
+use super::kernel::{simd_available, Checked, Kernel, Lookup, Unchecked};
 use super::law::{ContactLaw, ContactTally};
 use super::particles::{Accumulators, Kinematics, Particles};
 
@@ -32,6 +32,8 @@ pub struct BedBlocks {
     rows_per_block: usize,
     /// Pairs spanning more than a block, as (row, pair index), ascending.
     far: Vec<(u32, u32)>,
+    /// The row (first disc) of every pair, for the AVX2 kernel's lanes.
+    row: Vec<u32>,
     /// Whether the indexed list holds the unchecked kernel's invariant ([`super::kernel`]).
     validated: bool,
 }
@@ -41,6 +43,17 @@ impl BedBlocks {
     /// the neighbour search builds it so).
     pub fn validated(&self) -> bool {
         self.validated
+    }
+
+    /// The code that [`BedBlocks::bed_pairs`] runs for `kernel`, with or without sleeping
+    /// discs: the unchecked kernels only on a validated list, AVX2 only where the CPU has it
+    /// and no disc sleeps.
+    pub fn kernel_in_use(&self, kernel: Kernel, sleeping: bool) -> Kernel {
+        match kernel {
+            _ if !self.validated => Kernel::Checked,
+            Kernel::Simd if sleeping || !simd_available() => Kernel::Unchecked,
+            other => other,
+        }
     }
 
     /// Lays out the blocks of a freshly built pair list (call after every neighbour rebuild).
@@ -56,11 +69,13 @@ impl BedBlocks {
         };
         let b = typical.max(MIN_ROWS_PER_BLOCK);
         self.far.clear();
+        self.row.clear();
         for i in 0..rows {
             for k in list.first[i] as usize..list.first[i + 1] as usize {
                 if span(i, k) > b {
                     self.far.push((i as u32, k as u32));
                 }
+                self.row.push(i as u32);
             }
         }
         self.rows = rows;
@@ -93,16 +108,23 @@ impl BedBlocks {
         let (first, second) = (&list.first, &list.second);
         // The unchecked kernel only on a list `index` validated, with arrays as long as its rows
         // (the invariant of `super::kernel`); otherwise the checked reference.
-        let unchecked = ctx.kernel == Kernel::Unchecked
-            && self.validated
-            && kinematics.position_m.len().min(kinematics.velocity_m_per_s.len()).min(kinematics.omega_rad_per_s.len()) >= rows
+        let arrays_cover_rows = kinematics.position_m.len().min(kinematics.velocity_m_per_s.len()).min(kinematics.omega_rad_per_s.len()) >= rows
             && kinematics.radius_m.len().min(kinematics.inv_radius_per_m.len()) >= rows
             && acc.force_n.len() >= rows
             && acc.torque_n_m.len() >= rows
-            && acc.first == 0;
+            && acc.first == 0
+            && self.row.len() == self.pairs;
+        let kernel = if arrays_cover_rows { self.kernel_in_use(ctx.kernel, SLEEP) } else { Kernel::Checked };
         let run = |index: usize, memory: &mut [ContactMemory], acc: &mut Accumulators<'_>, tally: &mut ContactTally, events: &mut Vec<ContactEvent>| {
             let rows_of_block = index * b..((index + 1) * b).min(rows);
-            if unchecked {
+            #[cfg(target_arch = "x86_64")]
+            if kernel == Kernel::Simd {
+                let pairs = first[rows_of_block.start] as usize..first[rows_of_block.end] as usize;
+                let block = super::kernel::simd::Block { kinematics: &kinematics, row: &self.row, second, pairs, span: b, law, ctx };
+                super::kernel::simd::near_pairs::<EVENTS, FRICTION, CONTACT_POINT>(Unchecked::for_validated_pair_list(), &block, acc, memory, tally, events);
+                return;
+            }
+            if kernel != Kernel::Checked {
                 let l = Unchecked::for_validated_pair_list();
                 near_pairs::<EVENTS, FRICTION, CONTACT_POINT, SLEEP, _>(l, kinematics, asleep, acc, rows_of_block, first, second, b, memory, *law, *ctx, tally, events);
             } else {

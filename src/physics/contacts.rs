@@ -3,8 +3,10 @@
 
 use glam::DVec2;
 
-/// What a candidate pair remembers from step to step.
+/// What a candidate pair remembers from step to step (`repr(C)`: the AVX2 kernel reads the
+/// springs of a pair list as every other f64).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
 pub struct ContactMemory {
     /// Tangential spring (m; zero when not touching).
     pub spring_m: f64,

@@ -146,9 +146,11 @@ impl Stepper {
         self.config.kernel = kernel;
     }
 
-    /// Whether the bed–bed loop runs the unchecked kernel (chosen, on a validated pair list).
-    pub fn uses_unchecked_kernel(&self) -> bool {
-        self.config.kernel == Kernel::Unchecked && self.blocks.validated()
+    /// The code the bed–bed loop of `world`'s next step runs: the chosen kernel, but the
+    /// checked one on a pair list that failed validation and the scalar unchecked one where
+    /// AVX2 is missing or some disc sleeps.
+    pub fn kernel_in_use(&self, world: &World) -> Kernel {
+        self.blocks.kernel_in_use(self.config.kernel, self.sleeping(world))
     }
 
     /// The configuration.

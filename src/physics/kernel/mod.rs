@@ -1,10 +1,11 @@
 //! How the contact kernel reads and writes its arrays: [`Checked`] indexing (the safe
 //! reference) or [`Unchecked`] indexing (the fast path of the bed–bed loop), behind one
 //! [`Lookup`] trait so that both run the very same arithmetic, in the same order, and give
-//! the same bits (tests/kernel.rs holds them to it).
+//! the same bits; and the bed–bed loop's arithmetic four pairs at a time in AVX2 (`simd`),
+//! again to the same bits (tests/kernel.rs holds all three to it).
 //!
-//! This is the one module of the crate allowed `unsafe` code. Its invariant: [`Unchecked`] is
-//! used only by the bed–bed loop of [`super::bed_blocks::BedBlocks::bed_pairs`], on a pair list
+//! This is the one module of the crate allowed `unsafe` code. Its invariant: [`Unchecked`] and
+//! the AVX2 kernel are used only by the bed–bed loop of [`super::bed_blocks::BedBlocks::bed_pairs`], on a pair list
 //! that [`super::bed_blocks::BedBlocks::index`] validated when it was built (row starts
 //! non-decreasing from 0 to the number of pairs, every partner after its row and inside the
 //! bed), with the bed's arrays at least as long as its rows and accumulators that cover every
@@ -13,14 +14,28 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Which indexing the bed–bed loop uses.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod simd;
+
+/// Which code the bed–bed loop runs (the same bits with each).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Kernel {
-    /// Bounds-checked indexing: the reference.
+    /// Scalar, bounds-checked indexing: the reference.
     Checked,
-    /// Unchecked indexing on a validated pair list (the default; the same bits).
-    #[default]
+    /// Scalar, unchecked indexing on a validated pair list.
     Unchecked,
+    /// Four pairs at a time in AVX2 on a validated pair list (the default), where the CPU
+    /// has AVX2 and no disc sleeps; otherwise [`Kernel::Unchecked`].
+    #[default]
+    Simd,
+}
+
+/// Whether this CPU can run [`Kernel::Simd`].
+pub fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return simd::available();
+    #[cfg(not(target_arch = "x86_64"))]
+    return false;
 }
 
 /// Element access of the kernel's slices.
