@@ -179,7 +179,7 @@ fn apply_pair<const FRICTION: bool, const CONTACT_POINT: bool, L: Lookup>(
 /// Updates the peak force of a touching contact, emitting a begin event on its first step.
 /// The common case (an open contact below its peak) is one compare and no store.
 #[inline(always)]
-pub(crate) fn touched(memory: &mut ContactMemory, normal_n: f64, event: impl FnOnce(f64) -> ContactEvent, events: &mut Vec<ContactEvent>) {
+fn touched(memory: &mut ContactMemory, normal_n: f64, event: impl FnOnce(f64) -> ContactEvent, events: &mut Vec<ContactEvent>) {
     // Floored above zero so a clamped (zero-force) contact still counts as open.
     let force = normal_n.max(f64::MIN_POSITIVE);
     if force > memory.peak_normal_n {
@@ -192,7 +192,7 @@ pub(crate) fn touched(memory: &mut ContactMemory, normal_n: f64, event: impl FnO
 
 /// Emits the end event of a contact that was open, and forgets its peak.
 #[inline(always)]
-pub(crate) fn parted(memory: &mut ContactMemory, event: impl FnOnce(f64) -> ContactEvent, events: &mut Vec<ContactEvent>) {
+fn parted(memory: &mut ContactMemory, event: impl FnOnce(f64) -> ContactEvent, events: &mut Vec<ContactEvent>) {
     if memory.peak_normal_n != 0.0 {
         events.push(event(memory.peak_normal_n));
         memory.peak_normal_n = 0.0;

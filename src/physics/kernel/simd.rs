@@ -25,7 +25,7 @@ use glam::DVec2;
 
 use super::{Lookup, Unchecked};
 use crate::physics::contacts::{ContactEvent, ContactEventKind, ContactMemory};
-use crate::physics::forces::{disc_event, parted, touched, ForceContext};
+use crate::physics::forces::{disc_event, ForceContext};
 use crate::physics::law::{ContactLaw, ContactTally, CoulombLimit};
 use crate::physics::particles::{Accumulators, Kinematics};
 
@@ -49,8 +49,12 @@ struct Scratch {
     dissipated_friction_j: [f64; CHUNK],
     lever_arm_work_j: [f64; CHUNK],
     normal_n: [f64; CHUNK],
+    /// Largest normal force of each pair's contact after this step (with contact events).
+    peak_normal_n: [f64; CHUNK],
     /// Bit p: pair p of the chunk touches.
     touching: u64,
+    /// Bit p: pair p of the chunk begins or ends a contact (with contact events).
+    begins_or_ends: u64,
 }
 
 /// The read-only inputs of one block.
@@ -94,14 +98,16 @@ pub(crate) fn near_pairs<const EVENTS: bool, const FRICTION: bool, const CONTACT
         dissipated_friction_j: [0.0; CHUNK],
         lever_arm_work_j: [0.0; CHUNK],
         normal_n: [0.0; CHUNK],
+        peak_normal_n: [0.0; CHUNK],
         touching: 0,
+        begins_or_ends: 0,
     };
     let base = block.pairs.start;
     let mut start = base;
     while start < block.pairs.end {
         let chunk = start..(start + CHUNK).min(block.pairs.end);
         // SAFETY: AVX2 is present (asserted above).
-        let (count, max_ratio) = unsafe { compute::<FRICTION, CONTACT_POINT>(block, chunk.clone(), &memory[chunk.start - base..chunk.end - base], &mut scratch) };
+        let (count, max_ratio) = unsafe { compute::<EVENTS, FRICTION, CONTACT_POINT>(block, chunk.clone(), &memory[chunk.start - base..chunk.end - base], &mut scratch) };
         tally.contact_count += count;
         tally.max_overlap_ratio = tally.max_overlap_ratio.max(max_ratio);
         accumulate::<EVENTS, FRICTION, CONTACT_POINT>(token, block, acc, chunk.clone(), &mut memory[chunk.start - base..chunk.end - base], &scratch, tally, events);
@@ -145,11 +151,15 @@ fn accumulate<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: boo
         let memory = l.at_mut(memory, p);
         memory.spring_m = l.at(&s.spring_m, p);
         if EVENTS {
-            let p_kin = block.kinematics;
-            if s.touching >> p & 1 == 1 {
-                touched(memory, l.at(&s.normal_n, p), |n| disc_event(p_kin, ContactEventKind::Begin, i, j, n), events);
-            } else {
-                parted(memory, |n| disc_event(p_kin, ContactEventKind::End, i, j, n), events);
+            // What `forces::touched` and `forces::parted` do, with the peaks and the begins
+            // and ends found branch-free in pass A.
+            let peak_before_n = std::mem::replace(&mut memory.peak_normal_n, l.at(&s.peak_normal_n, p));
+            if s.begins_or_ends >> p & 1 == 1 {
+                events.push(if s.touching >> p & 1 == 1 {
+                    disc_event(block.kinematics, ContactEventKind::Begin, i, j, l.at(&s.normal_n, p))
+                } else {
+                    disc_event(block.kinematics, ContactEventKind::End, i, j, peak_before_n)
+                });
             }
         }
     }
@@ -211,6 +221,15 @@ fn springs(memory: &[ContactMemory], m: usize) -> __m256d {
     _mm256_setr_pd(at(0), at(1), at(2), at(3))
 }
 
+/// The peak normal forces of pairs `m..m + 4` of `memory` (lanes past its end repeat the last).
+#[inline]
+#[target_feature(enable = "avx2")]
+fn peaks(memory: &[ContactMemory], m: usize) -> __m256d {
+    let l = Unchecked::for_validated_pair_list();
+    let at = |k: usize| l.at(memory, (m + k).min(memory.len() - 1)).peak_normal_n;
+    _mm256_setr_pd(at(0), at(1), at(2), at(3))
+}
+
 /// The lanes of pairs that are near (j − i ≤ `span`) and before the chunk's end (`k` the
 /// group's first pair), as a 64-bit lane mask.
 #[inline]
@@ -236,7 +255,7 @@ fn store(out: &mut [f64; CHUNK], o: usize, v: __m256d) {
 ///
 /// Callable only where the CPU has AVX2.
 #[target_feature(enable = "avx2")]
-fn compute<const FRICTION: bool, const CONTACT_POINT: bool>(block: &Block<'_>, chunk: Range<usize>, memory: &[ContactMemory], s: &mut Scratch) -> (u32, f64) {
+fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(block: &Block<'_>, chunk: Range<usize>, memory: &[ContactMemory], s: &mut Scratch) -> (u32, f64) {
     let l = Unchecked::for_validated_pair_list();
     let p = block.kinematics;
     let law = block.law;
@@ -255,6 +274,8 @@ fn compute<const FRICTION: bool, const CONTACT_POINT: bool>(block: &Block<'_>, c
     let mut count = 0;
     let mut max_ratio = zero;
     s.touching = 0;
+    s.begins_or_ends = 0;
+    let min_positive = splat(f64::MIN_POSITIVE);
     for (g, k) in chunk.clone().step_by(4).enumerate() {
         let (i, j) = (lanes(l, block.row, k, chunk.end), lanes(l, block.second, k, chunk.end));
         let valid = near_lanes(i.1, j.1, span, k, chunk.end);
@@ -345,7 +366,21 @@ fn compute<const FRICTION: bool, const CONTACT_POINT: bool>(block: &Block<'_>, c
         store(&mut s.elastic_j, o, _mm256_and_pd(elastic, touch));
         store(&mut s.dissipated_normal_j, o, _mm256_and_pd(normal_loss, touch));
         store(&mut s.dissipated_friction_j, o, friction_loss);
-        store(&mut s.normal_n, o, normal_n);
+        if EVENTS {
+            // forces::touched: the peak grows to max(F_n, MIN_POSITIVE) (so a clamped contact
+            // still counts as open), a contact begins where the peak was 0; forces::parted: an
+            // open contact that no longer touches ends and forgets its peak.
+            let peak_before_n = peaks(memory, k - chunk.start);
+            let force_n = _mm256_max_pd(normal_n, min_positive);
+            let grows = _mm256_and_pd(touch, _mm256_cmp_pd::<_CMP_GT_OQ>(force_n, peak_before_n));
+            let open = _mm256_cmp_pd::<_CMP_NEQ_UQ>(peak_before_n, zero);
+            let ends = _mm256_andnot_pd(touch, _mm256_and_pd(valid, open));
+            let begins = _mm256_andnot_pd(open, touch);
+            let peak_n = _mm256_blendv_pd(_mm256_blendv_pd(peak_before_n, zero, ends), force_n, grows);
+            store(&mut s.normal_n, o, normal_n);
+            store(&mut s.peak_normal_n, o, peak_n);
+            s.begins_or_ends |= u64::from(_mm256_movemask_pd(_mm256_or_pd(begins, ends)) as u32) << o;
+        }
         let ratio = _mm256_mul_pd(overlap, inv_smaller);
         max_ratio = _mm256_max_pd(_mm256_and_pd(ratio, touch), max_ratio);
         let bits = _mm256_movemask_pd(touch) as u32;
