@@ -43,14 +43,12 @@ struct Scratch {
     force_y_n: [f64; CHUNK],
     torque_i_n_m: [f64; CHUNK],
     torque_j_n_m: [f64; CHUNK],
-    spring_m: [f64; CHUNK],
     elastic_j: [f64; CHUNK],
     dissipated_normal_j: [f64; CHUNK],
     dissipated_friction_j: [f64; CHUNK],
     lever_arm_work_j: [f64; CHUNK],
-    normal_n: [f64; CHUNK],
-    /// Largest normal force of each pair's contact after this step (with contact events).
-    peak_normal_n: [f64; CHUNK],
+    /// The normal force of a contact event: at a begin the step's, at an end the peak.
+    event_normal_n: [f64; CHUNK],
     /// Bit p: pair p of the chunk touches.
     touching: u64,
     /// Bit p: pair p of the chunk begins or ends a contact (with contact events).
@@ -92,13 +90,11 @@ pub(crate) fn near_pairs<const EVENTS: bool, const FRICTION: bool, const CONTACT
         force_y_n: [0.0; CHUNK],
         torque_i_n_m: [0.0; CHUNK],
         torque_j_n_m: [0.0; CHUNK],
-        spring_m: [0.0; CHUNK],
         elastic_j: [0.0; CHUNK],
         dissipated_normal_j: [0.0; CHUNK],
         dissipated_friction_j: [0.0; CHUNK],
         lever_arm_work_j: [0.0; CHUNK],
-        normal_n: [0.0; CHUNK],
-        peak_normal_n: [0.0; CHUNK],
+        event_normal_n: [0.0; CHUNK],
         touching: 0,
         begins_or_ends: 0,
     };
@@ -107,10 +103,10 @@ pub(crate) fn near_pairs<const EVENTS: bool, const FRICTION: bool, const CONTACT
     while start < block.pairs.end {
         let chunk = start..(start + CHUNK).min(block.pairs.end);
         // SAFETY: AVX2 is present (asserted above).
-        let (count, max_ratio) = unsafe { compute::<EVENTS, FRICTION, CONTACT_POINT>(block, chunk.clone(), &memory[chunk.start - base..chunk.end - base], &mut scratch) };
+        let (count, max_ratio) = unsafe { compute::<EVENTS, FRICTION, CONTACT_POINT>(block, chunk.clone(), &mut memory[chunk.start - base..chunk.end - base], &mut scratch) };
         tally.contact_count += count;
         tally.max_overlap_ratio = tally.max_overlap_ratio.max(max_ratio);
-        accumulate::<EVENTS, FRICTION, CONTACT_POINT>(token, block, acc, chunk.clone(), &mut memory[chunk.start - base..chunk.end - base], &scratch, tally, events);
+        accumulate::<EVENTS, FRICTION, CONTACT_POINT>(token, block, acc, chunk.clone(), &scratch, tally, events);
         start = chunk.end;
     }
 }
@@ -124,12 +120,11 @@ fn accumulate<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: boo
     block: &Block<'_>,
     acc: &mut Accumulators<'_>,
     chunk: Range<usize>,
-    memory: &mut [ContactMemory],
     s: &Scratch,
     tally: &mut ContactTally,
     events: &mut Vec<ContactEvent>,
 ) {
-    for (p, k) in chunk.enumerate() {
+    for (p, k) in chunk.clone().enumerate() {
         let (i, j) = (l.at(block.row, k) as usize, l.at(block.second, k) as usize);
         if j - i > block.span {
             continue;
@@ -148,19 +143,18 @@ fn accumulate<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: boo
         if CONTACT_POINT {
             tally.lever_arm_work_j += l.at(&s.lever_arm_work_j, p);
         }
-        let memory = l.at_mut(memory, p);
-        memory.spring_m = l.at(&s.spring_m, p);
-        if EVENTS {
-            // What `forces::touched` and `forces::parted` do, with the peaks and the begins
-            // and ends found branch-free in pass A.
-            let peak_before_n = std::mem::replace(&mut memory.peak_normal_n, l.at(&s.peak_normal_n, p));
-            if s.begins_or_ends >> p & 1 == 1 {
-                events.push(if s.touching >> p & 1 == 1 {
-                    disc_event(block.kinematics, ContactEventKind::Begin, i, j, l.at(&s.normal_n, p))
-                } else {
-                    disc_event(block.kinematics, ContactEventKind::End, i, j, peak_before_n)
-                });
-            }
+    }
+    if EVENTS {
+        // What `forces::touched` and `forces::parted` emit, found branch-free in pass A: the
+        // chunk's few begins and ends, in pair order.
+        let mut bits = s.begins_or_ends;
+        while bits != 0 {
+            let p = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let k = chunk.start + p;
+            let (i, j) = (l.at(block.row, k) as usize, l.at(block.second, k) as usize);
+            let kind = if s.touching >> p & 1 == 1 { ContactEventKind::Begin } else { ContactEventKind::End };
+            events.push(disc_event(block.kinematics, kind, i, j, l.at(&s.event_normal_n, p)));
         }
     }
 }
@@ -212,22 +206,51 @@ fn gather(s: &[f64], (index, _): ([u32; 4], __m128i)) -> __m256d {
     _mm256_setr_pd(at(0), at(1), at(2), at(3))
 }
 
-/// The springs of pairs `m..m + 4` of `memory` (lanes past its end repeat the last).
+/// The springs and peak normal forces of pairs `m..m + 4` of `memory` (lanes past its end
+/// repeat the last).
 #[inline]
 #[target_feature(enable = "avx2")]
-fn springs(memory: &[ContactMemory], m: usize) -> __m256d {
-    let l = Unchecked::for_validated_pair_list();
-    let at = |k: usize| l.at(memory, (m + k).min(memory.len() - 1)).spring_m;
-    _mm256_setr_pd(at(0), at(1), at(2), at(3))
+fn load_memory(memory: &[ContactMemory], m: usize) -> (__m256d, __m256d) {
+    if m + 4 <= memory.len() {
+        // Each `ContactMemory` is two f64 (`repr(C)`): the spring, then the peak.
+        let p = memory.as_ptr().cast::<f64>();
+        // SAFETY: pairs m..m + 4 are inside `memory` (checked above): 8 f64 from 2m.
+        let (first, second) = unsafe { (_mm256_loadu_pd(p.add(2 * m)), _mm256_loadu_pd(p.add(2 * m + 4))) };
+        // [s0 p0 s1 p1], [s2 p2 s3 p3] → [s0 s2 s1 s3], [p0 p2 p1 p3] → lane order.
+        let order = |v| _mm256_permute4x64_pd::<0b11_01_10_00>(v);
+        (order(_mm256_unpacklo_pd(first, second)), order(_mm256_unpackhi_pd(first, second)))
+    } else {
+        let l = Unchecked::for_validated_pair_list();
+        let at = |k: usize| l.at(memory, (m + k).min(memory.len() - 1));
+        (_mm256_setr_pd(at(0).spring_m, at(1).spring_m, at(2).spring_m, at(3).spring_m), _mm256_setr_pd(at(0).peak_normal_n, at(1).peak_normal_n, at(2).peak_normal_n, at(3).peak_normal_n))
+    }
 }
 
-/// The peak normal forces of pairs `m..m + 4` of `memory` (lanes past its end repeat the last).
+/// Stores springs and peaks into pairs `m..m + 4` of `memory` (lanes past its end are dropped).
 #[inline]
 #[target_feature(enable = "avx2")]
-fn peaks(memory: &[ContactMemory], m: usize) -> __m256d {
-    let l = Unchecked::for_validated_pair_list();
-    let at = |k: usize| l.at(memory, (m + k).min(memory.len() - 1)).peak_normal_n;
-    _mm256_setr_pd(at(0), at(1), at(2), at(3))
+fn store_memory(memory: &mut [ContactMemory], m: usize, springs: __m256d, peaks: __m256d) {
+    let order = |v| _mm256_permute4x64_pd::<0b11_01_10_00>(v);
+    let (springs, peaks) = (order(springs), order(peaks));
+    let (first, second) = (_mm256_unpacklo_pd(springs, peaks), _mm256_unpackhi_pd(springs, peaks));
+    if m + 4 <= memory.len() {
+        let p = memory.as_mut_ptr().cast::<f64>();
+        // SAFETY: pairs m..m + 4 are inside `memory` (checked above): 8 f64 from 2m.
+        unsafe {
+            _mm256_storeu_pd(p.add(2 * m), first);
+            _mm256_storeu_pd(p.add(2 * m + 4), second);
+        }
+    } else {
+        let mut lanes = [0.0; 8];
+        // SAFETY: `lanes` is eight f64, the width of the two stores.
+        unsafe {
+            _mm256_storeu_pd(lanes.as_mut_ptr(), first);
+            _mm256_storeu_pd(lanes.as_mut_ptr().add(4), second);
+        }
+        for (k, pair) in lanes.chunks_exact(2).enumerate().take(memory.len() - m) {
+            memory[m + k] = ContactMemory { spring_m: pair[0], peak_normal_n: pair[1] };
+        }
+    }
 }
 
 /// The lanes of pairs that are near (j − i ≤ `span`) and before the chunk's end (`k` the
@@ -255,7 +278,7 @@ fn store(out: &mut [f64; CHUNK], o: usize, v: __m256d) {
 ///
 /// Callable only where the CPU has AVX2.
 #[target_feature(enable = "avx2")]
-fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(block: &Block<'_>, chunk: Range<usize>, memory: &[ContactMemory], s: &mut Scratch) -> (u32, f64) {
+fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(block: &Block<'_>, chunk: Range<usize>, memory: &mut [ContactMemory], s: &mut Scratch) -> (u32, f64) {
     let l = Unchecked::for_validated_pair_list();
     let p = block.kinematics;
     let law = block.law;
@@ -309,7 +332,7 @@ fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
             normal_n = _mm256_max_pd(normal_n, zero);
         }
         let normal_loss = _mm256_mul_pd(_mm256_mul_pd(_mm256_sub_pd(normal_n, elastic_n), vn), dt);
-        let spring_old = springs(memory, k - chunk.start);
+        let (spring_old, peak_before_n) = load_memory(memory, k - chunk.start);
         let (tangential_n, spring, elastic, capped_loss) = if FRICTION {
             let spring = _mm256_add_pd(spring_old, _mm256_mul_pd(slip, dt));
             let tangential_n = _mm256_mul_pd(neg_kt, spring);
@@ -362,7 +385,6 @@ fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
                 store(&mut s.lever_arm_work_j, o, _mm256_and_pd(work, touch));
             }
         }
-        store(&mut s.spring_m, o, spring_out);
         store(&mut s.elastic_j, o, _mm256_and_pd(elastic, touch));
         store(&mut s.dissipated_normal_j, o, _mm256_and_pd(normal_loss, touch));
         store(&mut s.dissipated_friction_j, o, friction_loss);
@@ -370,16 +392,18 @@ fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
             // forces::touched: the peak grows to max(F_n, MIN_POSITIVE) (so a clamped contact
             // still counts as open), a contact begins where the peak was 0; forces::parted: an
             // open contact that no longer touches ends and forgets its peak.
-            let peak_before_n = peaks(memory, k - chunk.start);
             let force_n = _mm256_max_pd(normal_n, min_positive);
             let grows = _mm256_and_pd(touch, _mm256_cmp_pd::<_CMP_GT_OQ>(force_n, peak_before_n));
             let open = _mm256_cmp_pd::<_CMP_NEQ_UQ>(peak_before_n, zero);
             let ends = _mm256_andnot_pd(touch, _mm256_and_pd(valid, open));
             let begins = _mm256_andnot_pd(open, touch);
             let peak_n = _mm256_blendv_pd(_mm256_blendv_pd(peak_before_n, zero, ends), force_n, grows);
-            store(&mut s.normal_n, o, normal_n);
-            store(&mut s.peak_normal_n, o, peak_n);
+            // The force a begin reports, the peak an end reports.
+            store(&mut s.event_normal_n, o, _mm256_blendv_pd(peak_before_n, normal_n, touch));
             s.begins_or_ends |= u64::from(_mm256_movemask_pd(_mm256_or_pd(begins, ends)) as u32) << o;
+            store_memory(memory, k - chunk.start, spring_out, peak_n);
+        } else {
+            store_memory(memory, k - chunk.start, spring_out, peak_before_n);
         }
         let ratio = _mm256_mul_pd(overlap, inv_smaller);
         max_ratio = _mm256_max_pd(_mm256_and_pd(ratio, touch), max_ratio);
