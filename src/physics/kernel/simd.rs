@@ -3,20 +3,21 @@
 //!
 //! A block's near pairs are taken in chunks of [`CHUNK`]. Pass A computes each pair's result
 //! in 4-wide lanes — geometry, the contact law with its clamp, Coulomb cap and spring release
-//! as blends, force components, torques and every energy term — into a chunk of scratch on
-//! the stack. Pass B then walks the chunk's pairs in their canonical order and adds the
-//! results into the discs' accumulators and the tally, and stores the springs, exactly where
-//! and in the order the scalar loop does. Each lane performs the scalar code's IEEE
-//! operations in its order (`law.rs`, `forces.rs`: no fused multiply–add, the same
-//! association), so every lane's numbers are the scalar ones; pass B's sums are the scalar
-//! sums. Where the scalar code skips an addition (a pair not touching), pass B adds +0, which
+//! as blends, force components, torques, every energy term and the contact events' peaks and
+//! begin/end masks — into a chunk of scratch on the stack, and stores the springs and peaks
+//! four pairs at a time. Pass B then walks the chunk's pairs in their canonical order and adds
+//! the results into the discs' accumulators and the tally exactly where and in the order the
+//! scalar loop does, then emits the chunk's contact events in pair order. Each lane performs
+//! the scalar code's IEEE operations in its order (`law.rs`, `forces.rs`: no fused
+//! multiply–add, the same association), so every lane's numbers are the scalar ones; pass B's
+//! sums are the scalar sums. Where the scalar code skips an addition (a pair not touching), pass B adds +0, which
 //! leaves every accumulator as it was: they start at +0 and a sum of floats reaches −0 only
 //! from −0, so x + 0 and x − 0 are x. tests/kernel.rs holds the two paths to the same bits.
 //!
 //! Every load is in bounds by the kernel's invariant (the module docs of [`super`]): a pair
 //! list that `BedBlocks::index` validated, `row[k]` the row of pair k, and arrays as long as
-//! the bed's rows. Each helper that reads through a pointer checks its indices with a
-//! `debug_assert!` first.
+//! the bed's rows. Each helper that reads or writes through a pointer checks its indices first
+//! (a `debug_assert!` of the invariant, or a bound it tests itself).
 
 use std::arch::x86_64::*;
 use std::ops::Range;
@@ -111,8 +112,8 @@ pub(crate) fn near_pairs<const EVENTS: bool, const FRICTION: bool, const CONTACT
     }
 }
 
-/// Pass B: the results of `chunk` into the accumulators, tally, springs and events, pair by
-/// pair in the canonical order (the far pairs skipped, as the scalar loop skips them).
+/// Pass B: the results of `chunk` into the accumulators and tally, pair by pair in the
+/// canonical order (the far pairs skipped, as the scalar loop skips them), then its events.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn accumulate<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
@@ -273,8 +274,9 @@ fn store(out: &mut [f64; CHUNK], o: usize, v: __m256d) {
     unsafe { _mm256_storeu_pd(out.as_mut_ptr().add(o), v) }
 }
 
-/// Pass A over `chunk` (pairs of the list; `memory` their memories): every pair's result
-/// into `s`; returns the touching count and the largest overlap ratio.
+/// Pass A over `chunk` (pairs of the list; `memory` their memories, whose springs and peaks
+/// it updates): every pair's result into `s`; returns the touching count and the largest
+/// overlap ratio.
 ///
 /// Callable only where the CPU has AVX2.
 #[target_feature(enable = "avx2")]
