@@ -291,7 +291,7 @@ fn a_run_takes_its_beds_seed_and_refuses_another_scenes_bed() {
     // Without --seed the run is seed 3, as its default file name and metadata say.
     let mut args = vec!["run", "--scene", "scene.toml", "--bed", "bed.mcap", "--out-dir", ".", "--time-cap-s", "2e-4"];
     run_ok("run on the seed-3 bed", plunge_cmd(dir.path()).args(&args));
-    let run = plunge_tools::recording::Recording::open(&dir.join("run-35mps-seed3.mcap")).expect("the run is named by the bed's seed");
+    let run = plunge_tools::recording::Recording::open(&dir.join("run-seed3-v35mps.mcap")).expect("the run is named by the bed's seed");
     assert_eq!(run.metadata().expect("metadata")["run"]["seed"], "3");
     // Another seed for the same packing is refused.
     args.extend(["--seed", "7", "-o", "seed7.mcap"]);

@@ -102,6 +102,14 @@ pub mod metadata {
     pub const ERROR: &str = "error";
     /// The validated scene, flattened.
     pub const SCENE: &str = "scene";
+    /// Key of [`SCENE`]: the impact speed (m/s), which differs between the runs of one sweep.
+    pub const SCENE_IMPACT_SPEED: &str = "projectile.impact_speed_m_per_s";
+    /// Key of [`SCENE`]: the seed of the bed, which differs between the runs of one ensemble.
+    pub const SCENE_SEED: &str = "seed";
+    /// Key of [`RUN`]: SHA-256 of the [`SCENE`] record without [`SCENE_IMPACT_SPEED`] and
+    /// [`SCENE_SEED`] (its `key=value` lines in key order): runs with the same value are one
+    /// experiment at other speeds and seeds.
+    pub const SCENE_SHA256: &str = "scene_sha256";
 }
 
 /// The MCAP schema (name and `.bfbs` data) of each recorded root table.

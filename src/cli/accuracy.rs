@@ -390,7 +390,7 @@ impl AccuracyCmd {
             chosen.unwrap_or("none")
         );
         if !speed_ups.is_empty() {
-            md += "\nSpeed-ups on and off: each against the same setting without it, on the same beds. \"default\" means |error| ≤ 0.5 % and inside the other's 95 % CI, the issue's condition for turning a speed-up on by default.\n\n";
+            md += "\nSpeed-ups on and off: each against the same setting without it, on the same beds. \"default\" means |error| ≤ 0.5 % and inside the other's 95 % CI, the rule for turning a speed-up on by default (BENCHMARKS.md, speed against error).\n\n";
             md += "| speed-up | v0 (m/s) | mean max depth (mm) ± 95 % CI | without it (mm) | error | paired 95 % CI | default | bed asleep (mean) | wall time per run (s) | speed-up |\n";
             md += "|---|---|---|---|---|---|---|---|---|---|\n";
             for r in speed_ups {

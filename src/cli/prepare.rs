@@ -10,7 +10,7 @@ use plunge::record::RecorderOptions;
 use plunge::scene::Scene;
 
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
-use super::scene_args::{report_step, SceneArgs};
+use super::scene_args::{step_line, SceneArgs};
 use super::signals;
 
 /// Pour and settle a bed.
@@ -65,7 +65,7 @@ pub fn is_csv(path: &Path) -> bool {
 /// Prepares the bed of `scene` (progress on stderr when `verbose`) and writes it to `path`.
 pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbose: bool) -> anyhow::Result<SettledBed> {
     if verbose {
-        report_step("settle step", &scene.settle.step);
+        eprintln!("{}", step_line("settle step", &scene.settle.step));
         eprintln!("pouring {} discs (seed {})…", scene.bed.count, scene.seed);
     }
     let clock = std::time::Instant::now();

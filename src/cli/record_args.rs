@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plunge::record::metadata::flatten;
 use plunge::record::{ProjectileContext, Recorder, RecorderOptions, ViewerGeometry};
-use plunge::scene::{Scene, StepChoice, TimeStep, WallName};
+use plunge::scene::{Scene, TimeStep, WallName};
 
 /// What to record and how often (simulated seconds; 0 = every step).
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -74,11 +74,12 @@ pub fn run_metadata(kind: &str, scene: &Scene, step: &TimeStep, bed: Option<&Pat
     put("kind", kind.into());
     put("plunge_version", env!("CARGO_PKG_VERSION").into());
     put("seed", scene.seed.to_string());
+    put(plunge_schemas::metadata::SCENE_SHA256, plunge::record::metadata::scene_sha256(&flatten(scene)));
     put("impact_speed_m_per_s", scene.projectile.impact_speed_m_per_s.to_string());
     put("projectile_diameter_m", (2.0 * scene.projectile.radius_m).to_string());
     put("projectile_density_kg_per_m3", scene.projectile.density_kg_per_m3.to_string());
     put("dt_s", step.dt_s.to_string());
-    put("dt_choice", match step.choice { StepChoice::Given => "given", StepChoice::Auto => "auto" }.into());
+    put("dt_choice", step.choice.name().into());
     put("steps_per_contact", step.steps_per_contact.to_string());
     put("stability_limit_s", step.stability_limit_s.to_string());
     put("dt_above_stability_limit", step.unstable.to_string());

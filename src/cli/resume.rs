@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use plunge::output::refuse_same_file;
 use plunge::record::read::checkpoint_of;
+use plunge_tools::number::number;
 use plunge_tools::recording::Recording;
 use plunge::run::Impact;
 use plunge::scene::Scene;
@@ -47,7 +48,7 @@ impl ResumeCmd {
             .with_context(|| format!("{}: its run metadata has no surface height (not an impact recording?)", self.recording.display()))?
             .parse()?;
         let checkpoint = checkpoint_of(&recording, self.step)?;
-        eprintln!("resuming from step {} (t = {:e} s)", checkpoint.header.step, checkpoint.header.time_s);
+        eprintln!("resuming from step {} (t = {} s)", checkpoint.header.step, number(checkpoint.header.time_s));
         let world = checkpoint.into_world(scene.walls().len());
         let impact = Impact::resume(&scene, world, surface_m).context("the checkpoint has no projectile")?;
         record_impact(&scene, impact, &self.output, &self.record, &self.recording, self.json)

@@ -8,12 +8,13 @@ use plunge::output::refuse_same_file;
 use plunge::record::metadata::flatten;
 use plunge::record::read::read_bed;
 use plunge::record::{LogLevel, ProjectileContext, RecorderOptions};
+use plunge::run::names::{bed_file_name, impact_file_name};
 use plunge::run::{Impact, RunSummary, StopReason};
 use plunge::scene::Scene;
 
 use super::prepare::{is_csv, prepare_and_write};
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
-use super::scene_args::{report_step, SceneArgs};
+use super::scene_args::{step_line, SceneArgs};
 use super::signals;
 
 /// Run one impact.
@@ -28,7 +29,7 @@ pub struct RunCmd {
     /// Folder for the outputs.
     #[arg(long, default_value = ".")]
     out_dir: PathBuf,
-    /// Recording file name [default run-<v>mps-seed<N>.mcap].
+    /// Recording file name [default run-seed<N>-v<v>mps.mcap, as `plunge sweep` names runs].
     #[arg(long, short = 'o')]
     output: Option<PathBuf>,
     /// Do not record (the stepper then pays nothing for recording).
@@ -81,7 +82,7 @@ impl RunCmd {
         std::fs::create_dir_all(&self.out_dir)
             .with_context(|| format!("cannot create {}", self.out_dir.display()))?;
         let path = self.out_dir.join(self.output.clone().unwrap_or_else(|| {
-            PathBuf::from(format!("run-{}mps-seed{}.mcap", scene.projectile.impact_speed_m_per_s, scene.seed))
+            PathBuf::from(impact_file_name(scene.seed, None, None, scene.projectile.impact_speed_m_per_s))
         }));
         if !self.no_record {
             match &self.bed {
@@ -98,7 +99,7 @@ impl RunCmd {
             // The bed just prepared may be the output under another spelling.
             refuse_same_file(&bed_path, "bed", &path)?;
         }
-        report_step("impact step", &scene.time);
+        eprintln!("{}", step_line("impact step", &scene.time));
         eprintln!(
             "impact at {} m/s on {} discs, time cap {} s…",
             scene.projectile.impact_speed_m_per_s,
@@ -116,7 +117,7 @@ impl RunCmd {
 
 /// Where `run` prepares the bed of `scene` when none is given.
 fn default_bed_path(out_dir: &Path, scene: &Scene) -> PathBuf {
-    out_dir.join(format!("bed-seed{}.mcap", scene.seed))
+    out_dir.join(bed_file_name(scene.seed))
 }
 
 /// Key of the surface height (m) in the `run` metadata of an impact recording.

@@ -60,10 +60,28 @@ impl SceneCmd {
             v,
             scene.projectile.impact_x_m
         );
+        let walls: Vec<&str> = scene.container.walls.iter().map(|w| w.name()).collect();
+        let g = scene.gravity_m_per_s2;
         println!(
-            "box: {} m wide, {} m high, walls {:?}; gravity {:?} m/s²",
-            scene.container.width_m, scene.container.height_m, scene.container.walls, scene.gravity_m_per_s2
+            "box: {} m wide, {} m high, walls {}; gravity ({}, {}) m/s²",
+            scene.container.width_m,
+            scene.container.height_m,
+            walls.join(", "),
+            g.x,
+            g.y
         );
+        println!("{:<16} {:>12} {:>14} {:>12} {:>8}", "contact", "k_n_N/m", "c_n_N·s/m", "k_t_N/m", "mu");
+        let laws = &scene.laws;
+        for (name, law) in [("bed_bed", &laws.bed_bed), ("projectile_bed", &laws.projectile_bed), ("wall", &laws.wall)] {
+            println!(
+                "{:<16} {:>12.6e} {:>14.6e} {:>12.6e} {:>8}",
+                name, law.normal_stiffness_n_per_m, law.normal_damping_n_s_per_m, law.tangential_stiffness_n_per_m, law.friction_coefficient
+            );
+        }
+        if let serde_json::Value::Object(options) = serde_json::to_value(scene.options)? {
+            let options: Vec<String> = options.iter().map(|(k, v)| format!("{k} = {}", v.as_str().map_or(v.to_string(), str::to_string))).collect();
+            println!("model: {}", options.join(", "));
+        }
         println!(
             "{:<16} {:>12} {:>12} {:>8} {:>12} {:>12} {:>8} {:>12}",
             "pair", "m_eff_kg", "omega0_rad/s", "zeta", "t_c_s", "duration_s", "e", "dt_crit_s"
@@ -81,8 +99,8 @@ impl SceneCmd {
                 p.critical_dt_s
             );
         }
-        super::scene_args::report_step("impact step", &scene.time);
-        super::scene_args::report_step("settle step", &scene.settle.step);
+        println!("{}", super::scene_args::step_line("impact step", &scene.time));
+        println!("{}", super::scene_args::step_line("settle step", &scene.settle.step));
         println!(
             "expected projectile–bed overlap at {v} m/s: {:.4e} m = {:.2} grain radii; k_n for 10 % of a radius: {:.4e} N/m ({:.0}× the scene's)",
             advice.expected_overlap_m,

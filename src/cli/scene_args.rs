@@ -48,15 +48,16 @@ impl SceneArgs {
     }
 }
 
-/// Prints the time-step choice and stability check to stderr.
-pub fn report_step(label: &str, step: &plunge::scene::TimeStep) {
-    eprintln!(
-        "{label}: dt = {:.4e} s ({:?}), N = t_c/dt = {:.1}, stability limit {:.4e} s ({:.0}× dt){}",
+/// The time-step choice and stability check, one line (`plunge scene` prints it on stdout,
+/// commands that run it on stderr, beside their results).
+pub fn step_line(label: &str, step: &plunge::scene::TimeStep) -> String {
+    format!(
+        "{label}: dt = {:.4e} s ({}), N = t_c/dt = {:.1}, stability limit {:.4e} s ({:.0}× dt){}",
         step.dt_s,
-        step.choice,
+        step.choice.name(),
         step.steps_per_contact,
         step.stability_limit_s,
         step.stability_limit_s / step.dt_s,
         if step.unstable { " — ABOVE THE LIMIT (forced)" } else { "" }
-    );
+    )
 }

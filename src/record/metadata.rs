@@ -33,9 +33,24 @@ fn walk(prefix: &str, value: &serde_json::Value, out: &mut BTreeMap<String, Stri
 
 /// SHA-256 of a file's bytes, hex, to identify a bed file.
 pub fn file_sha256(path: &std::path::Path) -> std::io::Result<String> {
+    Ok(sha256_hex(&std::fs::read(path)?))
+}
+
+/// The [`plunge_schemas::metadata::SCENE_SHA256`] of a flattened scene: SHA-256 of its
+/// `key=value` lines in key order, without the impact speed and the seed.
+pub fn scene_sha256(flat_scene: &BTreeMap<String, String>) -> String {
+    use plunge_schemas::metadata::{SCENE_IMPACT_SPEED, SCENE_SEED};
+    let lines: String = flat_scene
+        .iter()
+        .filter(|(key, _)| *key != SCENE_IMPACT_SPEED && *key != SCENE_SEED)
+        .map(|(key, value)| format!("{key}={value}\n"))
+        .collect();
+    sha256_hex(lines.as_bytes())
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
-    let bytes = std::fs::read(path)?;
-    Ok(sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Name of the metadata record saying how a run or a bed preparation ended.
@@ -59,4 +74,24 @@ pub fn settled_bed_outcome(step: u64, time_s: f64, kinetic_energy_per_disc_j: f6
     .into_iter()
     .map(|(k, v)| (k.to_string(), v))
     .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scene_hash_ignores_only_the_speed_and_the_seed() {
+        let scene = |speed: &str, seed: &str, count: &str| -> BTreeMap<String, String> {
+            [("projectile.impact_speed_m_per_s", speed), ("seed", seed), ("bed.count", count)]
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect()
+        };
+        assert_eq!(scene_sha256(&scene("35", "1", "2050")), scene_sha256(&scene("65", "7", "2050")));
+        assert_ne!(scene_sha256(&scene("35", "1", "2050")), scene_sha256(&scene("35", "1", "60")));
+        // SHA-256 of the empty string: nothing but the speed and the seed is hashed as nothing.
+        let empty = "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855";
+        assert_eq!(scene_sha256(&BTreeMap::from([("seed".to_string(), "3".to_string())])), empty);
+    }
 }

@@ -2,6 +2,7 @@
 //! fires, and summarise.
 
 pub mod impact;
+pub mod names;
 pub mod summary;
 pub mod sweep;
 pub mod surface;

@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::names::{bed_file_name, impact_file_name};
+
 /// A sweep file (TOML). Paths are relative to the sweep file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -118,14 +120,6 @@ impl SweepFile {
             for diameter in optional(&self.projectile_diameters_m) {
                 for density in optional(&self.projectile_densities_kg_per_m3) {
                     for &speed in &self.impact_speeds_m_per_s {
-                        let mut name = format!("run-seed{seed}");
-                        if let Some(d) = diameter {
-                            name += &format!("-D{}mm", d * 1e3);
-                        }
-                        if let Some(rho) = density {
-                            name += &format!("-rho{rho}");
-                        }
-                        name += &format!("-v{speed}mps.mcap");
                         jobs.push(SweepJob {
                             task: jobs.len(),
                             scene: self.scene.clone(),
@@ -133,8 +127,8 @@ impl SweepFile {
                             impact_speed_m_per_s: speed,
                             projectile_diameter_m: diameter,
                             projectile_density_kg_per_m3: density,
-                            bed: out.join("beds").join(format!("bed-seed{seed}.mcap")),
-                            output: out.join("runs").join(name),
+                            bed: out.join("beds").join(bed_file_name(seed)),
+                            output: out.join("runs").join(impact_file_name(seed, diameter, density, speed)),
                         });
                     }
                 }

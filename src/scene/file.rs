@@ -116,6 +116,17 @@ pub enum WallName {
     Right,
 }
 
+impl WallName {
+    /// Its name in scene files: `bottom`, `left` or `right`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            WallName::Bottom => "bottom",
+            WallName::Left => "left",
+            WallName::Right => "right",
+        }
+    }
+}
+
 /// `[gravity]`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -70,6 +70,16 @@ pub enum StepChoice {
     Auto,
 }
 
+impl StepChoice {
+    /// Its name in scene files and metadata: `given` or `auto`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            StepChoice::Given => "given",
+            StepChoice::Auto => "auto",
+        }
+    }
+}
+
 /// A validated time step with its stability check.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct TimeStep {

@@ -5,12 +5,14 @@
 //! - [`analysis`]: per-run statistics (depth, stop, crater, energy partition, drag-law fit);
 //! - [`stats`]: ensembles (mean ± 95 % CI), power-law fits with bootstrap CIs, local slopes;
 //! - [`plot`]: the paper's Figures 2 and 3 as SVG/PNG;
+//! - [`number`]: numbers in messages, exact and readable;
 //! - [`provenance`]: what a recording is (complete, failed, resumed, sliced, …);
 //! - [`slice`]: `plunge-slice`, filtering and salvaging recordings;
 //! - [`replay`]: `plunge-replay`, decoded streams, bed state at a time, pictures.
 
 pub mod analysis;
 pub mod command_line;
+pub mod number;
 pub mod plot;
 pub mod provenance;
 pub mod recording;

@@ -1,10 +1,11 @@
 //! What a recording is, from its metadata: a complete impact, or something an ensemble must
 //! not average as one (a failed, interrupted, resumed, sliced or recovered run), and which
-//! recordings hold the same impact (the same bed, scene and speed).
+//! recordings hold the same impact (the same bed, scene and speed), and whether two runs are
+//! the same experiment (their scenes differ only where an ensemble or its grouping may).
 
 use std::collections::BTreeMap;
 
-use plunge_schemas::metadata::{ERROR, OUTCOME, RESUMED_AT_STEP, RUN, SCENE};
+use plunge_schemas::metadata::{ERROR, OUTCOME, RESUMED_AT_STEP, RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED};
 
 use crate::analysis::descent::StopReason;
 use crate::slice::{SLICE_METADATA, SLICE_RECOVERED};
@@ -44,6 +45,58 @@ pub fn content_key(metadata: &Metadata) -> Option<String> {
     Some(format!("{bed}|{}", scene.unwrap_or_default()))
 }
 
+/// Scene keys whose value follows from other keys of the scene (masses, contact-derived
+/// quantities, a step's checks), or is a label (`preset`): never a difference of their own.
+fn derived(key: &str) -> bool {
+    key == "preset"
+        || key.starts_with("derived.")
+        || key.ends_with(".mass_kg")
+        || ["stability_limit_s", "steps_per_contact", "unstable"].iter().any(|k| key == format!("time.{k}") || key == format!("settle.step.{k}"))
+}
+
+/// A difference between the scenes of two runs: the key and its two values.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SceneDifference {
+    /// The `scene` metadata key.
+    pub key: String,
+    /// Its value in the first run (`absent` when it has none).
+    pub first: String,
+    /// Its value in the second run.
+    pub second: String,
+}
+
+/// The scene keys that the grouping key `group_by` (a `plunge-stats --group-by` value) lets
+/// differ between groups.
+pub fn keys_of_grouping(group_by: &str) -> Vec<String> {
+    match group_by {
+        "projectile_diameter_m" => vec!["projectile.radius_m".into()],
+        "projectile_density_kg_per_m3" => vec!["projectile.density_kg_per_m3".into()],
+        other => other.strip_prefix("scene.").map(|k| vec![k.to_string()]).unwrap_or_default(),
+    }
+}
+
+/// The first key in which the `scene` records of two runs differ, other than the impact
+/// speed, the seed, the keys in `allowed` and the keys that follow from others; a step that
+/// both scenes chose automatically (`time.choice = "auto"`) follows from the contacts too.
+/// `None` when they are the same experiment.
+pub fn scene_difference(first: &Metadata, second: &Metadata, allowed: &[String]) -> Option<SceneDifference> {
+    let empty = BTreeMap::new();
+    let a = first.get(SCENE).unwrap_or(&empty);
+    let b = second.get(SCENE).unwrap_or(&empty);
+    let auto = |step: &str| [a, b].iter().all(|s| s.get(&format!("{step}.choice")).is_some_and(|c| c == "auto"));
+    let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    keys.into_iter()
+        .filter(|key| *key != SCENE_IMPACT_SPEED && *key != SCENE_SEED && !derived(key) && !allowed.contains(key))
+        .filter(|key| !(*key == "time.dt_s" && auto("time") || *key == "settle.step.dt_s" && auto("settle.step")))
+        .find(|key| a.get(*key) != b.get(*key))
+        .map(|key| {
+            let value = |s: &BTreeMap<String, String>| s.get(key).cloned().unwrap_or_else(|| "absent".into());
+            SceneDifference { key: key.clone(), first: value(a), second: value(b) }
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -80,5 +133,36 @@ mod tests {
         assert_ne!(content_key(&run("ab", "35")), content_key(&run("ab", "36")));
         assert_ne!(content_key(&run("ab", "35")), content_key(&run("cd", "35")));
         assert_eq!(content_key(&metadata(&[(RUN, &[])])), None);
+    }
+
+    fn scene(keys: &[(&str, &str)]) -> Metadata {
+        metadata(&[(SCENE, keys)])
+    }
+
+    #[test]
+    fn scenes_may_differ_in_speed_seed_grouping_key_and_derived_values_only() {
+        let base = [("bed.count", "2050"), ("projectile.radius_m", "0.0015"), ("projectile.mass_kg", "1.7e-5"), ("time.choice", "given"), ("time.dt_s", "5e-8")];
+        let with = |changes: &[(&'static str, &'static str)]| {
+            let mut keys: BTreeMap<&str, &str> = base.iter().copied().collect();
+            keys.extend(changes.iter().copied());
+            scene(&keys.into_iter().collect::<Vec<_>>())
+        };
+        let a = with(&[(SCENE_IMPACT_SPEED, "35"), (SCENE_SEED, "1")]);
+        assert_eq!(scene_difference(&a, &with(&[(SCENE_IMPACT_SPEED, "65"), (SCENE_SEED, "4"), ("derived.bed_bed.restitution", "0.3")]), &[]), None);
+        let other_bed = with(&[("bed.count", "60")]);
+        let difference = scene_difference(&a, &other_bed, &[]).expect("bed.count differs");
+        assert_eq!(difference, SceneDifference { key: "bed.count".into(), first: "2050".into(), second: "60".into() });
+        // Another projectile: a difference unless the grouping is by its size.
+        let bigger = with(&[("projectile.radius_m", "0.003"), ("projectile.mass_kg", "7e-5")]);
+        assert_eq!(scene_difference(&a, &bigger, &[]).map(|d| d.key), Some("projectile.radius_m".into()));
+        assert_eq!(scene_difference(&a, &bigger, &keys_of_grouping("projectile_diameter_m")), None);
+        // A given step is an input; an automatic one follows from the contacts.
+        assert_eq!(scene_difference(&a, &with(&[("time.dt_s", "1e-7")]), &[]).map(|d| d.key), Some("time.dt_s".into()));
+        let auto = |dt| with(&[("time.choice", "auto"), ("time.dt_s", dt)]);
+        assert_eq!(scene_difference(&auto("5e-8"), &auto("1e-7"), &[]), None);
+        // A key only one run has is a difference too.
+        let extra = with(&[("options.lever_arm", "contact_point")]);
+        assert_eq!(scene_difference(&a, &extra, &[]).map(|d| (d.first, d.second)), Some(("absent".into(), "contact_point".into())));
+        assert_eq!(keys_of_grouping("scene.contact.bed_bed.friction_coefficient"), vec!["contact.bed_bed.friction_coefficient".to_string()]);
     }
 }

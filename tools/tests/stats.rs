@@ -924,3 +924,36 @@ fn crater_width_is_the_dip_around_the_impact_point() {
     let (fixture, _) = poncelet_fixture(Scene::new(V0, 5), 1e-5, &mut |_| 1.0);
     assert_eq!(fixture.analyse().crater_width_m, 0.0);
 }
+
+// ---------------------------------------------------------------------------------------
+// 5. Experiments are not mixed.
+
+/// `plunge-stats` groups runs whose scenes differ in the speed and the seed, and refuses runs
+/// whose scenes differ in anything else, naming the key, unless `--allow-mixed`.
+#[test]
+fn runs_of_another_scene_are_refused_unless_allowed() {
+    let file = |speed: f64, seed: u64, threshold: f64| {
+        let scene = Scene { overlap_threshold: threshold, ..Scene::new(speed, seed) };
+        poncelet_fixture(scene, DT, &mut |_| 1.0).0.write()
+    };
+    let (a, b, other) = (file(V0, 1, 0.05), file(2.0 * V0, 2, 0.05), file(V0, 3, 0.2));
+    let stats = |files: &[&TempFile], extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_plunge-stats"))
+            .args(files.iter().map(|f| &f.0))
+            .args(extra)
+            .output()
+            .expect("run plunge-stats")
+    };
+    let same = stats(&[&a, &b], &[]);
+    assert!(same.status.success(), "{}", String::from_utf8_lossy(&same.stderr));
+    let mixed = stats(&[&a, &b, &other], &[]);
+    let stderr = String::from_utf8_lossy(&mixed.stderr);
+    assert_eq!(mixed.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("scene.stop.overlap_warning_ratio (0.05 vs 0.2)") && stderr.contains("--allow-mixed"), "{stderr}");
+    assert!(mixed.stdout.is_empty(), "nothing is reported from a refused mix");
+    let allowed = stats(&[&a, &b, &other], &["--allow-mixed"]);
+    assert!(allowed.status.success(), "{}", String::from_utf8_lossy(&allowed.stderr));
+    // Grouped by the differing key, the groups are two experiments side by side.
+    let grouped = stats(&[&a, &b, &other], &["--group-by", "scene.stop.overlap_warning_ratio"]);
+    assert!(grouped.status.success(), "{}", String::from_utf8_lossy(&grouped.stderr));
+}

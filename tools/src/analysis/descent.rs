@@ -24,6 +24,17 @@ pub enum StopReason {
 }
 
 impl StopReason {
+    /// Its name in metadata, tables and CSV: `arrested`, `not_arrested`, `bottomed_out`,
+    /// `interrupted`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            StopReason::Arrested => "arrested",
+            StopReason::NotArrested => "not_arrested",
+            StopReason::BottomedOut => "bottomed_out",
+            StopReason::Interrupted => "interrupted",
+        }
+    }
+
     /// Short human label.
     pub fn label(&self) -> &'static str {
         match self {

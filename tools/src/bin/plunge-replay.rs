@@ -17,6 +17,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
+use plunge_tools::number::number;
 use plunge_tools::replay::{
     bed_state_at, draw_picture, seconds_to_ns, stream, write_bed_state_csv, DecodeOptions, McapFile, MessageFilter,
     OutputFormat, PictureOptions, ReplayError, StreamOptions,
@@ -152,9 +153,9 @@ fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(t) = args.at {
         let frame = bed_state_at(&file, t)?;
         eprintln!(
-            "plunge-replay: bed at t = {:e} s: frame at t = {:e} s (step {}, sequence {}, {} discs)",
-            t,
-            frame.frame.time_s,
+            "plunge-replay: bed at t = {} s: frame at t = {} s (step {}, sequence {}, {} discs)",
+            number(t),
+            number(frame.frame.time_s),
             frame.frame.step,
             frame.sequence,
             frame.frame.len()
@@ -171,8 +172,11 @@ fn run(args: &Args) -> anyhow::Result<()> {
         }
         for p in &report.panels {
             eprintln!(
-                "plunge-replay: panel t = {:e} s: frame at t = {:e} s (step {}, {} discs)",
-                p.requested_s, p.frame_time_s, p.step, p.discs
+                "plunge-replay: panel t = {} s: frame at t = {} s (step {}, {} discs)",
+                number(p.requested_s),
+                number(p.frame_time_s),
+                p.step,
+                p.discs
             );
         }
         eprintln!(

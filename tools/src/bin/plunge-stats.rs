@@ -49,6 +49,11 @@ struct Args {
     /// the reason and kept out of the groups.
     #[arg(long)]
     include_partial: bool,
+    /// Analyse together runs whose scenes differ in more than the grouping key, the impact
+    /// speed and the seed (another bed size, box, contact law, step, …). Default: refused,
+    /// naming the first differing scene key.
+    #[arg(long)]
+    allow_mixed: bool,
 }
 
 impl Args {
@@ -79,7 +84,7 @@ fn csv_row(r: &RunStats) -> String {
     let drag = r.drag.map_or([f64::NAN; 4], |d| [d.alpha_per_m, d.beta_per_s, d.gamma_m_per_s2, d.relative_residual]);
     let poncelet = r.drag.map_or([f64::NAN; 3], |d| [d.poncelet.alpha_per_m, d.poncelet.gamma_m_per_s2, d.poncelet.relative_residual]);
     format!(
-        "{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.file,
         r.impact_speed_m_per_s,
         r.projectile_diameter_m,
@@ -89,7 +94,7 @@ fn csv_row(r: &RunStats) -> String {
         r.max_depth_over_grain_diameter,
         r.final_depth_m,
         r.time_of_max_depth_s,
-        r.stop_reason,
+        r.stop_reason.name(),
         r.peak_deceleration_m_per_s2,
         r.crater_width_m,
         r.energy_to_normal_damping,
@@ -139,7 +144,7 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
             r.max_depth_m * 1e3,
             r.max_depth_over_grain_diameter,
             r.time_of_max_depth_s * 1e3,
-            format!("{:?}", r.stop_reason),
+            r.stop_reason.name(),
             r.crater_width_m * 1e3,
             r.max_overlap_ratio,
             r.energy_balance_error
@@ -197,6 +202,7 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
 fn main() -> ExitCode {
     let args = Args::parse();
     let mut runs: Vec<(String, RunStats)> = Vec::new();
+    let mut scenes: Vec<provenance::Metadata> = Vec::new();
     let mut left_out: Vec<(String, String)> = Vec::new();
     let mut seen: HashMap<String, String> = HashMap::new();
     let mut failed = 0;
@@ -212,18 +218,35 @@ fn main() -> ExitCode {
                     None
                 }
             });
-            Ok((group_value(&args.group_by, &stats, &rec)?, stats, why.or(duplicate)))
+            Ok((group_value(&args.group_by, &stats, &rec)?, stats, metadata, why.or(duplicate)))
         });
         match outcome {
-            Ok((_, stats, Some(why))) => {
+            Ok((_, stats, _, Some(why))) => {
                 eprintln!("left out: {}: {why}", stats.file);
                 left_out.push((stats.file, why));
             }
-            Ok((group, stats, None)) => runs.push((group, stats)),
+            Ok((group, stats, metadata, None)) => {
+                runs.push((group, stats));
+                scenes.push(metadata);
+            }
             Err(e) => {
                 eprintln!("error: {e:#}");
                 failed += 1;
             }
+        }
+    }
+    if !args.allow_mixed {
+        let allowed = provenance::keys_of_grouping(&args.group_by);
+        let mixed = scenes.iter().zip(&runs).skip(1).find_map(|(scene, (_, run))| {
+            provenance::scene_difference(&scenes[0], scene, &allowed).map(|d| (run, d))
+        });
+        if let Some((run, d)) = mixed {
+            eprintln!(
+                "error: {} and {} differ in scene.{} ({} vs {}), not only in --group-by {}, the impact speed and the seed: \
+                 their statistics would mix two experiments (--allow-mixed analyses them together anyway)",
+                runs[0].1.file, run.file, d.key, d.first, d.second, args.group_by
+            );
+            return ExitCode::FAILURE;
         }
     }
     let mut labels: Vec<String> = runs.iter().map(|(g, _)| g.clone()).collect();

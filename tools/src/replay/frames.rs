@@ -176,9 +176,10 @@ impl<'a> FrameCatalogue<'a> {
         }
         let first = self.get(0)?;
         Err(unavailable(format!(
-            "no {} frame at or before t = {time_s:e} s (the first is at {:e} s)",
+            "no {} frame at or before t = {} s (the first is at {} s)",
             topics::PARTICLES_STATE,
-            first.frame.time_s
+            crate::number::number(time_s),
+            crate::number::number(first.frame.time_s)
         )))
     }
 }
