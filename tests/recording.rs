@@ -947,7 +947,33 @@ fn sigkill_leaves_a_readable_prefix() {
         "a /particles/state frame after the start survives ({} frames)",
         frames.len()
     );
-    assert_eq!(checkpoint_steps(&messages).first(), Some(&0), "the start /checkpoint survives");
+    let checkpoints = checkpoint_steps(&messages);
+    assert_eq!(checkpoints.first(), Some(&0), "the start /checkpoint survives");
+    // By default a checkpoint every 1 ms of simulated time: the killed run resumes from there
+    // (`plunge resume --allow-unfinished`), not from step 0.
+    assert!(checkpoints.iter().any(|s| *s > 0), "a periodic /checkpoint survives the kill ({checkpoints:?})");
+}
+
+/// `plunge run` prints a progress row (step, simulated time, depth, velocity, steps/s) on
+/// stderr every `--progress-interval-s` of wall-clock time; a negative interval is refused.
+#[test]
+fn a_run_reports_its_progress_on_stderr() {
+    let dir = TempDir::new("progress");
+    // To its time cap (no arrest), a few thousand steps.
+    dir.write("scene.toml", &scene_toml(|t| set(t, "stop", "arrest_window_s", 100.0)));
+    cli_prepare(dir.path(), "scene.toml");
+    let out = run_ok(
+        "plunge run --progress-interval-s 1e-9",
+        plunge_cmd(dir.path()).args(["run", "--scene", "scene.toml", "--bed", "bed.mcap", "--no-record", "--progress-interval-s", "1e-9"]),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let rows: Vec<Vec<&str>> = stderr.lines().filter(|l| l.starts_with("progress")).map(|l| l.split_whitespace().collect()).collect();
+    assert_eq!(rows.first().map(|r| r[1..].to_vec()), Some(vec!["step", "t_ms", "cap_ms", "depth_mm", "vy_m/s", "steps/s"]), "{stderr}");
+    let steps: Vec<u64> = rows[1..].iter().map(|r| r[1].parse().expect("a step")).collect();
+    assert!(steps.len() >= 2 && steps.windows(2).all(|w| w[0] < w[1]), "rows at increasing steps: {steps:?}");
+    let refused = plunge_cmd(dir.path()).args(["run", "--scene", "scene.toml", "--bed", "bed.mcap", "--progress-interval-s=-1"]).output().expect("run");
+    assert_eq!(refused.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--progress-interval-s"), "{}", describe("refusal", &refused));
 }
 
 // ---------------------------------------------------------------------------------------

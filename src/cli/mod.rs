@@ -4,6 +4,7 @@ mod accuracy;
 mod bench;
 mod pool;
 mod prepare;
+mod progress;
 mod record_args;
 mod resume;
 mod run;

@@ -20,7 +20,8 @@ pub struct RecordArgs {
     /// `/projectile/state` and `/energy` interval in s [impact default 5e-7, prepare 5e-4].
     #[arg(long)]
     pub sample_interval_s: Option<f64>,
-    /// Extra `/checkpoint` interval in s [default: only at start and end].
+    /// Extra `/checkpoint` interval in s [impact default 1e-3 (a killed run resumes at most
+    /// 1 ms back), prepare: none; `inf`: only at the start and the end].
     #[arg(long)]
     pub checkpoint_interval_s: Option<f64>,
     /// Stretch log times by this factor to watch the run at a human pace in a viewer
@@ -53,7 +54,7 @@ impl RecordArgs {
             o.sample_interval_s = check("sample-interval-s", v, false)?;
         }
         if let Some(v) = self.checkpoint_interval_s {
-            o.checkpoint_interval_s = Some(check("checkpoint-interval-s", v, false)?);
+            o.checkpoint_interval_s = if v == f64::INFINITY { None } else { Some(check("checkpoint-interval-s", v, false)?) };
         }
         if let Some(v) = self.contact_events {
             o.contact_events = v;

@@ -10,6 +10,7 @@ use plunge_tools::recording::Recording;
 use plunge::run::Impact;
 use plunge::scene::Scene;
 
+use super::progress::ProgressArgs;
 use super::record_args::RecordArgs;
 use super::run::{record_impact, SURFACE_KEY};
 
@@ -26,6 +27,8 @@ pub struct ResumeCmd {
     output: PathBuf,
     #[command(flatten)]
     record: RecordArgs,
+    #[command(flatten)]
+    progress: ProgressArgs,
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
@@ -51,6 +54,6 @@ impl ResumeCmd {
         eprintln!("resuming from step {} (t = {} s)", checkpoint.header.step, number(checkpoint.header.time_s));
         let world = checkpoint.into_world(scene.walls().len());
         let impact = Impact::resume(&scene, world, surface_m).context("the checkpoint has no projectile")?;
-        record_impact(&scene, impact, &self.output, &self.record, &self.recording, self.json)
+        record_impact(&scene, impact, &self.output, &self.record, &self.recording, self.json, self.progress.interval()?)
     }
 }

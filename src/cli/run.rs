@@ -1,6 +1,7 @@
 //! `plunge run`: one impact on a bed, recorded to MCAP.
 
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use anyhow::Context;
 use plunge::bed::BedState;
@@ -9,10 +10,11 @@ use plunge::record::metadata::flatten;
 use plunge::record::read::read_bed;
 use plunge::record::{LogLevel, ProjectileContext, RecorderOptions};
 use plunge::run::names::{bed_file_name, impact_file_name};
-use plunge::run::{Impact, RunSummary, StopReason};
+use plunge::run::{Impact, ImpactProgress, RunSummary, StopReason};
 use plunge::scene::Scene;
 
 use super::prepare::{is_csv, prepare_and_write};
+use super::progress::{ProgressArgs, ProgressRows};
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
 use super::scene_args::{step_line, SceneArgs};
 use super::signals;
@@ -37,6 +39,8 @@ pub struct RunCmd {
     no_record: bool,
     #[command(flatten)]
     record: RecordArgs,
+    #[command(flatten)]
+    progress: ProgressArgs,
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
@@ -74,7 +78,8 @@ fn scene_on_bed(scene_args: &SceneArgs, bed: &Path) -> anyhow::Result<Option<Sce
 
 impl RunCmd {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
-        // The scene is validated before any bed is read.
+        // The scene and the flags are validated before any bed is read.
+        let progress = self.progress.interval()?;
         let mut scene = self.scene.load()?;
         if let Some(bed) = self.bed.as_deref().filter(|b| !is_csv(b)) {
             scene = scene_on_bed(&self.scene, bed)?.unwrap_or(scene);
@@ -108,10 +113,12 @@ impl RunCmd {
         );
         let mut impact = Impact::launch(&scene, &bed);
         if self.no_record {
-            let summary = impact.run(&mut (), signals::stop_flag())?;
+            let mut rows = ProgressRows::default();
+            let mut print = |p: &ImpactProgress| rows.print(p);
+            let summary = impact.run_with_progress(&mut (), signals::stop_flag(), progress.map(|every| (every, &mut print as _)))?;
             return report(&summary, &scene, self.json);
         }
-        record_impact(&scene, impact, &path, &self.record, &bed_path, self.json)
+        record_impact(&scene, impact, &path, &self.record, &bed_path, self.json, progress)
     }
 }
 
@@ -123,8 +130,8 @@ fn default_bed_path(out_dir: &Path, scene: &Scene) -> PathBuf {
 /// Key of the surface height (m) in the `run` metadata of an impact recording.
 pub const SURFACE_KEY: &str = "surface_height_m";
 
-/// Runs `impact` to its end recorded at `path`, finishing the file whatever happens, and
-/// prints the summary.
+/// Runs `impact` to its end recorded at `path`, finishing the file whatever happens, with a
+/// progress row on stderr every `progress` of wall-clock time, and prints the summary.
 pub fn record_impact(
     scene: &Scene,
     impact: Impact,
@@ -132,8 +139,9 @@ pub fn record_impact(
     record: &RecordArgs,
     bed_path: &Path,
     json: bool,
+    progress: Option<Duration>,
 ) -> anyhow::Result<std::process::ExitCode> {
-    let (online, stats) = record_and_analyse(scene, impact, path, record, bed_path)?;
+    let (online, stats) = record_and_analyse(scene, impact, path, record, bed_path, progress)?;
     eprintln!("wrote {}", path.display());
     if stats.overlap_beyond_validity {
         eprintln!("warning: {}", overlap_warning(stats.max_overlap_ratio, scene));
@@ -149,23 +157,31 @@ pub fn record_impact(
 
 /// Runs `impact` recorded at `path` (the file is finished whatever happens) and analyses
 /// the recording; returns the online summary and the offline statistics.
-pub fn record_and_analyse(
+fn record_and_analyse(
     scene: &Scene,
     impact: Impact,
     path: &Path,
     record: &RecordArgs,
     bed_path: &Path,
+    progress: Option<Duration>,
 ) -> anyhow::Result<(RunSummary, plunge_tools::analysis::RunStats)> {
-    let online = record_run(scene, impact, path, record, bed_path)?;
+    let online = record_run(scene, impact, path, record, bed_path, progress)?;
     // The summary is the offline analysis of the file just written: the same numbers as
     // `plunge-stats` gives for it, by construction.
     let stats = plunge_tools::analysis::analyse(&plunge_tools::recording::Recording::open(path)?)?;
     Ok((online, stats))
 }
 
-/// Runs `impact` recorded at `path`, finishing the file whatever happens; returns the
-/// online summary.
-pub fn record_run(scene: &Scene, mut impact: Impact, path: &Path, record: &RecordArgs, bed_path: &Path) -> anyhow::Result<RunSummary> {
+/// Runs `impact` recorded at `path`, finishing the file whatever happens, with a progress row
+/// on stderr every `progress` of wall-clock time; returns the online summary.
+pub fn record_run(
+    scene: &Scene,
+    mut impact: Impact,
+    path: &Path,
+    record: &RecordArgs,
+    bed_path: &Path,
+    progress: Option<Duration>,
+) -> anyhow::Result<RunSummary> {
     let dt = scene.time.dt_s;
     let options = record.options(RecorderOptions::impact())?;
     let mut run = run_metadata("impact", scene, &scene.time, Some(bed_path), &options);
@@ -177,7 +193,9 @@ pub fn record_run(scene: &Scene, mut impact: Impact, path: &Path, record: &Recor
     let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
     let mut recorder = create_recorder(path, scene, options, dt, Some(context), run)?;
     recorder.start(&impact.world, dt)?;
-    let result = impact.run(&mut recorder, signals::stop_flag());
+    let mut rows = ProgressRows::default();
+    let mut print = |p: &ImpactProgress| rows.print(p);
+    let result = impact.run_with_progress(&mut recorder, signals::stop_flag(), progress.map(|every| (every, &mut print as _)));
     let (step, time_s) = (impact.world.step, impact.world.step as f64 * dt);
     match &result {
         Ok(s) => {

@@ -101,7 +101,8 @@ fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
         std::fs::create_dir_all(dir)?;
     }
     // No analysis here: plunge-stats reads the recordings afterwards.
-    record_run(&scene, Impact::launch(&scene, &bed), &job.output, &RecordArgs::default(), &bed_path)?;
+    // No progress rows: a pool runs several jobs at once, and the manifest tracks them.
+    record_run(&scene, Impact::launch(&scene, &bed), &job.output, &RecordArgs::default(), &bed_path, None)?;
     Ok(true)
 }
 

@@ -22,16 +22,19 @@ pub struct RecorderOptions {
     pub chunk_size_bytes: u64,
 }
 
+/// Default `/checkpoint` interval of an impact run (simulated s).
+pub const IMPACT_CHECKPOINT_INTERVAL_S: f64 = 1e-3;
+
 impl RecorderOptions {
     /// Defaults for an impact run: a particle frame every 10 µs and a viewer scene every
     /// 20 µs (about 200 and 100 over an arrested 35 m/s impact), a projectile and energy sample
-    /// every 0.5 µs.
+    /// every 0.5 µs, a checkpoint every 1 ms (a killed run resumes at most 1 ms back).
     pub fn impact() -> Self {
         Self {
             frame_interval_s: 1e-5,
             viewer_interval_s: 2e-5,
             sample_interval_s: 5e-7,
-            checkpoint_interval_s: None,
+            checkpoint_interval_s: Some(IMPACT_CHECKPOINT_INTERVAL_S),
             viewer_time_scale: 1.0,
             contact_events: true,
             zstd_level: 3,
@@ -46,6 +49,7 @@ impl RecorderOptions {
             frame_interval_s: 2e-2,
             viewer_interval_s: 2e-2,
             sample_interval_s: 5e-4,
+            checkpoint_interval_s: None,
             contact_events: false,
             ..Self::impact()
         }

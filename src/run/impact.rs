@@ -2,7 +2,7 @@
 //! it, and step until a stop rule fires.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use glam::DVec2;
 
@@ -39,6 +39,27 @@ pub struct Impact {
     /// Σ over observed steps of the discs asleep.
     asleep_disc_steps: u64,
 }
+
+/// Where a running impact is, reported now and then by [`Impact::run_with_progress`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpactProgress {
+    /// Steps taken since the launch (or the checkpoint resumed from).
+    pub step: u64,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// The scene's time cap (s).
+    pub time_cap_s: f64,
+    /// The projectile's depth below the surface (m; negative above it).
+    pub depth_m: f64,
+    /// The projectile's vertical velocity (m/s, negative downward).
+    pub vy_m_per_s: f64,
+    /// Steps per wall-clock second since the previous report.
+    pub steps_per_s: f64,
+}
+
+/// How often [`Impact::run_with_progress`] looks at the clock (steps): rarely enough to cost
+/// nothing measurable, often enough for a report within a second of its time.
+const PROGRESS_CHECK_STEPS: u64 = 256;
 
 /// The stepper configuration of `scene`'s impact runs: its step, and its sleeping rule.
 pub fn impact_stepper_config(scene: &Scene) -> StepperConfig {
@@ -104,8 +125,20 @@ impl Impact {
 
     /// Steps until a stop rule fires or `interrupt` is set, showing every step to `sink`.
     pub fn run<S: StepSink>(&mut self, sink: &mut S, interrupt: &AtomicBool) -> Result<RunSummary, ImpactError<S::Error>> {
+        self.run_with_progress(sink, interrupt, None)
+    }
+
+    /// [`Impact::run`], calling `progress.1` with where the impact is whenever `progress.0`
+    /// of wall-clock time has passed since the last call (or the start).
+    pub fn run_with_progress<S: StepSink>(
+        &mut self,
+        sink: &mut S,
+        interrupt: &AtomicBool,
+        mut progress: Option<(Duration, &mut dyn FnMut(&ImpactProgress))>,
+    ) -> Result<RunSummary, ImpactError<S::Error>> {
         let clock = Instant::now();
         let first_step = self.world.step;
+        let mut last_report = (clock, first_step);
         let reason = loop {
             if interrupt.load(Ordering::Relaxed) {
                 break StopReason::Interrupted;
@@ -114,9 +147,30 @@ impl Impact {
             if let Some(reason) = self.observe() {
                 break reason;
             }
+            if let Some((every, report)) = progress.as_mut().filter(|_| self.world.step % PROGRESS_CHECK_STEPS == 0) {
+                let now = Instant::now();
+                let elapsed = now - last_report.0;
+                if elapsed >= *every {
+                    report(&self.progress(self.world.step - last_report.1, elapsed));
+                    last_report = (now, self.world.step);
+                }
+            }
         };
         let wall_time_s = clock.elapsed().as_secs_f64();
         Ok(self.summary(reason, self.world.step - first_step, wall_time_s))
+    }
+
+    fn progress(&self, steps_since: u64, elapsed: Duration) -> ImpactProgress {
+        let i = self.projectile;
+        let p = &self.world.particles;
+        ImpactProgress {
+            step: self.world.step,
+            time_s: self.world.step as f64 * self.scene.time.dt_s,
+            time_cap_s: self.scene.stop.time_cap_s,
+            depth_m: self.surface_m - (p.position_m[i].y - p.radius_m[i]),
+            vy_m_per_s: p.velocity_m_per_s[i].y,
+            steps_per_s: steps_since as f64 / elapsed.as_secs_f64(),
+        }
     }
 
     fn observe(&mut self) -> Option<StopReason> {

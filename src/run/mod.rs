@@ -7,6 +7,6 @@ pub mod summary;
 pub mod sweep;
 pub mod surface;
 
-pub use impact::{Impact, ImpactError};
+pub use impact::{Impact, ImpactError, ImpactProgress};
 pub use plunge_tools::analysis::descent::StopReason;
 pub use summary::RunSummary;
