@@ -9,8 +9,9 @@ use plunge::scene::{Scene, SceneError};
 /// Which scene to use, and flags that override its fields.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SceneArgs {
-    /// Scene TOML file; its fields override its preset's. Default: the `paper` preset.
-    #[arg(long, short = 's')]
+    /// Scene TOML file; its fields override its preset's. Default: the `paper` preset. (No
+    /// short form: in the offline tools, as in `mcap filter`, `-s` is a start time.)
+    #[arg(long)]
     pub scene: Option<PathBuf>,
     /// Bed seed (overrides `seed`).
     #[arg(long)]

@@ -7,6 +7,7 @@
 //! - [`plot`]: the paper's Figures 2 and 3 as SVG/PNG;
 //! - [`number`]: numbers in messages, exact and readable;
 //! - [`provenance`]: what a recording is (complete, failed, resumed, sliced, …);
+//! - [`topic_filter`]: which topics a tool keeps (`-y`/`-n`, the same in every tool);
 //! - [`slice`]: `plunge-slice`, filtering and salvaging recordings;
 //! - [`replay`]: `plunge-replay`, decoded streams, bed state at a time, pictures.
 
@@ -19,3 +20,4 @@ pub mod recording;
 pub mod replay;
 pub mod slice;
 pub mod stats;
+pub mod topic_filter;

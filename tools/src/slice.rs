@@ -50,7 +50,7 @@ use mcap::records::{self, op, MessageHeader, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{parse_record, McapError, WriteOptions, Writer, MAGIC};
 use plunge_schemas::topics;
-use regex::Regex;
+use crate::topic_filter::{TopicFilter, TopicFilterError};
 
 /// Default target uncompressed chunk size of the output (bytes), as `mcap filter`'s.
 pub const DEFAULT_CHUNK_SIZE: u64 = 4 * 1024 * 1024;
@@ -127,59 +127,6 @@ impl OutputCompression {
             Self::None => None,
         }
     }
-}
-
-/// Which topics to keep: all, those matching any include regex, or those matching no exclude
-/// regex. Regexes match the whole topic.
-#[derive(Clone, Debug)]
-pub struct TopicFilter(TopicRule);
-
-/// The rule behind a [`TopicFilter`]; its regexes are already anchored.
-#[derive(Clone, Debug)]
-enum TopicRule {
-    All,
-    Include(Vec<Regex>),
-    Exclude(Vec<Regex>),
-}
-
-impl TopicFilter {
-    /// Keeps every topic.
-    pub fn all() -> Self {
-        Self(TopicRule::All)
-    }
-
-    /// Keeps the topics matching any of `include`, or, if `exclude` is given instead, those
-    /// matching none of `exclude`; neither keeps all. Each pattern must match the whole topic.
-    /// Giving both is an error, as in `mcap filter`.
-    pub fn new(include: &[String], exclude: &[String]) -> Result<Self, SliceError> {
-        let rule = match (include.is_empty(), exclude.is_empty()) {
-            (true, true) => TopicRule::All,
-            (false, true) => TopicRule::Include(anchored(include)?),
-            (true, false) => TopicRule::Exclude(anchored(exclude)?),
-            (false, false) => return Err(SliceError::BothTopicFilters),
-        };
-        Ok(Self(rule))
-    }
-
-    /// Whether messages on `topic` are kept.
-    pub fn matches(&self, topic: &str) -> bool {
-        match &self.0 {
-            TopicRule::All => true,
-            TopicRule::Include(regexes) => regexes.iter().any(|r| r.is_match(topic)),
-            TopicRule::Exclude(regexes) => !regexes.iter().any(|r| r.is_match(topic)),
-        }
-    }
-}
-
-/// Compiles `patterns` so that each matches whole topics only.
-fn anchored(patterns: &[String]) -> Result<Vec<Regex>, SliceError> {
-    patterns
-        .iter()
-        .map(|pattern| {
-            Regex::new(&format!("^(?:{pattern})$"))
-                .map_err(|source| SliceError::TopicRegex { pattern: pattern.clone(), source })
-        })
-        .collect()
 }
 
 /// A log-time range `[start, end)` (ns); no end means up to the last message.
@@ -441,17 +388,9 @@ fn plural(n: u64, one: &str, many: &str) -> String {
 /// Why a slice failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SliceError {
-    /// A topic regex does not compile.
-    #[error("invalid topic regex `{pattern}`")]
-    TopicRegex {
-        /// The pattern as given.
-        pattern: String,
-        /// The regex crate's complaint.
-        source: regex::Error,
-    },
-    /// Include and exclude regexes were both given.
-    #[error("can only use one of --include-topic-regex and --exclude-topic-regex")]
-    BothTopicFilters,
+    /// The topic regexes are invalid or both kinds were given.
+    #[error(transparent)]
+    Topics(#[from] TopicFilterError),
     /// The time range ends before it starts.
     #[error("invalid time range: end {end_ns} ns is before start {start_ns} ns")]
     EndBeforeStart {
@@ -519,7 +458,7 @@ pub fn slice<W: Write + Seek>(input: &[u8], options: &SliceOptions, out: W) -> R
             ("start_log_time_ns".to_string(), options.time_range.start_ns.to_string()),
             ("end_log_time_ns".to_string(), options.time_range.end_ns.map_or("none".to_string(), |t| t.to_string())),
             ("every".to_string(), options.every.to_string()),
-            ("all_topics".to_string(), matches!(options.topics.0, TopicRule::All).to_string()),
+            ("all_topics".to_string(), options.topics.keeps_all().to_string()),
         ]
         .into(),
     };

@@ -14,6 +14,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use plunge_tools::number::number;
+
 const STATS: &str = env!("CARGO_BIN_EXE_plunge-stats");
 const REPLAY: &str = env!("CARGO_BIN_EXE_plunge-replay");
 const SLICE: &str = env!("CARGO_BIN_EXE_plunge-slice");
@@ -456,23 +458,23 @@ fn bed_at_a_frame_time_matches_golden() {
     let at_s: f64 = at.parse().unwrap_or_else(|e| panic!("expected-bed-at.time_s: {at:?}: {e}"));
     let expected = parse_bed_csv(&read_golden("expected-bed-at.csv"), "expected-bed-at.csv");
 
-    let (stdout, stderr) = run_tool(REPLAY, &[golden_run().as_os_str(), "--at".as_ref(), at.as_ref()]);
+    let (stdout, stderr) = run_tool(REPLAY, &[golden_run().as_os_str(), "--at-s".as_ref(), at.as_ref()]);
     assert_bed_eq(&parse_bed_csv(&stdout, "plunge-replay --at"), &expected, "plunge-replay --at");
-    assert!(stderr.contains(&format!("frame at t = {at_s:e} s")), "--at {at}: stderr names another frame:\n{stderr}");
+    assert!(stderr.contains(&format!("frame at t = {} s", number(at_s))), "--at {at}: stderr names another frame:\n{stderr}");
 
     // The time is that of a recorded frame, and any time before the next frame gives it too.
     let (frames, _) = run_tool(REPLAY, &[golden_run().as_os_str(), "-y".as_ref(), "^/particles/state$".as_ref()]);
     let times: Vec<f64> =
-        parse_json_lines(&frames, "/particles/state").iter().map(|l| float(get(get(l, "message"), "time_s"))).collect();
+        parse_json_lines(&frames, "/particles/state").iter().map(|l| float(get(get(l, "data"), "time_s"))).collect();
     let k = times
         .iter()
         .position(|t| t.to_bits() == at_s.to_bits())
         .unwrap_or_else(|| panic!("{at_s:e} s is no recorded frame time: {times:?}"));
     let next = *times.get(k + 1).expect("a frame after the golden one");
     let between = format!("{:e}", 0.5 * (at_s + next));
-    let (stdout, stderr) = run_tool(REPLAY, &[golden_run().as_os_str(), "--at".as_ref(), between.as_ref()]);
+    let (stdout, stderr) = run_tool(REPLAY, &[golden_run().as_os_str(), "--at-s".as_ref(), between.as_ref()]);
     assert_bed_eq(&parse_bed_csv(&stdout, "plunge-replay --at (between frames)"), &expected, "--at between frames");
-    assert!(stderr.contains(&format!("frame at t = {at_s:e} s")), "--at {between}: stderr names another frame:\n{stderr}");
+    assert!(stderr.contains(&format!("frame at t = {} s", number(at_s))), "--at {between}: stderr names another frame:\n{stderr}");
     assert_eq!(expected.rows.len(), 61, "60 bed discs and the projectile");
 }
 
@@ -539,4 +541,54 @@ fn stats_stops_quietly_on_a_closed_pipe() {
         assert!(out.status.success(), "{format}: exit {:?}, stderr: {stderr}", out.status.code());
         assert!(!stderr.contains("panicked") && !stderr.contains("error"), "{format}: {stderr}");
     }
+}
+
+/// `-y`/`-n` mean the same in `plunge-replay` and `plunge-slice` (whole topics, as in `mcap
+/// filter`); they exclude each other; a selection that matches nothing is an error in both.
+#[test]
+fn replay_and_slice_share_one_topic_grammar() {
+    let dir = std::env::temp_dir().join(format!("plunge-grammar-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let out = dir.join("out.mcap");
+    let replay = |args: &[&str]| Command::new(REPLAY).arg(golden_run()).args(args).output().expect("run plunge-replay");
+    let slice = |args: &[&str]| Command::new(SLICE).arg(golden_run()).arg("-o").arg(&out).args(args).output().expect("run plunge-slice");
+    let replayed_topics = |args: &[&str]| -> Vec<String> {
+        let o = replay(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut topics: Vec<String> = parse_json_lines(&String::from_utf8_lossy(&o.stdout), "replay")
+            .iter()
+            .map(|l| topic(l).to_string())
+            .collect();
+        topics.sort();
+        topics.dedup();
+        topics
+    };
+    let sliced_topics = |args: &[&str]| -> Vec<String> {
+        let o = slice(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let bytes = std::fs::read(&out).expect("slice output");
+        let mut topics: Vec<String> =
+            mcap::MessageStream::new(&bytes).expect("mcap").map(|m| m.expect("message").channel.topic.clone()).collect();
+        topics.sort();
+        topics.dedup();
+        topics
+    };
+    for args in [&["-y", "/energy|/log"][..], &["-y", "/particles/.*"], &["-n", "/particles/.*|/contacts|/checkpoint"]] {
+        assert_eq!(replayed_topics(args), sliced_topics(args), "{args:?}");
+    }
+    assert_eq!(replayed_topics(&["-y", "/particles/.*"]), ["/particles/scene", "/particles/state"]);
+    // A prefix is not a topic: nothing matches, in both tools.
+    let (r, s) = (replay(&["-y", "/particles"]), slice(&["-y", "/particles"]));
+    for (o, tool) in [(&r, "replay"), (&s, "slice")] {
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{tool}: {stderr}");
+        assert!(stderr.contains("no message") && stderr.contains("matches the selection"), "{tool}: {stderr}");
+    }
+    assert!(r.stdout.is_empty() && !out.exists(), "nothing printed, nothing written");
+    assert!(String::from_utf8_lossy(&r.stderr).contains("/projectile/state"), "the error lists the file's topics");
+    // Include and exclude together: refused by both.
+    for o in [replay(&["-y", "/energy", "-n", "/log"]), slice(&["-y", "/energy", "-n", "/log"])] {
+        assert_ne!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -297,11 +297,13 @@ fn json_lines_hold_the_written_values() {
     let frames = of_topic(topics::PARTICLES_STATE);
     assert_eq!(frames.len(), FRAMES);
     for (k, (line, f)) in frames.iter().enumerate() {
-        let m = &f["message"];
+        let m = &f["data"];
         assert_eq!(m["step"], 10 * k as u64);
         assert_eq!(exact(line, "time_s"), [frame_time(k)]);
         assert_eq!(f["sequence"], k as u64);
-        assert_eq!(f["log_time_ns"], log_time(frame_time(k)));
+        let ns = log_time(frame_time(k));
+        let envelope = format!(r#"{{"topic":"{}","sequence":{k},"log_time":{}.{:09},"publish_time":{}.{:09},"data":{{"#, topics::PARTICLES_STATE, ns / 1_000_000_000, ns % 1_000_000_000, ns / 1_000_000_000, ns % 1_000_000_000);
+        assert!(line.starts_with(&envelope), "the envelope of mcap cat --json, times in exact decimal seconds: {line:.120}");
         assert_eq!(m["id"], serde_json::json!([0, 1, 2, 3, 4]));
         let names = ["x_m", "y_m", "vx_m_per_s", "vy_m_per_s", "angle_rad", "omega_rad_per_s", "radius_m"];
         for (c, name) in names.iter().enumerate() {
@@ -328,14 +330,14 @@ fn json_lines_hold_the_written_values() {
         let t = sample_time(step as u64);
         let v = projectile_values(t);
         assert_eq!(exact(line, "time_s"), [t]);
-        assert_eq!(s["message"]["contact_count"], 3);
+        assert_eq!(s["data"]["contact_count"], 3);
         for (name, expected) in names.iter().zip(v.iter().take(10)) {
             assert_eq!(exact(line, name), [*expected], "sample {step} field {name}: f64 exact");
         }
     }
 
     let (energy_line, energy) = of_topic(topics::ENERGY)[0];
-    let energy = &energy["message"];
+    let energy = &energy["data"];
     let names = [
         "kinetic_j",
         "rotational_j",
@@ -351,7 +353,7 @@ fn json_lines_hold_the_written_values() {
     }
     assert_eq!(energy["contact_count"], 7);
 
-    let contacts = lines.iter().find(|l| l["topic"] == topics::CONTACTS).expect("contacts")["message"].clone();
+    let contacts = lines.iter().find(|l| l["topic"] == topics::CONTACTS).expect("contacts")["data"].clone();
     let events = contacts["events"].as_array().expect("events");
     assert_eq!(events.len(), 2);
     assert_eq!((events[0]["kind"].as_str(), events[0]["first"].as_u64(), events[0]["second"].as_u64()), (Some("begin"), Some(0), Some(1)));
@@ -362,18 +364,23 @@ fn json_lines_hold_the_written_values() {
     assert_eq!(events[1]["wall"], 2, "second = 4294967295 − wall index");
     assert_eq!(events[1]["peak_normal_force_n"].as_f64(), Some(7.5e-5));
 
-    let log = lines.iter().find(|l| l["topic"] == topics::LOG).expect("log")["message"].clone();
+    let log = lines.iter().find(|l| l["topic"] == topics::LOG).expect("log")["data"].clone();
     assert_eq!(log["level"], "WARNING");
     assert_eq!(log["message"], "overlap, beyond \"validity\"");
     assert_eq!(log["timestamp"]["nsec"], log_time(sample_time(LOG_STEP)));
 }
 
+/// The log time of a JSON line (decimal seconds, as `mcap cat --json`) in ns.
+fn log_time_ns(line: &Value) -> u64 {
+    (line["log_time"].as_f64().expect("log_time in s") * 1e9).round() as u64
+}
+
 #[test]
 fn messages_come_in_log_time_order() {
     let lines = json_lines(&indexed(), &MessageFilter::all());
-    let times: Vec<u64> = lines.iter().map(|l| l["log_time_ns"].as_u64().expect("time")).collect();
+    let times: Vec<u64> = lines.iter().map(|l| log_time_ns(l)).collect();
     assert!(times.windows(2).all(|w| w[0] <= w[1]), "{times:?}");
-    let first_at_contact = lines.iter().position(|l| l["log_time_ns"] == log_time(sample_time(CONTACT_STEP))).expect("t = 20 µs");
+    let first_at_contact = lines.iter().position(|l| log_time_ns(l) == log_time(sample_time(CONTACT_STEP))).expect("t = 20 µs");
     // Ties keep the file order: projectile sample, frame, then contacts.
     assert_eq!(
         topics_of(&lines[first_at_contact..first_at_contact + 3]),
@@ -384,20 +391,26 @@ fn messages_come_in_log_time_order() {
 #[test]
 fn topic_regexes_select_and_exclude() {
     let file = indexed();
-    let only_frames = json_lines(&file, &filter(&["^/particles"], &["scene"], 0, None));
-    assert_eq!(topics_of(&only_frames), vec![topics::PARTICLES_STATE; FRAMES]);
-    let two = json_lines(&file, &filter(&["energy", "^/log$"], &[], 0, None));
+    // Whole topics, as in plunge-slice and mcap filter: a prefix or a part selects nothing.
+    let frames = json_lines(&file, &filter(&["/particles/state"], &[], 0, None));
+    assert_eq!(topics_of(&frames), vec![topics::PARTICLES_STATE; FRAMES]);
+    assert!(json_lines(&file, &filter(&["/particles"], &[], 0, None)).is_empty());
+    assert!(json_lines(&file, &filter(&["energy"], &[], 0, None)).is_empty());
+    let two = json_lines(&file, &filter(&["/energy", "/log"], &[], 0, None));
     assert_eq!(topics_of(&two), [topics::ENERGY, topics::LOG]);
-    let all_but_projectile = json_lines(&file, &filter(&[], &["projectile"], 0, None));
+    let alternation = json_lines(&file, &filter(&["/energy|/log"], &[], 0, None));
+    assert_eq!(topics_of(&alternation), topics_of(&two), "an alternation is anchored as a whole");
+    let all_but_projectile = json_lines(&file, &filter(&[], &["/projectile/.*"], 0, None));
     assert_eq!(all_but_projectile.len(), FRAMES + 3);
     assert!(MessageFilter::new(&["(".into()], &[], 0, None).is_err());
+    assert!(MessageFilter::new(&["/energy".into()], &["/log".into()], 0, None).is_err(), "-y and -n exclude each other");
 }
 
 #[test]
 fn time_range_is_half_open() {
     let file = indexed();
     let frames = json_lines(&file, &filter(&["^/particles/state$"], &[], log_time(10e-6), Some(log_time(30e-6))));
-    let times: Vec<f64> = frames.iter().map(|f| f["message"]["time_s"].as_f64().expect("t")).collect();
+    let times: Vec<f64> = frames.iter().map(|f| f["data"]["time_s"].as_f64().expect("t")).collect();
     assert_eq!(times, [frame_time(1), frame_time(2)], "[start, end): 30 µs excluded");
     let from_25us = json_lines(&file, &filter(&[], &[], log_time(25e-6), None));
     assert_eq!(topics_of(&from_25us), [topics::PROJECTILE_STATE, topics::LOG, topics::PROJECTILE_STATE, topics::PARTICLES_STATE]);
@@ -628,10 +641,10 @@ fn binary_end_to_end() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let lines: Vec<Value> =
         String::from_utf8(out.stdout).expect("utf-8").lines().map(|l| serde_json::from_str(l).expect("json")).collect();
-    let times: Vec<f64> = lines.iter().map(|l| l["message"]["time_s"].as_f64().expect("t")).collect();
+    let times: Vec<f64> = lines.iter().map(|l| l["data"]["time_s"].as_f64().expect("t")).collect();
     assert_eq!(times, [sample_time(1), sample_time(2), sample_time(3)]);
 
-    let out = Command::new(exe).arg(&path).args(["--at", "0.000025"]).output().expect("run");
+    let out = Command::new(exe).arg(&path).args(["--at-s", "0.000025"]).output().expect("run");
     assert!(out.status.success());
     let stdout = String::from_utf8(out.stdout).expect("utf-8");
     assert_eq!(stdout.lines().count(), 1 + DISCS);
@@ -640,7 +653,7 @@ fn binary_end_to_end() {
     assert!(String::from_utf8_lossy(&out.stderr).contains(&expected), "{}", String::from_utf8_lossy(&out.stderr));
 
     let png = dir.join("fig.png");
-    let out = Command::new(exe).arg(&path).arg("--picture").arg(&png).args(["--times", "0,0.00001,0.00003"]).output().expect("run");
+    let out = Command::new(exe).arg(&path).arg("--picture").arg(&png).args(["--times-s", "0,0.00001,0.00003"]).output().expect("run");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read(&png).expect("png").starts_with(b"\x89PNG"));
     assert!(out.stdout.is_empty(), "data only on stdout; the picture goes to its file");
@@ -654,7 +667,7 @@ fn binary_end_to_end() {
 
     let help = Command::new(exe).arg("--help").output().expect("run");
     let help = String::from_utf8(help.stdout).expect("utf-8");
-    for flag in ["--include-topic-regex", "--exclude-topic-regex", "--start-secs", "--end-secs", "--pace", "--at", "--picture", "--times"] {
+    for flag in ["--include-topic-regex", "--exclude-topic-regex", "--start-secs", "--end-secs", "--pace", "--at-s", "--picture", "--times-s"] {
         assert!(help.contains(flag), "--help lists {flag}");
     }
     assert!(help.contains("(ns)") && help.contains("(s)"), "--help gives units");

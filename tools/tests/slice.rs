@@ -9,8 +9,9 @@ use std::num::NonZeroU64;
 use mcap::records::{op, MessageHeader, Metadata};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{Compression, Summary, WriteOptions};
+use plunge_tools::topic_filter::{TopicFilter, TopicFilterError};
 use plunge_tools::slice::{
-    seconds_to_ns, slice, ChunkLoss, RecordKind, SliceError, SliceOptions, SliceReport, TimeRange, TopicFilter,
+    seconds_to_ns, slice, ChunkLoss, RecordKind, SliceError, SliceOptions, SliceReport, TimeRange,
 };
 
 const STEPS: u64 = 40;
@@ -243,8 +244,8 @@ fn exclude_regexes_match_whole_topics() {
 #[test]
 fn include_and_exclude_together_and_bad_regexes_are_errors() {
     let one = vec!["/energy".to_owned()];
-    assert!(matches!(TopicFilter::new(&one, &one), Err(SliceError::BothTopicFilters)));
-    assert!(matches!(TopicFilter::new(&["(".to_owned()], &[]), Err(SliceError::TopicRegex { .. })));
+    assert!(matches!(TopicFilter::new(&one, &one), Err(TopicFilterError::Both)));
+    assert!(matches!(TopicFilter::new(&["(".to_owned()], &[]), Err(TopicFilterError::Regex { .. })));
 }
 
 #[test]

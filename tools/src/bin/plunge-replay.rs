@@ -1,8 +1,10 @@
 //! `plunge-replay FILE`: replay a plunge recording (MCAP) from the file alone.
 //!
-//! - default: every selected message decoded, in log-time order, one JSON object per line
-//!   (`{"topic","log_time_ns","sequence","message"}`), or `--csv` for the CSV table of a
-//!   single topic; `--pace F` plays them at F wall seconds per simulated second;
+//! - default: every selected message decoded, in log-time order, one JSON object per line in
+//!   the envelope of `mcap cat --json` (`{"topic","sequence","log_time","publish_time","data"}`,
+//!   times in decimal seconds), or `--csv` for the CSV table of a single topic; `--pace F`
+//!   plays them at F wall seconds per simulated second; a selection (-y/-n, a time range)
+//!   that matches no message is an error;
 //! - `--at T`: the whole bed (the `/particles/state` frame at or just before simulated time T)
 //!   as CSV;
 //! - `--picture OUT.png|OUT.svg [--times T1,T2,…]`: a row of panels of the bed (the paper's
@@ -30,19 +32,24 @@ const STREAM_ONLY: [&str; 9] =
 /// Replay a plunge recording: decoded messages (JSON lines or CSV), the bed at a time, or a
 /// picture of the impact.
 ///
-/// Simulated times (--at, --times) are the payloads' exact `time_s`; the range flags act on
-/// MCAP log time (= simulated time × the recording's viewer_time_scale, 1 by default).
+/// Three modes: the message stream (default), --at-s (the bed at a time) and --picture; the
+/// stream's flags (-y or -n, which exclude each other; -S/-s and -E/-e; --csv, --pace,
+/// --full-scene) combine with each other, not with the other modes. Simulated times (--at-s,
+/// --times-s) are the payloads' exact `time_s`; the range flags act on MCAP log time
+/// (= simulated time × the recording's viewer_time_scale, 1 by default). A selection (-y/-n,
+/// a time range) that matches no message exits with 1.
 #[derive(Debug, Parser)]
 #[command(name = "plunge-replay", version, about, long_about)]
 struct Args {
     /// The recording (.mcap). Files without a summary (unfinished, truncated) are read linearly.
     file: PathBuf,
 
-    /// Keep only topics matching this regex (unanchored; repeatable; default: all topics).
-    #[arg(short = 'y', long = "include-topic-regex", value_name = "REGEX")]
+    /// Keep only topics matching this regex, matched against the whole topic (repeatable:
+    /// any; default: all topics). As in `plunge-slice` and `mcap filter`.
+    #[arg(short = 'y', long = "include-topic-regex", value_name = "REGEX", conflicts_with = "exclude")]
     include: Vec<String>,
 
-    /// Drop topics matching this regex (unanchored; repeatable; applied after -y).
+    /// Drop topics matching this regex, matched against the whole topic (repeatable: any).
     #[arg(short = 'n', long = "exclude-topic-regex", value_name = "REGEX")]
     exclude: Vec<String>,
 
@@ -80,7 +87,7 @@ struct Args {
     /// Print the whole bed at simulated time T (s) as CSV
     /// (id,x_m,y_m,vx_m_per_s,vy_m_per_s,angle_rad,omega_rad_per_s,radius_m): the
     /// /particles/state frame at or just before T; stderr says which frame was used.
-    #[arg(long, value_name = "T", conflicts_with_all = STREAM_ONLY, conflicts_with = "picture")]
+    #[arg(long = "at-s", visible_alias = "at", value_name = "T", conflicts_with_all = STREAM_ONLY, conflicts_with = "picture")]
     at: Option<f64>,
 
     /// Draw a row of bed panels to OUT (.png or .svg): discs at world size coloured by speed
@@ -91,7 +98,7 @@ struct Args {
 
     /// Simulated times of the panels (s, comma-separated), each drawn from the frame at or
     /// just before it (default: five evenly spaced over the recorded frames).
-    #[arg(long, value_name = "T1,T2,...", value_delimiter = ',', requires = "picture")]
+    #[arg(long = "times-s", visible_alias = "times", value_name = "T1,T2,...", value_delimiter = ',', requires = "picture")]
     times: Option<Vec<f64>>,
 
     /// Width of the window of each panel (pixels; default: the smallest disc gets a 5 px
@@ -210,6 +217,10 @@ fn run(args: &Args) -> anyhow::Result<()> {
         decode: DecodeOptions { full_scene: args.full_scene },
     };
     let report = stream(&file, &filter, options, &mut out)?;
+    if report.messages == 0 && !filter.keeps_all() {
+        let topics = file.selected_topics(&MessageFilter::all()).map_or("unknown (no summary)".into(), |t| t.into_iter().collect::<Vec<_>>().join(", "));
+        anyhow::bail!("no message matches the selection (-y/-n, whole topics, and the time range); the file's topics: {topics}");
+    }
     if args.verbose {
         eprintln!(
             "plunge-replay: {} messages; {} of {} chunks decompressed",

@@ -10,14 +10,16 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context};
 use clap::Parser;
-use plunge_tools::slice::{
-    seconds_to_ns, slice, OutputCompression, SliceOptions, SliceReport, TimeRange, TopicFilter, DEFAULT_CHUNK_SIZE,
-};
+use plunge_tools::slice::{seconds_to_ns, slice, OutputCompression, SliceOptions, SliceReport, TimeRange, DEFAULT_CHUNK_SIZE};
+use plunge_tools::topic_filter::TopicFilter;
 
 /// Filter, decimate or salvage a plunge recording (MCAP) into a new one with a full summary.
 ///
 /// Times are log times: nanoseconds (ns) with -S/-E, seconds (s) with -s/-e; a message is kept
-/// when start <= log time < end. Prints a one-line report on stderr; exits with 1 on error.
+/// when start <= log time < end. -y and -n exclude each other (as in `mcap filter`); every
+/// other flag combines with them and with each other. Prints a one-line report on stderr;
+/// exits with 1 on error, and when a selection (-y/-n, a time range) matches no message
+/// (nothing is written).
 #[derive(Parser, Debug)]
 #[command(version, about, long_about)]
 struct Args {
@@ -100,7 +102,17 @@ fn run(args: &Args) -> anyhow::Result<SliceReport> {
         // What was written is no slice of the input; a failure to remove it changes nothing.
         let _ = fs::remove_file(&args.output);
     }
-    written.with_context(|| format!("{} -> {}", args.input.display(), args.output.display()))
+    let report = written.with_context(|| format!("{} -> {}", args.input.display(), args.output.display()))?;
+    let selects = !(options.topics.keeps_all() && options.time_range == TimeRange::all());
+    if report.messages_kept == 0 && selects && !args.recover {
+        let _ = fs::remove_file(&args.output);
+        bail!(
+            "no message of {} matches the selection (-y/-n, whole topics, and the time range): nothing written to {}",
+            args.input.display(),
+            args.output.display()
+        );
+    }
+    Ok(report)
 }
 
 fn main() -> ExitCode {

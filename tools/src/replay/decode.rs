@@ -27,8 +27,9 @@ pub fn decode_message(file: &str, message: &mcap::Message<'_>, options: DecodeOp
     })?;
     Ok(DecodedMessage {
         topic: message.channel.topic.clone(),
-        log_time_ns: message.log_time,
         sequence: message.sequence,
+        log_time_ns: message.log_time,
+        publish_time_ns: message.publish_time,
         message: decoded,
     })
 }

@@ -20,16 +20,29 @@ pub fn wall_index(second: u32) -> Option<u32> {
     (second >= FIRST_WALL_CODE).then(|| u32::MAX - second)
 }
 
-/// One decoded message with its MCAP envelope.
+/// Serialises a time in ns as `mcap cat --json` does: decimal seconds with all nine digits
+/// of the nanoseconds (`1.000250000`), exact.
+fn decimal_seconds<S: Serializer>(ns: &u64, serializer: S) -> Result<S::Ok, S::Error> {
+    let text = format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000);
+    serde_json::value::RawValue::from_string(text).map_err(serde::ser::Error::custom)?.serialize(serializer)
+}
+
+/// One decoded message with its MCAP envelope, serialised with the names `mcap cat --json`
+/// gives it: `topic`, `sequence`, `log_time`, `publish_time` (decimal seconds), `data`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DecodedMessage {
     /// Channel topic.
     pub topic: String,
-    /// Log time (ns; simulated time × `viewer_time_scale`).
-    pub log_time_ns: u64,
     /// Per-channel sequence number.
     pub sequence: u32,
+    /// Log time (ns; simulated time × `viewer_time_scale`).
+    #[serde(rename = "log_time", serialize_with = "decimal_seconds")]
+    pub log_time_ns: u64,
+    /// Publish time (ns; plunge writes the log time).
+    #[serde(rename = "publish_time", serialize_with = "decimal_seconds")]
+    pub publish_time_ns: u64,
     /// The payload.
+    #[serde(rename = "data")]
     pub message: Decoded,
 }
 

@@ -34,15 +34,9 @@ pub enum ReplayError {
         /// Why decoding failed.
         reason: String,
     },
-    /// A topic regular expression does not compile.
-    #[error("topic regex {pattern:?}: {source}")]
-    Regex {
-        /// The pattern as given.
-        pattern: String,
-        /// The underlying error.
-        #[source]
-        source: regex::Error,
-    },
+    /// The topic regexes are invalid, or both kinds were given.
+    #[error(transparent)]
+    Topics(#[from] crate::topic_filter::TopicFilterError),
     /// The request cannot be satisfied by this recording (no such frame, several topics
     /// for CSV, …).
     #[error("{path}: {reason}")]

@@ -83,7 +83,7 @@ pub fn projectile_index(file: &McapFile, disc_count: usize, last_radius_m: Optio
 
 /// `projectile_index` of the first `/checkpoint` message, if there is one (reads one chunk).
 fn first_checkpoint_projectile(file: &McapFile) -> Result<Option<i32>> {
-    let filter = MessageFilter::topic(topics::CHECKPOINT)?;
+    let filter = MessageFilter::topic(topics::CHECKPOINT);
     let Some(message) = file.messages(&filter).next() else {
         return Ok(None);
     };

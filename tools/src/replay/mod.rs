@@ -20,7 +20,7 @@
 //! use plunge_tools::replay::{stream, McapFile, MessageFilter, StreamOptions};
 //!
 //! let file = McapFile::open("run-seed1-v35mps.mcap".as_ref())?;
-//! let filter = MessageFilter::new(&["^/energy$".into()], &[], 0, None)?;
+//! let filter = MessageFilter::new(&["/energy".into()], &[], 0, None)?;
 //! stream(&file, &filter, StreamOptions::default(), &mut std::io::stdout().lock())?;
 //! # Ok::<(), plunge_tools::replay::ReplayError>(())
 //! ```
