@@ -592,3 +592,29 @@ fn replay_and_slice_share_one_topic_grammar() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `plunge-replay --format xyz` writes every `/particles/state` frame as extended XYZ with the
+/// recorded values (f32, exact) and the box from the scene.
+#[test]
+fn xyz_export_holds_every_frame_with_its_recorded_values() {
+    let (xyz, _) = run_tool(REPLAY, &[golden_run().as_os_str(), "--format".as_ref(), "xyz".as_ref()]);
+    let (frames, _) = run_tool(REPLAY, &[golden_run().as_os_str(), "-y".as_ref(), "/particles/state".as_ref()]);
+    let frames: Vec<serde_json::Value> = frames.lines().map(|l| serde_json::from_str(l).expect("JSON line")).collect();
+    assert!(!frames.is_empty());
+    let mut lines = xyz.lines();
+    for (k, frame) in frames.iter().enumerate() {
+        let data = &frame["data"];
+        let ids = data["id"].as_array().expect("ids");
+        assert_eq!(lines.next().map(str::to_string), Some(ids.len().to_string()), "frame {k}: disc count");
+        let comment = lines.next().expect("comment line");
+        assert!(comment.starts_with("Lattice=\"0.01 0 0 0 0.02 0 0 0 0.001\" Properties=id:I:1:radius:R:1:pos:R:3:velo:R:3:omega:R:3"), "{comment}");
+        assert!(comment.contains(&format!("Time={} step={}", data["time_s"].as_f64().expect("time_s"), data["step"])), "{comment}");
+        for (i, id) in ids.iter().enumerate() {
+            let columns: Vec<f64> = lines.next().expect("disc line").split(' ').map(|c| c.parse::<f32>().expect("number") as f64).collect();
+            let recorded = |name: &str| data[name][i].as_f64().expect("a recorded value");
+            let expected = [id.as_f64().expect("id"), recorded("radius_m"), recorded("x_m"), recorded("y_m"), 0.0, recorded("vx_m_per_s"), recorded("vy_m_per_s"), 0.0, 0.0, 0.0, recorded("omega_rad_per_s")];
+            assert_eq!(columns, expected, "frame {k}, disc {i}");
+        }
+    }
+    assert_eq!(lines.next(), None, "nothing after the last frame");
+}

@@ -26,8 +26,19 @@ use plunge_tools::replay::{
 };
 
 /// Flags of the message stream, meaningless with --at or --picture.
-const STREAM_ONLY: [&str; 9] =
-    ["csv", "pace", "full_scene", "include", "exclude", "start", "start_secs", "end", "end_secs"];
+const STREAM_ONLY: [&str; 10] =
+    ["csv", "format", "pace", "full_scene", "include", "exclude", "start", "start_secs", "end", "end_secs"];
+
+/// `--format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Format {
+    /// JSON lines in `mcap cat --json`'s envelope.
+    Json,
+    /// One CSV table of a single topic.
+    Csv,
+    /// Extended XYZ of the particle frames.
+    Xyz,
+}
 
 /// Replay a plunge recording: decoded messages (JSON lines or CSV), the bed at a time, or a
 /// picture of the impact.
@@ -71,9 +82,15 @@ struct Args {
 
     /// Write the selected topic as one CSV table instead of JSON lines (exactly one topic must
     /// be selected, e.g. -y '^/energy$'; one row per disc, contact event or body for array
-    /// messages).
-    #[arg(long)]
+    /// messages). The same as --format csv.
+    #[arg(long, conflicts_with = "format")]
     csv: bool,
+
+    /// Output of the stream: json (JSON lines), csv (as --csv) or xyz (extended XYZ of the
+    /// /particles/state frames, for OVITO: id, radius, position, velocity and angular
+    /// velocity per disc, SI units; selects /particles/state unless -y says otherwise).
+    #[arg(long, value_enum, default_value_t = Format::Json)]
+    format: Format,
 
     /// Emit messages paced at FACTOR wall-clock seconds per simulated second (1000 plays a
     /// 2 ms impact in 2 s; 0 = as fast as possible).
@@ -210,9 +227,16 @@ fn run(args: &Args) -> anyhow::Result<()> {
     if !(args.pace.is_finite() && args.pace >= 0.0) {
         anyhow::bail!("--pace must be a finite factor ≥ 0, got {}", args.pace);
     }
-    let filter = MessageFilter::new(&args.include, &args.exclude, start, end)?;
+    let format = match (args.csv, args.format) {
+        (true, _) | (_, Format::Csv) => OutputFormat::Csv,
+        (_, Format::Json) => OutputFormat::JsonLines,
+        (_, Format::Xyz) => OutputFormat::Xyz,
+    };
+    let frames_only = [regex::escape(plunge_schemas::topics::PARTICLES_STATE)];
+    let include = if format == OutputFormat::Xyz && args.include.is_empty() && args.exclude.is_empty() { &frames_only[..] } else { &args.include[..] };
+    let filter = MessageFilter::new(include, &args.exclude, start, end)?;
     let options = StreamOptions {
-        format: if args.csv { OutputFormat::Csv } else { OutputFormat::JsonLines },
+        format,
         pace: args.pace,
         decode: DecodeOptions { full_scene: args.full_scene },
     };

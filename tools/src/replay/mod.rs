@@ -43,6 +43,7 @@ mod ordered;
 pub mod pace;
 mod picture;
 mod stream;
+pub mod xyz;
 
 pub use bed_state::{bed_state_at, write_bed_state_csv, BED_STATE_HEADER};
 pub use decode::{decode_message, decode_payload, DecodeOptions};

@@ -9,7 +9,11 @@ use super::error::{ReplayError, Result};
 use super::file::McapFile;
 use super::filter::MessageFilter;
 use super::jsonl::write_json_line;
+use super::geometry::box_geometry;
 use super::pace::Pacer;
+use super::decoded::Decoded;
+use super::xyz::{write_xyz_frame, XyzCell};
+use plunge_schemas::topics;
 
 /// How the stream is written.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -19,6 +23,8 @@ pub enum OutputFormat {
     JsonLines,
     /// One CSV table of a single topic (see [`super::csv`]).
     Csv,
+    /// Extended XYZ, one frame per `/particles/state` message (see [`super::xyz`]).
+    Xyz,
 }
 
 /// Options of [`stream`].
@@ -63,6 +69,19 @@ pub fn stream(file: &McapFile, filter: &MessageFilter, options: StreamOptions, o
             }
         }
     }
+    if options.format == OutputFormat::Xyz {
+        if let Some(other) = file.selected_topics(filter).and_then(|t| t.into_iter().find(|t| t != topics::PARTICLES_STATE)) {
+            return Err(ReplayError::Unavailable {
+                path: file.name().to_string(),
+                reason: format!("XYZ holds {} frames only, the selection also holds {other}", topics::PARTICLES_STATE),
+            });
+        }
+    }
+    let cell = box_geometry(file).map(|b| XyzCell {
+        width_m: b.width_m,
+        height_m: b.height_m.unwrap_or(0.0),
+        thickness_m: file.metadata_f64("scene", "thickness_m").unwrap_or(0.0),
+    });
     let io = |source| ReplayError::Io { path: "output".into(), source };
     let mut pacer = Pacer::new(options.pace, file.viewer_time_scale());
     let mut csv = CsvWriter::new();
@@ -76,6 +95,15 @@ pub fn stream(file: &McapFile, filter: &MessageFilter, options: StreamOptions, o
         match options.format {
             OutputFormat::JsonLines => write_json_line(out, &decoded).map_err(io)?,
             OutputFormat::Csv => csv.write(out, &decoded)?,
+            OutputFormat::Xyz => match &decoded.message {
+                Decoded::ParticleFrame(frame) => write_xyz_frame(out, frame, cell).map_err(io)?,
+                _ => {
+                    return Err(ReplayError::Unavailable {
+                        path: file.name().to_string(),
+                        reason: format!("XYZ holds {} frames only, not {}", topics::PARTICLES_STATE, decoded.topic),
+                    })
+                }
+            },
         }
         if pacer.is_active() {
             out.flush().map_err(io)?;
