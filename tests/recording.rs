@@ -972,6 +972,10 @@ fn a_run_reports_its_progress_on_stderr() {
     let steps: Vec<u64> = rows[1..].iter().map(|r| r[1].parse().expect("a step")).collect();
     assert!(steps.len() >= 2 && steps.windows(2).all(|w| w[0] < w[1]), "rows at increasing steps: {steps:?}");
     let refused = plunge_cmd(dir.path()).args(["run", "--scene", "scene.toml", "--bed", "bed.mcap", "--progress-interval-s=-1"]).output().expect("run");
+    // Preparing a bed takes no impact flags.
+    let prepare_help = run_ok("plunge prepare --help", plunge_cmd(dir.path()).args(["prepare", "--help"]));
+    let prepare_help = String::from_utf8_lossy(&prepare_help.stdout);
+    assert!(!prepare_help.contains("--impact-speed-m-per-s") && !prepare_help.contains("--time-cap-s") && !prepare_help.contains("--progress"), "{prepare_help}");
     assert_eq!(refused.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--progress-interval-s"), "{}", describe("refusal", &refused));
 }

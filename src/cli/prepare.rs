@@ -10,14 +10,14 @@ use plunge::record::RecorderOptions;
 use plunge::scene::Scene;
 
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
-use super::scene_args::{step_line, SceneArgs};
+use super::scene_args::{step_line, SceneChoice};
 use super::signals;
 
 /// Pour and settle a bed.
 #[derive(clap::Args, Debug)]
 pub struct PrepareCmd {
     #[command(flatten)]
-    scene: SceneArgs,
+    scene: SceneChoice,
     /// Output bed file: `.mcap` records the settling (its last /checkpoint is the bed, with
     /// its contact springs); `.csv` writes the discs only.
     #[arg(long, short = 'o', default_value = "bed.mcap")]

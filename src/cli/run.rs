@@ -16,7 +16,7 @@ use plunge::scene::Scene;
 use super::prepare::{is_csv, prepare_and_write};
 use super::progress::{ProgressArgs, ProgressRows};
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
-use super::scene_args::{step_line, SceneArgs};
+use super::scene_args::{step_line, SceneArgs, SceneChoice};
 use super::signals;
 
 /// Run one impact.
@@ -60,10 +60,10 @@ fn scene_on_bed(scene_args: &SceneArgs, bed: &Path) -> anyhow::Result<Option<Sce
     let Some(seed) = of_bed.get("seed").and_then(|s| s.parse::<u64>().ok()) else {
         return Ok(None);
     };
-    if let Some(given) = scene_args.seed.filter(|s| *s != seed) {
+    if let Some(given) = scene_args.choice.seed.filter(|s| *s != seed) {
         anyhow::bail!("--seed {given}: the bed {} was poured with seed {seed}, which is the run's seed (drop --seed)", bed.display());
     }
-    let scene = SceneArgs { seed: Some(seed), ..scene_args.clone() }.load()?;
+    let scene = SceneArgs { choice: SceneChoice { seed: Some(seed), ..scene_args.choice.clone() }, ..scene_args.clone() }.load()?;
     let of_scene = flatten(&scene);
     for (key, bed_value) in of_bed.iter().filter(|(k, _)| BED_KEYS.iter().any(|p| k.starts_with(p))) {
         if let Some(scene_value) = of_scene.get(key).filter(|v| *v != bed_value) {

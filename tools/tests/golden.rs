@@ -618,3 +618,18 @@ fn xyz_export_holds_every_frame_with_its_recorded_values() {
     }
     assert_eq!(lines.next(), None, "nothing after the last frame");
 }
+
+/// Each tool names itself in `--version` and describes itself (not the crate) in `-h`.
+#[test]
+fn each_tool_names_and_describes_itself() {
+    for (bin, name, about) in [
+        (STATS, "plunge-stats", "Penetration-depth statistics"),
+        (SLICE, "plunge-slice", "Filter, decimate or salvage"),
+        (REPLAY, "plunge-replay", "Replay a plunge recording"),
+    ] {
+        let version = Command::new(bin).arg("--version").output().expect("run");
+        assert!(String::from_utf8_lossy(&version.stdout).starts_with(&format!("{name} ")), "{name} --version");
+        let help = Command::new(bin).arg("-h").output().expect("run");
+        assert!(String::from_utf8_lossy(&help.stdout).starts_with(about), "{name} -h: {}", String::from_utf8_lossy(&help.stdout));
+    }
+}

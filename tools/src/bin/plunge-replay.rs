@@ -50,7 +50,7 @@ enum Format {
 /// (= simulated time × the recording's viewer_time_scale, 1 by default). A selection (-y/-n,
 /// a time range) that matches no message exits with 1.
 #[derive(Debug, Parser)]
-#[command(name = "plunge-replay", version, about, long_about)]
+#[command(name = "plunge-replay", version, long_about)]
 struct Args {
     /// The recording (.mcap). Files without a summary (unfinished, truncated) are read linearly.
     file: PathBuf,

@@ -21,7 +21,7 @@ use plunge_tools::topic_filter::TopicFilter;
 /// exits with 1 on error, and when a selection (-y/-n, a time range) matches no message
 /// (nothing is written).
 #[derive(Parser, Debug)]
-#[command(version, about, long_about)]
+#[command(name = "plunge-slice", version, long_about)]
 struct Args {
     /// Input recording (.mcap).
     input: PathBuf,

@@ -16,7 +16,7 @@ use plunge_tools::stats::{group_stats, FitOptions, GroupStats};
 /// Penetration-depth statistics of plunge impact recordings (SI units; depths in m unless a
 /// column says mm).
 #[derive(Parser, Debug)]
-#[command(version, about)]
+#[command(name = "plunge-stats", version)]
 struct Args {
     /// Impact recordings (`plunge run` / `plunge sweep` outputs).
     #[arg(required = true)]
