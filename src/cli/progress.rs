@@ -3,7 +3,10 @@
 
 use std::time::Duration;
 
-use plunge::run::ImpactProgress;
+use plunge::physics::StepSink;
+use plunge::run::{Impact, ImpactError, ImpactProgress, RunSummary};
+
+use super::signals;
 
 /// `--progress-interval-s`: wall-clock seconds between progress rows.
 #[derive(clap::Args, Clone, Copy, Debug)]
@@ -23,15 +26,23 @@ impl ProgressArgs {
     }
 }
 
+/// Runs `impact` into `sink` until it ends or a stop signal comes, printing a progress row
+/// every `every` of wall-clock time (none without).
+pub fn run_with_rows<S: StepSink>(impact: &mut Impact, sink: &mut S, every: Option<Duration>) -> Result<RunSummary, ImpactError<S::Error>> {
+    let mut rows = ProgressRows::default();
+    let mut print = |p: &ImpactProgress| rows.print(p);
+    impact.run_with_progress(sink, signals::stop_flag(), every.map(|every| (every, &mut print as _)))
+}
+
 /// Prints each report as a row on stderr, the column heads before the first.
 #[derive(Default)]
-pub struct ProgressRows {
+struct ProgressRows {
     rows: u64,
 }
 
 impl ProgressRows {
     /// Prints the row of `p`.
-    pub fn print(&mut self, p: &ImpactProgress) {
+    fn print(&mut self, p: &ImpactProgress) {
         if self.rows == 0 {
             eprintln!("{:<9}{:>10} {:>10} {:>10} {:>10} {:>10} {:>9}", "progress", "step", "t_ms", "cap_ms", "depth_mm", "vy_m/s", "steps/s");
         }

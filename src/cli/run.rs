@@ -10,11 +10,11 @@ use plunge::record::metadata::flatten;
 use plunge::record::read::read_bed;
 use plunge::record::{LogLevel, ProjectileContext, RecorderOptions};
 use plunge::run::names::{bed_file_name, impact_file_name};
-use plunge::run::{Impact, ImpactProgress, RunSummary, StopReason};
+use plunge::run::{Impact, RunSummary, StopReason};
 use plunge::scene::Scene;
 
 use super::prepare::{is_csv, prepare_and_write};
-use super::progress::{ProgressArgs, ProgressRows};
+use super::progress::{run_with_rows, ProgressArgs};
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
 use super::scene_args::{step_line, SceneArgs, SceneChoice};
 use super::signals;
@@ -113,9 +113,7 @@ impl RunCmd {
         );
         let mut impact = Impact::launch(&scene, &bed);
         if self.no_record {
-            let mut rows = ProgressRows::default();
-            let mut print = |p: &ImpactProgress| rows.print(p);
-            let summary = impact.run_with_progress(&mut (), signals::stop_flag(), progress.map(|every| (every, &mut print as _)))?;
+            let summary = run_with_rows(&mut impact, &mut (), progress)?;
             return report(&summary, &scene, self.json);
         }
         record_impact(&scene, impact, &path, &self.record, &bed_path, self.json, progress)
@@ -193,9 +191,7 @@ pub fn record_run(
     let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
     let mut recorder = create_recorder(path, scene, options, dt, Some(context), run)?;
     recorder.start(&impact.world, dt)?;
-    let mut rows = ProgressRows::default();
-    let mut print = |p: &ImpactProgress| rows.print(p);
-    let result = impact.run_with_progress(&mut recorder, signals::stop_flag(), progress.map(|every| (every, &mut print as _)));
+    let result = run_with_rows(&mut impact, &mut recorder, progress);
     let (step, time_s) = (impact.world.step, impact.world.step as f64 * dt);
     match &result {
         Ok(s) => {
