@@ -45,15 +45,9 @@ impl StopReason {
         }
     }
 
-    /// The reason named by `label` or its snake_case name.
+    /// The reason whose [`name`](Self::name) is `text`.
     pub fn parse(text: &str) -> Option<Self> {
-        match text {
-            "arrested" => Some(Self::Arrested),
-            "not_arrested" => Some(Self::NotArrested),
-            "bottomed_out" => Some(Self::BottomedOut),
-            "interrupted" => Some(Self::Interrupted),
-            _ => None,
-        }
+        [Self::Arrested, Self::NotArrested, Self::BottomedOut, Self::Interrupted].into_iter().find(|r| r.name() == text)
     }
 }
 
