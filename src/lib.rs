@@ -8,7 +8,6 @@
 //! - [`output`]: output files written whole under a temporary name, never onto an input.
 
 pub mod bed;
-pub mod output;
 pub mod physics;
 pub mod run;
 pub mod record;

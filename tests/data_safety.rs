@@ -85,7 +85,7 @@ fn two_runs_onto_one_path_leave_one_whole_recording() {
     let recording = plunge_tools::recording::Recording::open(&dir.join("same.mcap")).expect("readable");
     assert!(recording.is_finished(), "the recording has its summary");
     assert!(recording.metadata().expect("metadata").contains_key("outcome"), "and its outcome");
-    assert!(plunge::output::PartialFile::leftovers(&dir.join("same.mcap")).is_empty(), "no temporary file is left");
+    assert!(plunge_tools::output::PartialFile::leftovers(&dir.join("same.mcap")).is_empty(), "no temporary file is left");
 }
 
 #[test]
@@ -135,7 +135,7 @@ fn sigint_during_settling_stops_promptly_and_the_file_is_no_bed() {
     // The recording is finished (nothing recorded is lost), says it is no bed, and keeps its
     // temporary name, so that it never replaces a bed.
     assert!(!dir.join("bed.mcap").exists(), "no bed under the bed's name");
-    let kept = plunge::output::PartialFile::leftovers(&dir.join("bed.mcap")).pop().expect("the kept recording");
+    let kept = plunge_tools::output::PartialFile::leftovers(&dir.join("bed.mcap")).pop().expect("the kept recording");
     let recording = plunge_tools::recording::Recording::open(&kept).expect("readable");
     assert!(recording.is_finished(), "the stopped preparation's recording has its summary");
     std::fs::rename(&kept, dir.join("stopped.mcap")).expect("rename");

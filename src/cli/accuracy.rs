@@ -11,6 +11,7 @@ use anyhow::Context;
 use plunge::run::{Impact, RunSummary, StopReason};
 use plunge::scene::file::{LawFile, ProjectileFile, SceneFile, SleepFile, TimeFile};
 use plunge::scene::{Scene, SceneError};
+use plunge_tools::output::PartialFile;
 use plunge_tools::plot::{loglog_curves, Curve};
 use plunge_tools::stats::t95;
 use serde::Serialize;
@@ -349,7 +350,7 @@ impl AccuracyCmd {
     fn write_outputs(&self, base: &Scene, settings: &[Setting], results: &[RunResult], rows: &[Row], speed_ups: &[Row], chosen: Option<&str>) -> anyhow::Result<()> {
         let json = serde_json::json!({ "runs": results, "rows": rows, "speed_ups": speed_ups, "chosen": chosen });
         let json_path = self.out.join("accuracy.json");
-        std::fs::write(&json_path, serde_json::to_string_pretty(&json)?).with_context(|| format!("cannot write {}", json_path.display()))?;
+        PartialFile::write(&json_path, serde_json::to_string_pretty(&json)?.as_bytes())?;
         let wall = |label: &str| {
             let r: Vec<&Row> = rows.iter().filter(|r| r.setting == label).collect();
             r.iter().map(|r| r.mean_wall_time_s).sum::<f64>() / r.len() as f64
@@ -413,7 +414,7 @@ impl AccuracyCmd {
             }
         }
         let md_path = self.out.join("accuracy.md");
-        std::fs::write(&md_path, &md).with_context(|| format!("cannot write {}", md_path.display()))?;
+        PartialFile::write(&md_path, md.as_bytes())?;
         print!("{md}");
         // Error against wall time, one curve per speed over the time-step settings, and each
         // speed's reference CI as a level.

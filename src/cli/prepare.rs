@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use plunge::bed::settle::{pour_world, settle, PrepareError};
 use plunge::bed::{self, SettledBed};
-use plunge::output::PartialFile;
+use plunge_tools::output::PartialFile;
 use plunge::record::metadata::{settled_bed_outcome, OUTCOME, STOP_REASON};
 use plunge::record::RecorderOptions;
 use plunge::scene::Scene;

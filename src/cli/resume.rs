@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use plunge::output::refuse_same_file;
+use plunge_tools::output::refuse_same_file;
 use plunge::record::read::checkpoint_of;
 use plunge_tools::number::number;
 use plunge_tools::recording::Recording;

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use plunge::bed::BedState;
-use plunge::output::refuse_same_file;
+use plunge_tools::output::refuse_same_file;
 use plunge::record::metadata::flatten;
 use plunge::record::read::read_bed;
 use plunge::record::{LogLevel, ProjectileContext, RecorderOptions};

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::Context;
+use plunge_tools::output::PartialFile;
 
 /// Options of the batch arrays (each with a default that suits one impact per task).
 #[derive(clap::Args, Debug, Clone)]
@@ -139,7 +140,7 @@ impl SlurmArgs {
                 }
                 continue;
             }
-            std::fs::write(&path, self.script(array, out, &plunge)).with_context(|| format!("cannot write {}", path.display()))?;
+            PartialFile::write(&path, self.script(array, out, &plunge).as_bytes())?;
             println!("wrote {} ({} task{})", path.display(), array.tasks.len(), if array.tasks.len() == 1 { "" } else { "s" });
             scripts.push((array.name, path));
         }

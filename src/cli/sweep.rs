@@ -11,6 +11,7 @@ use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Ma
 use plunge::run::Impact;
 use plunge::scene::file::{ProjectileFile, SceneFile};
 use plunge::scene::{Scene, SceneError};
+use plunge_tools::output::PartialFile;
 
 use super::pool::{default_workers, run_pool};
 use super::record_args::RecordArgs;
@@ -121,7 +122,7 @@ fn run_job_noting_failure(job: &SweepJob) -> anyhow::Result<bool> {
             if let Some(dir) = note.parent() {
                 let _ = std::fs::create_dir_all(dir);
             }
-            if let Err(write) = std::fs::write(&note, format!("{e:#}\n")) {
+            if let Err(write) = PartialFile::write(&note, format!("{e:#}\n").as_bytes()) {
                 eprintln!("warning: cannot write {}: {write}", note.display());
             }
             Err(e)

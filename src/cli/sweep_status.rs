@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use plunge::run::sweep::{distinct_beds, failure_note, SweepJob};
-use plunge::output::PartialFile;
+use plunge_tools::output::PartialFile;
 use plunge::record::metadata::{OUTCOME, STOP_REASON};
 use plunge::record::read::read_bed;
 use plunge::run::StopReason;

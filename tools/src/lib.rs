@@ -4,8 +4,10 @@
 //! - [`recording`]: open an MCAP, read only the chunks that hold the wanted topics, metadata;
 //! - [`analysis`]: per-run statistics (depth, stop, crater, energy partition, drag-law fit);
 //! - [`stats`]: ensembles (mean ± 95 % CI), power-law fits with bootstrap CIs, local slopes;
+//! - [`figure_file`]: SVG/PNG figures rendered in memory and written whole;
 //! - [`plot`]: the paper's Figures 2 and 3 as SVG/PNG;
 //! - [`number`]: numbers in messages, exact and readable;
+//! - [`output`]: output files that appear whole or not at all;
 //! - [`provenance`]: what a recording is (complete, failed, resumed, sliced, …);
 //! - [`topic_filter`]: which topics a tool keeps (`-y`/`-n`, the same in every tool);
 //! - [`slice`]: `plunge-slice`, filtering and salvaging recordings;
@@ -13,7 +15,9 @@
 
 pub mod analysis;
 pub mod command_line;
+pub mod figure_file;
 pub mod number;
+pub mod output;
 pub mod plot;
 pub mod provenance;
 pub mod recording;

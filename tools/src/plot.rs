@@ -6,6 +6,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::figure_file::{write_figure, DrawResult, Figure, FigureFormat};
 use crate::stats::{GroupStats, SpeedPoint};
 
 /// A plot that could not be drawn or written.
@@ -27,27 +28,21 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Draws with `$draw(&root)` on an SVG or PNG backend chosen by `$path`'s extension.
-macro_rules! render {
-    ($path:expr, $draw:expr) => {{
-        let path: &Path = $path;
-        let error = |e: &dyn std::fmt::Display| PlotError { path: path.display().to_string(), message: e.to_string() };
-        let size = (900, 640);
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            ($draw)(&root).map_err(|e| error(&e))?;
-            root.present().map_err(|e| error(&e))
-        } else {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            ($draw)(&root).map_err(|e| error(&e))?;
-            root.present().map_err(|e| error(&e))
-        }
-    }};
+/// Writes `figure` to `path`, as PNG for a `.png` name and SVG otherwise.
+fn render(path: &Path, figure: &impl Figure) -> Result<(), PlotError> {
+    let format = FigureFormat::of_path(path).unwrap_or(FigureFormat::Svg);
+    write_figure(path, format, (900, 640), figure).map_err(|message| PlotError { path: path.display().to_string(), message })
 }
 
 /// Draws Figure 2 (`log_axes == false`) or Figure 3 (`true`) of `groups` into `path`.
 pub fn depth_vs_speed(groups: &[GroupStats], path: &Path, log_axes: bool) -> Result<(), PlotError> {
-    render!(path, |root| draw(root, groups, log_axes))
+    struct DepthVsSpeed<'a>(&'a [GroupStats], bool);
+    impl Figure for DepthVsSpeed<'_> {
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+            draw(root, self.0, self.1)
+        }
+    }
+    render(path, &DepthVsSpeed(groups, log_axes))
 }
 
 /// One labelled series of a [`loglog_curves`] plot; a `reference` is drawn as a thin line
@@ -65,11 +60,15 @@ pub struct Curve {
 /// Draws `curves` in log-log axes into `path` (SVG or PNG by extension); points with a
 /// coordinate ≤ 0 are left out (they have no place on log axes).
 pub fn loglog_curves(path: &Path, caption: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Result<(), PlotError> {
-    render!(path, |root| draw_loglog(root, caption, x_desc, y_desc, curves))
+    struct LogLog<'a>(&'a str, &'a str, &'a str, &'a [Curve]);
+    impl Figure for LogLog<'_> {
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+            draw_loglog(root, self.0, self.1, self.2, self.3)
+        }
+    }
+    render(path, &LogLog(caption, x_desc, y_desc, curves))
 }
 
-
-type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn draw_loglog<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,

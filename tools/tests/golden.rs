@@ -577,14 +577,16 @@ fn replay_and_slice_share_one_topic_grammar() {
         assert_eq!(replayed_topics(args), sliced_topics(args), "{args:?}");
     }
     assert_eq!(replayed_topics(&["-y", "/particles/.*"]), ["/particles/scene", "/particles/state"]);
-    // A prefix is not a topic: nothing matches, in both tools.
+    // A prefix is not a topic: nothing matches, in both tools; the earlier slice stays as it was.
+    let earlier = std::fs::read(&out).expect("the last slice");
     let (r, s) = (replay(&["-y", "/particles"]), slice(&["-y", "/particles"]));
     for (o, tool) in [(&r, "replay"), (&s, "slice")] {
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{tool}: {stderr}");
         assert!(stderr.contains("no message") && stderr.contains("matches the selection"), "{tool}: {stderr}");
     }
-    assert!(r.stdout.is_empty() && !out.exists(), "nothing printed, nothing written");
+    assert!(r.stdout.is_empty(), "nothing printed");
+    assert_eq!(std::fs::read(&out).expect("the last slice"), earlier, "nothing written");
     assert!(String::from_utf8_lossy(&r.stderr).contains("/projectile/state"), "the error lists the file's topics");
     // Include and exclude together: refused by both.
     for o in [replay(&["-y", "/energy", "-n", "/log"]), slice(&["-y", "/energy", "-n", "/log"])] {

@@ -607,6 +607,17 @@ fn the_binary_slices_a_file_end_to_end() {
     let kept = messages(&out);
     assert_eq!(kept[..], messages(&input)[..kept.len()]);
 
+    // A slice that fails (damage without --recover; a selection matching nothing) onto an
+    // existing output leaves that file as it was and no temporary file behind: the output is
+    // written under a temporary name and renamed only when complete.
+    for extra in [&[][..], &["-y", "/no/such/topic"][..]] {
+        let source = if extra.is_empty() { &cut_path } else { &in_path };
+        let failed = std::process::Command::new(bin).arg(source).arg("-o").arg(&out_path).args(extra).output().expect("run");
+        assert_eq!(failed.status.code(), Some(1), "{}", String::from_utf8_lossy(&failed.stderr));
+        assert_eq!(std::fs::read(&out_path).expect("the earlier output"), out, "{extra:?}");
+        assert!(plunge_tools::output::PartialFile::leftovers(&out_path).is_empty(), "{extra:?}");
+    }
+
     // Usage errors exit with 1; --help names the units.
     let usage = std::process::Command::new(bin).arg(&in_path).output().expect("run");
     assert_eq!(usage.status.code(), Some(1));

@@ -2,7 +2,7 @@
 //! every N-th particle frame, or salvage a damaged one with `--recover`. The flags are those of
 //! `mcap filter` where it has the option; see [`plunge_tools::slice`] for the differences.
 
-use std::fs::{self, File};
+use std::fs;
 use std::io::{BufWriter, Write};
 use std::num::NonZeroU64;
 use std::path::PathBuf;
@@ -11,6 +11,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Context};
 use clap::Parser;
 use plunge_tools::slice::{seconds_to_ns, slice, OutputCompression, SliceOptions, SliceReport, TimeRange, DEFAULT_CHUNK_SIZE};
+use plunge_tools::output::{refuse_same_file, PartialFile};
 use plunge_tools::topic_filter::TopicFilter;
 
 /// Filter, decimate or salvage a plunge recording (MCAP) into a new one with a full summary.
@@ -88,30 +89,38 @@ impl Args {
 fn run(args: &Args) -> anyhow::Result<SliceReport> {
     let options = args.options()?;
     let input = fs::read(&args.input).with_context(|| format!("reading {}", args.input.display()))?;
-    if args.output.exists() && fs::canonicalize(&args.output)? == fs::canonicalize(&args.input)? {
-        bail!("the output {} is the input", args.output.display());
-    }
-    let file = File::create(&args.output).with_context(|| format!("creating {}", args.output.display()))?;
+    refuse_same_file(&args.input, "input", &args.output)?;
+    // Written under a temporary name and renamed onto OUT only when complete: a failed or
+    // killed slice never leaves half a file under OUT nor destroys the file OUT was.
+    let partial = PartialFile::new(&args.output);
+    let file = partial.create().with_context(|| format!("creating {}", partial.partial().display()))?;
     let mut out = BufWriter::new(file);
     let written = slice(&input, &options, &mut out).map_err(anyhow::Error::from).and_then(|report| {
         out.flush()?;
         Ok(report)
     });
-    if written.is_err() {
-        drop(out);
+    drop(out);
+    let discard = || {
         // What was written is no slice of the input; a failure to remove it changes nothing.
-        let _ = fs::remove_file(&args.output);
-    }
-    let report = written.with_context(|| format!("{} -> {}", args.input.display(), args.output.display()))?;
+        let _ = fs::remove_file(partial.partial());
+    };
+    let report = match written {
+        Ok(report) => report,
+        Err(e) => {
+            discard();
+            return Err(e.context(format!("{} -> {}", args.input.display(), args.output.display())));
+        }
+    };
     let selects = !(options.topics.keeps_all() && options.time_range == TimeRange::all());
     if report.messages_kept == 0 && selects && !args.recover {
-        let _ = fs::remove_file(&args.output);
+        discard();
         bail!(
             "no message of {} matches the selection (-y/-n, whole topics, and the time range): nothing written to {}",
             args.input.display(),
             args.output.display()
         );
     }
+    partial.commit()?;
     Ok(report)
 }
 

@@ -1,11 +1,12 @@
 //! The drawing itself, on any plotters backend (PNG and SVG share it).
 
 use plotters::coord::Shift;
-use plotters::prelude::{Circle, DrawingArea, DrawingAreaErrorKind, DrawingBackend, Rectangle, RGBColor, ShapeStyle};
+use plotters::prelude::{Circle, DrawingArea, DrawingBackend, Rectangle, RGBColor, ShapeStyle};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color, IntoFont, TextStyle, BLACK, WHITE};
 
 use super::colour::{SpeedScale, PROJECTILE_RGB};
+use crate::figure_file::{DrawResult, Figure};
 use super::decoded::ParticleFrame;
 use super::geometry::BoxGeometry;
 use super::layout::Layout;
@@ -35,8 +36,6 @@ pub struct Sketch<'a> {
     /// Length of the scale bar (m).
     pub scale_bar_m: f64,
 }
-
-type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 const WALL: RGBColor = RGBColor(110, 110, 110);
 const FONT: &str = "sans-serif";
@@ -196,8 +195,14 @@ fn legend<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Sketch<'_>) -> 
     Ok(())
 }
 
-/// Draws the whole picture on `root`.
-pub fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Sketch<'_>) -> DrawResult<DB> {
+impl Figure for Sketch<'_> {
+    /// Draws the whole picture on `root`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        draw(root, self)
+    }
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Sketch<'_>) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     for k in 0..s.panels.len() {
         discs(root, s, k)?;

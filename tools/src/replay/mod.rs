@@ -56,7 +56,7 @@ pub use geometry::{box_geometry, projectile_index, BoxGeometry, ProjectileChoice
 pub use ordered::OrderedMessages;
 pub use pace::Pacer;
 pub use picture::{
-    draw_picture, PanelReport, PictureFormat, PictureOptions, PictureReport, DEFAULT_PANELS, MIN_DISC_RADIUS_PX,
+    draw_picture, PanelReport, PictureOptions, PictureReport, DEFAULT_PANELS, MIN_DISC_RADIUS_PX,
     SPEED_SCALE_QUANTILE,
 };
 pub use stream::{stream, OutputFormat, StreamOptions, StreamReport};

@@ -10,10 +10,10 @@
 
 use std::path::Path;
 
-use plotters::prelude::{BitMapBackend, IntoDrawingArea, SVGBackend};
+use crate::figure_file::{write_figure, FigureFormat};
 
 use super::colour::SpeedScale;
-use super::draw::{draw, Panel, Sketch};
+use super::draw::{Panel, Sketch};
 use super::error::{ReplayError, Result};
 use super::file::McapFile;
 use super::frames::{FrameCatalogue, RecordedFrame};
@@ -22,26 +22,6 @@ use super::layout::{scale_bar_m, Layout, World};
 
 /// Panels drawn when no time is given, evenly spaced from the first frame to the last.
 pub const DEFAULT_PANELS: usize = 5;
-
-/// Output format, from the file name's extension.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PictureFormat {
-    /// `.png`, drawn by plotters' `BitMapBackend`.
-    Png,
-    /// `.svg`, drawn by plotters' `SVGBackend`.
-    Svg,
-}
-
-impl PictureFormat {
-    /// The format of `path` (`.png` or `.svg`, any case).
-    pub fn from_path(path: &Path) -> Result<Self> {
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-            Some("png") => Ok(Self::Png),
-            Some("svg") => Ok(Self::Svg),
-            _ => Err(ReplayError::Invalid(format!("picture {}: the name must end in .png or .svg", path.display()))),
-        }
-    }
-}
 
 /// What to draw.
 #[derive(Clone, Debug, PartialEq)]
@@ -170,7 +150,8 @@ fn fitted_width_px(frames: &[RecordedFrame], world: World) -> u32 {
 
 /// Draws the picture at `out` (format from its extension) and reports what it drew.
 pub fn draw_picture(file: &McapFile, out: &Path, options: &PictureOptions) -> Result<PictureReport> {
-    let format = PictureFormat::from_path(out)?;
+    let format = FigureFormat::of_path(out)
+        .ok_or_else(|| ReplayError::Invalid(format!("picture {}: the name must end in .png or .svg", out.display())))?;
     let unavailable = |reason: String| ReplayError::Unavailable { path: file.name().to_string(), reason };
     let catalogue = FrameCatalogue::new(file)?;
     let times = match &options.times_s {
@@ -222,18 +203,7 @@ pub fn draw_picture(file: &McapFile, out: &Path, options: &PictureOptions) -> Re
         scale_bar_m: scale_bar_m(world.width()),
     };
     let draw_error = |reason: String| ReplayError::Draw { path: out.display().to_string(), reason };
-    match format {
-        PictureFormat::Png => {
-            let root = BitMapBackend::new(out, layout.size_px).into_drawing_area();
-            draw(&root, &sketch).map_err(|e| draw_error(e.to_string()))?;
-            root.present().map_err(|e| draw_error(e.to_string()))?;
-        }
-        PictureFormat::Svg => {
-            let root = SVGBackend::new(out, layout.size_px).into_drawing_area();
-            draw(&root, &sketch).map_err(|e| draw_error(e.to_string()))?;
-            root.present().map_err(|e| draw_error(e.to_string()))?;
-        }
-    }
+    write_figure(out, format, layout.size_px, &sketch).map_err(draw_error)?;
     Ok(PictureReport {
         panels: times
             .iter()
