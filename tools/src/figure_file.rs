@@ -10,7 +10,7 @@ use plotters::prelude::{BitMapBackend, DrawingArea, DrawingAreaErrorKind, Drawin
 use crate::output::PartialFile;
 
 /// The file format of a figure.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FigureFormat {
     /// Portable Network Graphics (plotters' bitmap backend, RGB, encoded by `image`).
     Png,

@@ -29,20 +29,21 @@ const COLOURS: [RGBColor; 6] = [
 ];
 
 /// Writes `figure` to `path`, as PNG for a `.png` name and SVG otherwise.
-fn render(path: &Path, figure: &impl Figure) -> Result<(), PlotError> {
+fn render(path: &Path, size_px: (u32, u32), figure: &impl Figure) -> Result<(), PlotError> {
     let format = FigureFormat::of_path(path).unwrap_or(FigureFormat::Svg);
-    write_figure(path, format, (900, 640), figure).map_err(|message| PlotError { path: path.display().to_string(), message })
+    write_figure(path, format, size_px, figure).map_err(|message| PlotError { path: path.display().to_string(), message })
 }
 
-/// Draws Figure 2 (`log_axes == false`) or Figure 3 (`true`) of `groups` into `path`.
-pub fn depth_vs_speed(groups: &[GroupStats], path: &Path, log_axes: bool) -> Result<(), PlotError> {
-    struct DepthVsSpeed<'a>(&'a [GroupStats], bool);
+/// Draws Figure 2 (`log_axes == false`) or Figure 3 (`true`) of `groups` (grouped by the key
+/// `group_by`, which names the groups in the legend) into `path`.
+pub fn depth_vs_speed(groups: &[GroupStats], group_by: &str, path: &Path, log_axes: bool) -> Result<(), PlotError> {
+    struct DepthVsSpeed<'a>(&'a [GroupStats], &'a str, bool);
     impl Figure for DepthVsSpeed<'_> {
         fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-            draw(root, self.0, self.1)
+            draw(root, self.0, self.1, self.2)
         }
     }
-    render(path, &DepthVsSpeed(groups, log_axes))
+    render(path, (1150, 700), &DepthVsSpeed(groups, group_by, log_axes))
 }
 
 /// One labelled series of a [`loglog_curves`] plot; a `reference` is drawn as a thin line
@@ -66,7 +67,7 @@ pub fn loglog_curves(path: &Path, caption: &str, x_desc: &str, y_desc: &str, cur
             draw_loglog(root, self.0, self.1, self.2, self.3)
         }
     }
-    render(path, &LogLog(caption, x_desc, y_desc, curves))
+    render(path, (900, 640), &LogLog(caption, x_desc, y_desc, curves))
 }
 
 
@@ -87,13 +88,26 @@ fn draw_loglog<DB: DrawingBackend>(
     };
     let xs = range(all.iter().map(|p| p.0).collect());
     let ys = range(all.iter().map(|p| p.1).collect());
+    let ((x_bold, x_light), (y_bold, y_light)) = (log_ticks(xs.start, xs.end), log_ticks(ys.start, ys.end));
     let mut chart = ChartBuilder::on(root)
-        .caption(caption, ("sans-serif", 22))
+        .caption(caption, (FONT, 22))
         .margin(20)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(xs.log_scale(), ys.log_scale())?;
-    chart.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw()?;
+        .x_label_area_size(50)
+        .y_label_area_size(75)
+        .build_cartesian_2d(
+            xs.log_scale().with_key_points(x_bold).with_light_points(x_light),
+            ys.log_scale().with_key_points(y_bold).with_light_points(y_light),
+        )?;
+    let format = |v: &f64| tick_label(*v);
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .axis_desc_style((FONT, 18))
+        .label_style((FONT, 15))
+        .x_label_formatter(&format)
+        .y_label_formatter(&format)
+        .draw()?;
     let mut series: usize = 0;
     for curve in curves {
         // A reference line takes the colour of the curve before it.
@@ -124,76 +138,222 @@ fn measured(g: &GroupStats) -> Vec<(&SpeedPoint, f64, Option<f64>)> {
     g.points.iter().filter_map(|p| Some((p, p.mean_max_depth_m? * 1e3, p.ci95_max_depth_m.map(|c| c * 1e3)))).collect()
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats], log_axes: bool) -> DrawResult<DB> {
+/// A group's name for a reader: `D = 2 mm` for a projectile diameter, `name = value` with
+/// lengths (keys ending in `_m`) in mm otherwise.
+pub fn group_label(group_by: &str, value: &str) -> String {
+    let name = group_by.rsplit('.').next().unwrap_or(group_by);
+    let parsed = value.parse::<f64>().ok();
+    match (name, parsed) {
+        ("projectile_diameter_m", Some(d)) => format!("D = {} mm", tick_label(d * 1e3)),
+        (n, Some(x)) if n.ends_with("_m") => format!("{} = {} mm", n.trim_end_matches("_m"), tick_label(x * 1e3)),
+        (n, _) => format!("{n} = {value}"),
+    }
+}
+
+/// A tick or label number: at most four significant digits, without trailing zeros
+/// (`5`, `20`, `0.5`, `1.25`), never two ticks of one axis with the same text for 1-2-5 ticks.
+fn tick_label(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    let text = format!("{x:.digits$}");
+    if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.').to_string() } else { text }
+}
+
+/// Ticks of a log axis over `lo..hi`: labelled ones at 1, 2 and 5 times the powers of ten
+/// (only 1 over more than 2.5 decades; every grid line on an axis that would have fewer than
+/// two), light grid lines at 1…9 times them.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let decades = (hi / lo).log10();
+    let mantissas: &[f64] = if decades > 2.5 { &[1.0] } else { &[1.0, 2.0, 5.0] };
+    let mut bold = Vec::new();
+    let mut light = Vec::new();
+    let mut power = 10f64.powf(lo.log10().floor());
+    while power <= hi {
+        for m in 1..=9 {
+            let v = power * f64::from(m);
+            if (lo..=hi).contains(&v) {
+                light.push(v);
+                if mantissas.contains(&f64::from(m)) {
+                    bold.push(v);
+                }
+            }
+        }
+        power *= 10.0;
+    }
+    if bold.len() < 2 {
+        // A narrow axis: label every grid line.
+        bold.clone_from(&light);
+    }
+    (bold, light)
+}
+
+/// How a point is marked: filled circle (n ≥ 2, with its CI bar), hollow circle (one run, no
+/// CI), triangle where runs that were not arrested were left out.
+fn marker<DB: DrawingBackend>(
+    point: &SpeedPoint,
+    colour: RGBColor,
+) -> DynElement<'static, DB, (i32, i32)> {
+    let style = if point.runs >= 2 { colour.filled() } else { colour.stroke_width(2) };
+    match (point.not_arrested > 0, point.runs >= 2) {
+        (true, true) => TriangleMarker::new((0, 0), 7, style).into_dyn(),
+        // plotters fills every `TriangleMarker`: the hollow one as a closed path.
+        (true, false) => PathElement::new(vec![(0, -7), (6, 4), (-6, 4), (0, -7)], style).into_dyn(),
+        (false, _) => Circle::new((0, 0), 5, style).into_dyn(),
+    }
+}
+
+const FONT: &str = "sans-serif";
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats], group_by: &str, log_axes: bool) -> DrawResult<DB> {
     root.fill(&WHITE)?;
+    let (width, height) = root.dim_in_pixel();
+    let (body, caption) = root.split_vertically(height - 56);
+    let (plot, legend) = body.split_horizontally(width - 300);
     let all: Vec<_> = groups.iter().flat_map(measured).collect();
     let v_max = all.iter().map(|(p, ..)| p.impact_speed_m_per_s).fold(1.0, f64::max) * 1.1;
     let v_min = all.iter().map(|(p, ..)| p.impact_speed_m_per_s).fold(f64::INFINITY, f64::min).min(v_max / 2.0) / 1.2;
     let d_max = all.iter().map(|(_, m, c)| m + c.unwrap_or(0.0)).fold(1.0, f64::max) * 1.1;
-    let d_min = all.iter().map(|(_, m, _)| m.max(1e-3)).fold(f64::INFINITY, f64::min).min(d_max / 2.0) / 1.5;
-    let caption = if log_axes { "Max depth vs impact speed (log-log, power-law fits)" } else { "Max depth vs impact speed" };
-    let mut builder = ChartBuilder::on(root);
-    builder.caption(caption, ("sans-serif", 24)).margin(20).x_label_area_size(45).y_label_area_size(60);
-    macro_rules! body {
-        ($chart:expr) => {{
-            let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_desc("impact speed v0 (m/s)")
-                .y_desc("max depth (mm)")
-                .draw()?;
-            for (k, g) in groups.iter().enumerate() {
-                let colour = COLOURS[k % COLOURS.len()];
-                let points = measured(g);
-                let series: Vec<(f64, f64)> = points.iter().map(|(p, m, _)| (p.impact_speed_m_per_s, *m)).collect();
-                let label = match &g.fit {
-                    Some(f) => match f.exponent_ci95 {
-                        Some((lo, hi)) => format!("{}: b = {:.3} [{:.3}, {:.3}]", g.group, f.exponent, lo, hi),
-                        None => format!("{}: b = {:.3}", g.group, f.exponent),
-                    },
-                    None => g.group.clone(),
-                };
-                chart
-                    .draw_series(series.iter().map(|(x, y)| Circle::new((*x, *y), 4, colour.filled())))?
-                    .label(label)
-                    .legend(move |(x, y)| Circle::new((x, y), 4, colour.filled()));
-                chart.draw_series(points.iter().filter_map(|(p, m, c)| {
-                    let c = (*c)?;
-                    let v = p.impact_speed_m_per_s;
-                    Some(PathElement::new(vec![(v, (m - c).max(d_min)), (v, m + c)], colour))
-                }))?;
-                // n (and the runs left out as not arrested) beside every point.
-                chart.draw_series(points.iter().map(|(p, m, _)| {
-                    let text = if p.not_arrested > 0 && p.runs > 0 {
-                        format!("{} (+{} n.a.)", p.runs, p.not_arrested)
-                    } else {
-                        p.runs.to_string()
-                    };
-                    Text::new(text, (p.impact_speed_m_per_s, *m), ("sans-serif", 11).into_font().color(&colour))
-                }))?;
-                if log_axes {
-                    if let Some(f) = &g.fit {
-                        // Over the fitted speeds only.
-                        let (lo, hi) = f.speed_range_m_per_s;
-                        let curve: Vec<(f64, f64)> = (0..=50)
-                            .map(|i| {
-                                let v = lo * (hi / lo).powf(i as f64 / 50.0);
-                                (v, f.prefactor * v.powf(f.exponent) * 1e3)
-                            })
-                            .collect();
-                        chart.draw_series(LineSeries::new(curve, colour.stroke_width(2)))?;
-                    }
-                } else {
-                    chart.draw_series(LineSeries::new(series, colour))?;
-                }
-            }
-            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
-        }};
-    }
+    let d_min = all.iter().map(|(_, m, c)| (m - c.unwrap_or(0.0)).max(m / 2.0).max(1e-3)).fold(f64::INFINITY, f64::min).min(d_max / 2.0) / 1.2;
+    let title = if log_axes { "Max depth vs impact speed (log-log, power-law fits)" } else { "Max depth vs impact speed" };
+    let mut builder = ChartBuilder::on(&plot);
+    builder.caption(title, (FONT, 24)).margin(20).x_label_area_size(55).y_label_area_size(75);
+    let format = |v: &f64| tick_label(*v);
     if log_axes {
-        body!(builder.build_cartesian_2d((v_min..v_max).log_scale(), (d_min..d_max).log_scale())?);
+        let (x_bold, x_light) = log_ticks(v_min, v_max);
+        let (y_bold, y_light) = log_ticks(d_min, d_max);
+        let x = (v_min..v_max).log_scale().with_key_points(x_bold).with_light_points(x_light);
+        let y = (d_min..d_max).log_scale().with_key_points(y_bold).with_light_points(y_light);
+        let mut chart = builder.build_cartesian_2d(x, y)?;
+        chart
+            .configure_mesh()
+            .x_desc("impact speed v₀ (m/s)")
+            .y_desc("max depth (mm)")
+            .axis_desc_style((FONT, 20))
+            .label_style((FONT, 16))
+            .x_label_formatter(&format)
+            .y_label_formatter(&format)
+            .draw()?;
+        series(&mut chart, groups, d_min, true)?;
     } else {
-        body!(builder.build_cartesian_2d(0.0..v_max, 0.0..d_max)?);
+        let mut chart = builder.build_cartesian_2d(0.0..v_max, 0.0..d_max)?;
+        chart
+            .configure_mesh()
+            .max_light_lines(1)
+            .x_desc("impact speed v₀ (m/s)")
+            .y_desc("max depth (mm)")
+            .axis_desc_style((FONT, 20))
+            .label_style((FONT, 16))
+            .x_label_formatter(&format)
+            .y_label_formatter(&format)
+            .draw()?;
+        series(&mut chart, groups, 0.0, false)?;
+    }
+    legend_panel(&legend, groups, group_by)?;
+    caption.draw_text(
+        "Points: mean max depth of the arrested runs at one speed; bars: 95 % CI of the mean (Student t);",
+        &(FONT, 15).into_font().color(&BLACK),
+        (20, 6),
+    )?;
+    caption.draw_text(
+        "number beside a point: runs n (+ not arrested, left out). Hollow: one run, no CI; triangle: some runs not arrested.",
+        &(FONT, 15).into_font().color(&BLACK),
+        (20, 28),
+    )?;
+    Ok(())
+}
+
+/// The groups' points, CI bars, run counts and fits (log axes) or connecting lines (linear).
+fn series<DB: DrawingBackend, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    groups: &[GroupStats],
+    d_floor: f64,
+    log_axes: bool,
+) -> DrawResult<DB>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    for (k, g) in groups.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        let points = measured(g);
+        chart.draw_series(points.iter().filter_map(|(p, m, c)| {
+            let c = (*c)?;
+            let v = p.impact_speed_m_per_s;
+            Some(PathElement::new(vec![(v, (m - c).max(d_floor)), (v, m + c)], colour.stroke_width(1)))
+        }))?;
+        if log_axes {
+            if let Some(f) = &g.fit {
+                // Over the fitted speeds only.
+                let (lo, hi) = f.speed_range_m_per_s;
+                let curve: Vec<(f64, f64)> = (0..=50)
+                    .map(|i| {
+                        let v = lo * (hi / lo).powf(f64::from(i) / 50.0);
+                        (v, f.prefactor * v.powf(f.exponent) * 1e3)
+                    })
+                    .collect();
+                chart.draw_series(LineSeries::new(curve, colour.stroke_width(2)))?;
+            }
+        } else {
+            let line: Vec<(f64, f64)> = points.iter().map(|(p, m, _)| (p.impact_speed_m_per_s, *m)).collect();
+            chart.draw_series(LineSeries::new(line, colour.mix(0.5).stroke_width(1)))?;
+        }
+        chart.draw_series(points.iter().map(|(p, m, _)| EmptyElement::at((p.impact_speed_m_per_s, *m)) + marker(p, colour)))?;
+        let font = (FONT, 12).into_font().color(&colour);
+        chart.draw_series(points.iter().map(|(p, m, _)| {
+            let text = if p.not_arrested > 0 { format!("{} (+{})", p.runs, p.not_arrested) } else { p.runs.to_string() };
+            EmptyElement::at((p.impact_speed_m_per_s, *m)) + Text::new(text, (7, 4), font.clone())
+        }))?;
     }
     Ok(())
+}
+
+/// The legend beside the plot: each group's marker, name and fitted exponent.
+fn legend_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, groups: &[GroupStats], group_by: &str) -> DrawResult<DB> {
+    let mut y = 80;
+    for (k, g) in groups.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        area.draw(&Circle::new((16, y + 8), 6, colour.filled()))?;
+        area.draw_text(&group_label(group_by, &g.group), &(FONT, 18).into_font().color(&BLACK), (30, y))?;
+        let fit = match &g.fit {
+            Some(f) => {
+                let (lo, hi) = f.speed_range_m_per_s;
+                let ci = match f.exponent_ci95 {
+                    Some((a, b)) => format!(" [{a:.2}, {b:.2}]"),
+                    None => String::new(),
+                };
+                let two = if f.points == 2 { ", 2 points" } else { "" };
+                format!("b = {:.3}{ci}, {}–{} m/s{two}", f.exponent, tick_label(lo), tick_label(hi))
+            }
+            None => "no fit".to_string(),
+        };
+        area.draw_text(&fit, &(FONT, 14).into_font().color(&colour), (30, y + 22))?;
+        y += 52;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_name_groups_with_units_and_ticks_without_duplicates() {
+        assert_eq!(group_label("projectile_diameter_m", "0.002"), "D = 2 mm");
+        assert_eq!(group_label("projectile_diameter_m", "0.0025"), "D = 2.5 mm");
+        assert_eq!(group_label("scene.bed.radius_m", "0.0005"), "radius = 0.5 mm");
+        assert_eq!(group_label("scene.contact.bed_bed.friction_coefficient", "0.1"), "friction_coefficient = 0.1");
+        let (bold, light) = log_ticks(4.0, 72.0);
+        assert_eq!(bold, [5.0, 10.0, 20.0, 50.0]);
+        assert_eq!(light.len(), 6 + 7, "4…9, 10…70");
+        let labels: Vec<String> = bold.iter().map(|&v| tick_label(v)).collect();
+        assert_eq!(labels, ["5", "10", "20", "50"]);
+        let (bold, _) = log_ticks(0.8, 30.0);
+        assert_eq!(bold.iter().map(|&v| tick_label(v)).collect::<Vec<_>>(), ["1", "2", "5", "10", "20"]);
+        assert_eq!(log_ticks(6.0, 9.5).0, [6.0, 7.0, 8.0, 9.0], "a narrow axis labels every grid line");
+        assert_eq!(tick_label(0.05), "0.05");
+        assert_eq!(tick_label(1.25), "1.25");
+        assert_eq!(tick_label(15.0), "15");
+    }
 }

@@ -957,3 +957,49 @@ fn runs_of_another_scene_are_refused_unless_allowed() {
     let grouped = stats(&[&a, &b, &other], &["--group-by", "scene.stop.overlap_warning_ratio"]);
     assert!(grouped.status.success(), "{}", String::from_utf8_lossy(&grouped.stderr));
 }
+
+// ---------------------------------------------------------------------------------------
+// 6. Figures.
+
+/// `--plot DIR` writes Figures 2 and 3 as SVG by default and as PNG with `--format png`, the
+/// groups named with their unit (`D = 3 mm`), the points' meaning in a caption line.
+#[test]
+fn figures_are_written_as_svg_or_png_with_units_in_the_labels() {
+    let files: Vec<TempFile> = [(V0, 1), (2.0 * V0, 1), (V0, 2), (2.0 * V0, 2)]
+        .iter()
+        .map(|&(speed, seed)| poncelet_fixture(Scene::new(speed, seed), DT, &mut |_| 1.0).0.write())
+        .collect();
+    let dir = unique_path();
+    let plot = |extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_plunge-stats"))
+            .args(files.iter().map(|f| &f.0))
+            .arg("--plot")
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .expect("run plunge-stats");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    plot(&[]);
+    let diameter_mm = 2.0 * PROJECTILE_RADIUS_M * 1e3;
+    for name in ["fig2-depth-vs-speed.svg", "fig3-depth-vs-speed-loglog.svg"] {
+        let svg = std::fs::read_to_string(dir.join(name)).expect(name);
+        assert!(svg.contains(&format!("D = {diameter_mm} mm")), "{name}: the group with its unit");
+        assert!(svg.contains("95 % CI of the mean") && svg.contains("impact speed v₀ (m/s)"), "{name}");
+        assert!(svg.contains("b = "), "{name}: the fitted exponent in the legend");
+    }
+    plot(&["--format", "png"]);
+    for name in ["fig2-depth-vs-speed.png", "fig3-depth-vs-speed-loglog.png"] {
+        let png = image::open(dir.join(name)).expect(name).to_rgb8();
+        assert_eq!(png.dimensions(), (1150, 700), "{name}");
+        assert!(png.pixels().any(|p| p.0 != [255, 255, 255]), "{name}: something is drawn");
+    }
+    let refused = std::process::Command::new(env!("CARGO_BIN_EXE_plunge-stats"))
+        .args(files.iter().map(|f| &f.0))
+        .args(["--format", "pdf", "--plot"])
+        .arg(&dir)
+        .output()
+        .expect("run plunge-stats");
+    assert_ne!(refused.status.code(), Some(0), "an unknown format is refused");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use plunge_tools::analysis::{analyse, RunStats};
+use plunge_tools::figure_file::FigureFormat;
 use plunge_tools::provenance;
 use plunge_tools::recording::Recording;
 use plunge_tools::stats::{group_stats, FitOptions, GroupStats};
@@ -31,9 +32,13 @@ struct Args {
     /// Print everything (runs and groups) as one JSON object.
     #[arg(long)]
     json: bool,
-    /// Write Figure 2 (depth vs speed) and Figure 3 (log-log with fits) as SVG into this folder.
+    /// Write Figure 2 (depth vs speed) and Figure 3 (log-log with fits) into this folder
+    /// (`fig2-depth-vs-speed.FORMAT`, `fig3-depth-vs-speed-loglog.FORMAT`).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// File format of the --plot figures.
+    #[arg(long, value_enum, default_value_t = FigureFormat::Svg, requires = "plot")]
+    format: FigureFormat,
     /// Lowest impact speed in the power-law fit (m/s); the table still lists every speed.
     #[arg(long)]
     fit_min_speed_m_per_s: Option<f64>,
@@ -284,18 +289,20 @@ fn main() -> ExitCode {
         }
     }
     if let Some(dir) = &args.plot {
+        let extension = args.format.extension();
+        let (fig2, fig3) = (format!("fig2-depth-vs-speed.{extension}"), format!("fig3-depth-vs-speed-loglog.{extension}"));
         let result = std::fs::create_dir_all(dir)
             .map_err(|e| anyhow::anyhow!("--plot {}: cannot create this folder for the plots: {e}", dir.display()))
             .and_then(|()| {
-            plunge_tools::plot::depth_vs_speed(&groups, &dir.join("fig2-depth-vs-speed.svg"), false)?;
-            plunge_tools::plot::depth_vs_speed(&groups, &dir.join("fig3-depth-vs-speed-loglog.svg"), true)?;
-            Ok(())
-        });
+                plunge_tools::plot::depth_vs_speed(&groups, &args.group_by, &dir.join(&fig2), false)?;
+                plunge_tools::plot::depth_vs_speed(&groups, &args.group_by, &dir.join(&fig3), true)?;
+                Ok(())
+            });
         if let Err(e) = result {
             eprintln!("error: {e:#}");
             return ExitCode::FAILURE;
         }
-        eprintln!("wrote {}/fig2-depth-vs-speed.svg and fig3-depth-vs-speed-loglog.svg", dir.display());
+        eprintln!("wrote {}/{fig2} and {fig3}", dir.display());
     }
     if failed > 0 {
         eprintln!("{failed} of {} recordings could not be analysed", args.files.len());
