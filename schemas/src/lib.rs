@@ -88,6 +88,12 @@ pub mod topics {
     ];
 }
 
+/// What the viewer scenes and the pictures of the tools show alike.
+pub mod viewer {
+    /// Colour of the projectile (RGB, each in [0, 1]): orange, outside every speed scale.
+    pub const PROJECTILE_RGB: [f64; 3] = [1.0, 0.55, 0.0];
+}
+
 /// Names of the metadata records and keys that say what a recording is, shared by the
 /// writer and the tools.
 pub mod metadata {

@@ -89,7 +89,8 @@ pub fn scene_update(fbb: &mut FlatBufferBuilder<'_>, f: &FrameData, log_time_ns:
         let pose = pose(fbb, p.x as f32 as f64, p.y as f32 as f64);
         let size = vector3(fbb, 2.0 * r, 2.0 * r, 2.0 * r);
         let colour = if Some(i) == g.projectile {
-            fg::ColorArgs { r: 1.0, g: 0.55, b: 0.0, a: 1.0 }
+            let [r, g, b] = plunge_schemas::viewer::PROJECTILE_RGB;
+            fg::ColorArgs { r, g, b, a: 1.0 }
         } else {
             speed_colour(f.velocity_m_per_s[i].length(), 0.1 * g.hot_speed_m_per_s)
         };

@@ -526,6 +526,19 @@ fn pictures_are_written_as_png_and_svg() {
     let used: Vec<f64> = report.panels.iter().map(|p| p.frame_time_s).collect();
     assert_eq!(used, [0.0, 0.0, frame_time(1), frame_time(2), frame_time(3)]);
 
+    // A fixed colour scale: the same for any run, given; an impossible one refused.
+    let fixed = PictureOptions { speed_range_m_per_s: Some((0.5, 2.0 * fastest)), ..options.clone() };
+    let report = draw_picture(&file, &dir.join("fixed.svg"), &fixed).expect("fixed scale");
+    assert_eq!((report.speed_min_m_per_s, report.speed_max_m_per_s), (0.5, 2.0 * fastest));
+    let text = std::fs::read_to_string(dir.join("fixed.svg")).expect("read svg");
+    assert!(text.contains("0.5") && !text.contains(&format!("≥ {}", 2.0 * fastest)), "the scale's bottom is labelled");
+    for bad in [(2.0, 1.0), (-1.0, 1.0), (0.0, f64::INFINITY)] {
+        let options = PictureOptions { speed_range_m_per_s: Some(bad), ..options.clone() };
+        assert!(draw_picture(&file, &dir.join("bad.svg"), &options).is_err(), "{bad:?} refused");
+    }
+    // The projectile in the viewer's orange.
+    assert!(std::fs::read_to_string(&svg).expect("svg").to_ascii_uppercase().contains("#FF8C00"), "projectile orange");
+
     assert!(draw_picture(&file, &dir.join("figure.jpg"), &options).is_err(), "only .png and .svg");
     std::fs::remove_dir_all(&dir).ok();
 }

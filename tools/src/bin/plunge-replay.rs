@@ -108,8 +108,9 @@ struct Args {
     at: Option<f64>,
 
     /// Draw a row of bed panels to OUT (.png or .svg): discs at world size coloured by speed
-    /// (m/s, 0 to the 99th percentile of the bed discs shown), the projectile in red, the box
-    /// walls, each panel titled with its time (ms), a scale bar (mm).
+    /// (m/s, 0 to the 99th percentile of the bed discs shown, or --speed-range-m-per-s), the
+    /// projectile in orange as in the viewer, the box walls, each panel titled with its time
+    /// (ms), a scale bar (mm).
     #[arg(long, value_name = "OUT", conflicts_with_all = STREAM_ONLY)]
     picture: Option<PathBuf>,
 
@@ -122,6 +123,11 @@ struct Args {
     /// radius, within 320–640 px).
     #[arg(long, value_name = "PX", requires = "picture")]
     panel_width_px: Option<u32>,
+
+    /// Fixed colour scale of --picture (m/s): the speeds of its bottom and top colours, so
+    /// that pictures of different runs compare (default: 0 to this picture's 99th percentile).
+    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, requires = "picture")]
+    speed_range_m_per_s: Option<Vec<f64>>,
 
     /// Also report how the file was read (chunks decompressed, …) on stderr.
     #[arg(short, long)]
@@ -189,7 +195,11 @@ fn run(args: &Args) -> anyhow::Result<()> {
         return Ok(());
     }
     if let Some(path) = &args.picture {
-        let options = PictureOptions { times_s: args.times.clone(), panel_width_px: args.panel_width_px };
+        let options = PictureOptions {
+            times_s: args.times.clone(),
+            panel_width_px: args.panel_width_px,
+            speed_range_m_per_s: args.speed_range_m_per_s.as_deref().map(|r| (r[0], r[1])),
+        };
         let report = draw_picture(&file, path, &options)?;
         for w in &report.warnings {
             eprintln!("plunge-replay: warning: {w}");
@@ -204,10 +214,11 @@ fn run(args: &Args) -> anyhow::Result<()> {
             );
         }
         eprintln!(
-            "plunge-replay: wrote {} ({}×{} px; colour scale 0–{:.3e} m/s, fastest bed disc {:.3e} m/s; projectile: {})",
+            "plunge-replay: wrote {} ({}×{} px; colour scale {}–{:.3e} m/s, fastest bed disc {:.3e} m/s; projectile: {})",
             path.display(),
             report.width_px,
             report.height_px,
+            number(report.speed_min_m_per_s),
             report.speed_max_m_per_s,
             report.fastest_m_per_s,
             report.projectile.reason

@@ -14,8 +14,11 @@ const VIRIDIS: [(u8, u8, u8); 9] = [
     (253, 231, 37),
 ];
 
-/// Colour of the projectile: a red absent from viridis.
-pub const PROJECTILE_RGB: (u8, u8, u8) = (215, 25, 28);
+/// Colour of the projectile: the viewer's orange (`plunge_schemas::viewer`), absent from viridis.
+pub fn projectile_rgb() -> (u8, u8, u8) {
+    let [r, g, b] = plunge_schemas::viewer::PROJECTILE_RGB.map(|c| (c * 255.0).round() as u8);
+    (r, g, b)
+}
 
 /// Viridis at `t` in [0, 1] (clamped), interpolated linearly between stops.
 pub fn viridis(t: f64) -> (u8, u8, u8) {
@@ -28,21 +31,29 @@ pub fn viridis(t: f64) -> (u8, u8, u8) {
     (mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-/// Maps speeds in `[0, max_m_per_s]` linearly onto viridis; faster discs get the top colour.
+/// Maps speeds in `[min_m_per_s, max_m_per_s]` linearly onto viridis; slower discs get the
+/// bottom colour, faster ones the top colour.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpeedScale {
-    /// Speed of the top colour (m/s, > 0).
+    /// Speed of the bottom colour (m/s, ≥ 0).
+    pub min_m_per_s: f64,
+    /// Speed of the top colour (m/s, > `min_m_per_s`).
     pub max_m_per_s: f64,
 }
 
 impl SpeedScale {
-    /// A scale topping out at `max_m_per_s` (a non-positive or non-finite value becomes 1 m/s).
-    pub fn new(max_m_per_s: f64) -> Self {
-        Self { max_m_per_s: if max_m_per_s.is_finite() && max_m_per_s > 0.0 { max_m_per_s } else { 1.0 } }
+    /// A scale from 0 to `max_m_per_s` (a non-positive or non-finite value becomes 1 m/s).
+    pub fn up_to(max_m_per_s: f64) -> Self {
+        Self { min_m_per_s: 0.0, max_m_per_s: if max_m_per_s.is_finite() && max_m_per_s > 0.0 { max_m_per_s } else { 1.0 } }
+    }
+
+    /// A scale over `min_m_per_s..max_m_per_s`, if 0 ≤ min < max, both finite.
+    pub fn between(min_m_per_s: f64, max_m_per_s: f64) -> Option<Self> {
+        (min_m_per_s >= 0.0 && min_m_per_s < max_m_per_s && max_m_per_s.is_finite()).then_some(Self { min_m_per_s, max_m_per_s })
     }
 
     /// Colour of a disc moving at `speed_m_per_s`.
     pub fn colour(&self, speed_m_per_s: f64) -> (u8, u8, u8) {
-        viridis(speed_m_per_s / self.max_m_per_s)
+        viridis((speed_m_per_s - self.min_m_per_s) / (self.max_m_per_s - self.min_m_per_s))
     }
 }

@@ -5,7 +5,7 @@ use plotters::prelude::{Circle, DrawingArea, DrawingBackend, Rectangle, RGBColor
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color, IntoFont, TextStyle, BLACK, WHITE};
 
-use super::colour::{SpeedScale, PROJECTILE_RGB};
+use super::colour::{projectile_rgb, SpeedScale};
 use crate::figure_file::{DrawResult, Figure};
 use super::decoded::ParticleFrame;
 use super::geometry::BoxGeometry;
@@ -33,6 +33,8 @@ pub struct Sketch<'a> {
     pub speed: SpeedScale,
     /// The fastest bed disc drawn (m/s): above the scale's top, the colour bar ends in "≥".
     pub fastest_m_per_s: f64,
+    /// The slowest bed disc drawn (m/s): below the scale's bottom, it begins with "≤".
+    pub slowest_m_per_s: f64,
     /// Length of the scale bar (m).
     pub scale_bar_m: f64,
 }
@@ -69,7 +71,7 @@ fn discs<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Sketch<'_>, k: u
         let centre = l.to_px(k, x, y);
         let radius = l.length_px(r).round().max(1.0) as u32;
         if Some(i) == s.projectile {
-            root.draw(&Circle::new(centre, radius, rgb(PROJECTILE_RGB).filled()))?;
+            root.draw(&Circle::new(centre, radius, rgb(projectile_rgb()).filled()))?;
             root.draw(&Circle::new(centre, radius, BLACK.stroke_width(2)))?;
         } else {
             root.draw(&Circle::new(centre, radius, rgb(s.speed.colour(f.speed(i))).filled()))?;
@@ -168,7 +170,7 @@ fn legend<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Sketch<'_>) -> 
     rect(root, (x0 + bar - 2, y - 8), (x0 + bar, y + 8), BLACK.filled())?;
     root.draw_text(&mm(s.scale_bar_m), &small, (x0 + bar + 10, y))?;
 
-    // Colour bar: 0 → top speed.
+    // Colour bar: bottom → top speed.
     // Centred in a wide picture, right after the scale bar in a narrow one.
     let cx = (x0 + bar + 100).max(l.size_px.0 as i32 / 2 - 180);
     root.draw_text("speed", &small, (cx, y))?;
@@ -176,11 +178,18 @@ fn legend<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Sketch<'_>) -> 
     for j in 0..steps {
         let a = bar_x + j * bar_w / steps;
         let b = bar_x + (j + 1) * bar_w / steps;
-        let colour = s.speed.colour(s.speed.max_m_per_s * (f64::from(j) + 0.5) / f64::from(steps));
+        let (lo, hi) = (s.speed.min_m_per_s, s.speed.max_m_per_s);
+        let colour = s.speed.colour(lo + (hi - lo) * (f64::from(j) + 0.5) / f64::from(steps));
         rect(root, (a, y - 8), (b, y + 8), rgb(colour).filled())?;
     }
     root.draw(&Rectangle::new([(bar_x, y - 8), (bar_x + bar_w, y + 8)], BLACK.stroke_width(1)))?;
-    root.draw_text("0", &under, (bar_x, y + 12))?;
+    let bottom = if s.speed.min_m_per_s == 0.0 {
+        "0".to_string()
+    } else {
+        let saturated = if s.slowest_m_per_s < s.speed.min_m_per_s { "≤ " } else { "" };
+        format!("{saturated}{}", significant(s.speed.min_m_per_s, 3))
+    };
+    root.draw_text(&bottom, &under, (bar_x, y + 12))?;
     let saturated = if s.fastest_m_per_s > s.speed.max_m_per_s { "≥ " } else { "" };
     let top = format!("{saturated}{} m/s", significant(s.speed.max_m_per_s, 3));
     root.draw_text(&top, &under, (bar_x + bar_w, y + 12))?;
@@ -188,7 +197,7 @@ fn legend<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Sketch<'_>) -> 
     // Projectile key.
     if s.projectile.is_some() {
         let px = bar_x + bar_w + 70;
-        rect(root, (px, y - 8), (px + 16, y + 8), rgb(PROJECTILE_RGB).filled())?;
+        rect(root, (px, y - 8), (px + 16, y + 8), rgb(projectile_rgb()).filled())?;
         root.draw(&Rectangle::new([(px, y - 8), (px + 16, y + 8)], BLACK.stroke_width(2)))?;
         root.draw_text("projectile", &small, (px + 24, y))?;
     }

@@ -8,7 +8,7 @@
 //! - [`bed_state_at`]: the `/particles/state` frame at or just before a simulated time, written
 //!   by [`write_bed_state_csv`];
 //! - [`draw_picture`]: a row of panels (the paper's Figure 1), one frame per time, discs at
-//!   world size coloured by speed, the projectile in red, the box walls, a scale bar.
+//!   world size coloured by speed, the projectile in the viewer's orange, the box walls, a scale bar.
 //!
 //! A file with a summary is read through its chunk indexes: only chunks that hold a selected
 //! channel (the keys of `ChunkIndex::message_index_offsets`) in the time range are

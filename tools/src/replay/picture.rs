@@ -3,9 +3,9 @@
 //! One panel per requested simulated time, each drawn from the `/particles/state` frame at or
 //! just before it: discs as filled circles at world size coloured by speed (one viridis scale
 //! for all panels, from 0 to the 99th percentile of the bed discs' speeds in the panels, so that
-//! a few ejected grains do not wash out the bed; faster discs take the top colour; a colour bar
-//! gives the range), the projectile in red
-//! with a black rim, the box walls (from the `scene` metadata) in grey, each panel titled with
+//! a few ejected grains do not wash out the bed, or a fixed range given for comparing runs;
+//! faster discs take the top colour; a colour bar gives the range), the projectile in the
+//! viewer's orange with a black rim, the box walls (from the `scene` metadata) in grey, each panel titled with
 //! its frame's time in ms, and a scale bar in mm. PNG and SVG come from the same drawing code.
 
 use std::path::Path;
@@ -32,6 +32,9 @@ pub struct PictureOptions {
     /// Width of each panel's window (px); `None` = fitted so that the smallest disc has a
     /// radius of at least [`MIN_DISC_RADIUS_PX`], within 320–640 px.
     pub panel_width_px: Option<u32>,
+    /// Speeds at the bottom and top of the colour scale (m/s), the same for every picture
+    /// drawn with them; `None` = 0 to the [`SPEED_SCALE_QUANTILE`] of this picture's bed discs.
+    pub speed_range_m_per_s: Option<(f64, f64)>,
 }
 
 /// Radius of the smallest disc in a picture with the default width (px): smaller circles,
@@ -43,7 +46,7 @@ pub const SPEED_SCALE_QUANTILE: f64 = 0.99;
 
 impl Default for PictureOptions {
     fn default() -> Self {
-        Self { times_s: None, panel_width_px: None }
+        Self { times_s: None, panel_width_px: None, speed_range_m_per_s: None }
     }
 }
 
@@ -67,8 +70,10 @@ pub struct PanelReport {
 pub struct PictureReport {
     /// The panels, left to right.
     pub panels: Vec<PanelReport>,
-    /// Speed of the top of the colour scale (m/s): the [`SPEED_SCALE_QUANTILE`] of the bed
-    /// discs' speeds.
+    /// Speed of the bottom of the colour scale (m/s): 0 unless given.
+    pub speed_min_m_per_s: f64,
+    /// Speed of the top of the colour scale (m/s): as given, or the
+    /// [`SPEED_SCALE_QUANTILE`] of the bed discs' speeds.
     pub speed_max_m_per_s: f64,
     /// The fastest bed disc drawn (m/s).
     pub fastest_m_per_s: f64,
@@ -183,7 +188,13 @@ pub fn draw_picture(file: &McapFile, out: &Path, options: &PictureOptions) -> Re
         .collect();
     speeds.sort_by(f64::total_cmp);
     let fastest = speeds.last().copied().unwrap_or(0.0);
-    let speed = SpeedScale::new(quantile(&speeds, SPEED_SCALE_QUANTILE));
+    let slowest = speeds.first().copied().unwrap_or(0.0);
+    let speed = match options.speed_range_m_per_s {
+        None => SpeedScale::up_to(quantile(&speeds, SPEED_SCALE_QUANTILE)),
+        Some((lo, hi)) => SpeedScale::between(lo, hi).ok_or_else(|| {
+            ReplayError::Invalid(format!("speed range {lo}–{hi} m/s: it needs 0 ≤ lowest < highest, both finite"))
+        })?,
+    };
     let width_px = options.panel_width_px.unwrap_or_else(|| fitted_width_px(&frames, world));
     let layout = Layout::new(world, frames.len(), width_px);
     let clipped: usize = frames
@@ -200,6 +211,7 @@ pub fn draw_picture(file: &McapFile, out: &Path, options: &PictureOptions) -> Re
         container,
         speed,
         fastest_m_per_s: fastest,
+        slowest_m_per_s: slowest,
         scale_bar_m: scale_bar_m(world.width()),
     };
     let draw_error = |reason: String| ReplayError::Draw { path: out.display().to_string(), reason };
@@ -216,6 +228,7 @@ pub fn draw_picture(file: &McapFile, out: &Path, options: &PictureOptions) -> Re
                 discs: f.frame.len(),
             })
             .collect(),
+        speed_min_m_per_s: speed.min_m_per_s,
         speed_max_m_per_s: speed.max_m_per_s,
         fastest_m_per_s: fastest,
         projectile,
