@@ -2,7 +2,8 @@
 # Regenerates everything derived from schemas/fbs/:
 #   schemas/src/generated/   Rust code (one module tree: foxglove::*, plunge::*)
 #   schemas/bfbs/            binary schema (.bfbs) of each recorded root table
-#   schemas/python/          Python code of the plunge tables
+#   schemas/python/plunge/   Python code of the plunge tables (the package
+#                            `pip install ./schemas/python` installs with plunge_reader)
 #
 # Usage:
 #   schemas/generate.sh           regenerate in place
@@ -129,7 +130,9 @@ while IFS= read -r f; do
 done < <(find "$py" -name '*.py' | sort)
 
 # --- write or check ----------------------------------------------------------
-targets=(src/generated bfbs python)
+# schemas/python/ also holds the hand-written package around the generated one
+# (pyproject.toml, plunge_reader/): only python/plunge is generated.
+targets=(src/generated bfbs python/plunge)
 if [[ $mode == check ]]; then
   status=0
   for t in "${targets[@]}"; do

@@ -22,6 +22,15 @@ trap 'rm -rf "$recordings"' EXIT
   -o run.mcap --time-cap-s 5e-4 >/dev/null
 "$venv/bin/python" tests/python/read_recording.py "$recordings/bed.mcap"
 "$venv/bin/python" tests/python/read_recording.py "$recordings/run.mcap"
+# The Python package (schemas/python: generated classes + numpy reader) installs with pip and
+# reads what plunge-replay decodes.
+"$venv/bin/python" -m pip install --quiet ./schemas/python 'numpy>=1.22'
+replay=${CARGO_TARGET_DIR:-target}/release/plunge-replay
+"$replay" "$recordings/run.mcap" -y /projectile/state --format csv > "$recordings/projectile.csv"
+"$replay" "$recordings/run.mcap" -y /energy --format csv > "$recordings/energy.csv"
+"$replay" "$recordings/run.mcap" --at-s 2e-4 > "$recordings/bed-at.csv" 2>/dev/null
+"$venv/bin/python" tests/python/numpy_reader.py "$recordings/run.mcap" "$recordings/projectile.csv" \
+  "$recordings/energy.csv" "$recordings/bed-at.csv" 2e-4
 # A sliced recording (plunge-slice) is a valid MCAP for the independent reader too.
 "${CARGO_TARGET_DIR:-target}/release/plunge-slice" "$recordings/run.mcap" -o "$recordings/sliced.mcap" --every 2 -n '/contacts'
 "$venv/bin/python" - "$recordings/sliced.mcap" <<'PY'
