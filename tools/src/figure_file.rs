@@ -98,19 +98,19 @@ mod tests {
     #[test]
     fn both_formats_are_written_whole_and_decodable() {
         let dir = std::env::temp_dir().join(format!("plunge-figure-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::create_dir_all(&dir).expect("temporary folder");
         let png = dir.join("a.png");
-        write_figure(&png, FigureFormat::Png, (8, 6), &Square).unwrap();
-        let decoded = image::open(&png).unwrap().to_rgb8();
+        write_figure(&png, FigureFormat::Png, (8, 6), &Square).expect("png written");
+        let decoded = image::open(&png).expect("png decoded").to_rgb8();
         assert_eq!(decoded.dimensions(), (8, 6));
         assert_eq!(decoded.get_pixel(3, 4).0, [200, 10, 20]);
         assert_eq!(decoded.get_pixel(0, 0).0, [255, 255, 255]);
         let svg = dir.join("a.svg");
-        write_figure(&svg, FigureFormat::Svg, (8, 6), &Square).unwrap();
-        let text = std::fs::read_to_string(&svg).unwrap();
+        write_figure(&svg, FigureFormat::Svg, (8, 6), &Square).expect("svg written");
+        let text = std::fs::read_to_string(&svg).expect("svg read");
         assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"), "{text}");
         assert!(PartialFile::leftovers(&png).is_empty() && PartialFile::leftovers(&svg).is_empty());
-        std::fs::remove_dir_all(&dir).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

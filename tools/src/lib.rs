@@ -5,6 +5,7 @@
 //! - [`analysis`]: per-run statistics (depth, stop, crater, energy partition, drag-law fit);
 //! - [`stats`]: ensembles (mean ± 95 % CI), power-law fits with bootstrap CIs, local slopes;
 //! - [`figure_file`]: SVG/PNG figures rendered in memory and written whole;
+//! - [`run_plot`]: the figure of one run (depth, velocity, drag law, energy over time);
 //! - [`plot`]: the paper's Figures 2 and 3 as SVG/PNG;
 //! - [`number`]: numbers in messages, exact and readable;
 //! - [`output`]: output files that appear whole or not at all;
@@ -22,6 +23,7 @@ pub mod plot;
 pub mod provenance;
 pub mod recording;
 pub mod replay;
+pub mod run_plot;
 pub mod slice;
 pub mod stats;
 pub mod topic_filter;

@@ -152,9 +152,16 @@ pub fn group_label(group_by: &str, value: &str) -> String {
 
 /// A tick or label number: at most four significant digits, without trailing zeros
 /// (`5`, `20`, `0.5`, `1.25`), never two ticks of one axis with the same text for 1-2-5 ticks.
-fn tick_label(x: f64) -> String {
-    if x == 0.0 {
+/// Below 10⁻³ in magnitude it has an exponent (`1.23e-5`); below 10⁻¹² it is a tick's
+/// rounding error about zero (`0`).
+pub(crate) fn tick_label(x: f64) -> String {
+    if x.abs() < 1e-12 {
         return "0".into();
+    }
+    if x.abs() < 1e-3 {
+        let text = format!("{x:.2e}");
+        let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+        return format!("{}e{exponent}", mantissa.trim_end_matches('0').trim_end_matches('.'));
     }
     let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
     let text = format!("{x:.digits$}");
@@ -355,5 +362,8 @@ mod tests {
         assert_eq!(tick_label(0.05), "0.05");
         assert_eq!(tick_label(1.25), "1.25");
         assert_eq!(tick_label(15.0), "15");
+        assert_eq!(tick_label(-2.2e-17), "0", "a tick's rounding error about zero");
+        assert_eq!(tick_label(1.234e-5), "1.23e-5");
+        assert_eq!(tick_label(5e-4), "5e-4");
     }
 }

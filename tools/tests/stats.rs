@@ -962,7 +962,8 @@ fn runs_of_another_scene_are_refused_unless_allowed() {
 // 6. Figures.
 
 /// `--plot DIR` writes Figures 2 and 3 as SVG by default and as PNG with `--format png`, the
-/// groups named with their unit (`D = 3 mm`), the points' meaning in a caption line.
+/// groups named with their unit (`D = 4 mm`), the points' meaning in a caption line;
+/// `--run-plots DIR` one four-panel figure per run.
 #[test]
 fn figures_are_written_as_svg_or_png_with_units_in_the_labels() {
     let files: Vec<TempFile> = [(V0, 1), (2.0 * V0, 1), (V0, 2), (2.0 * V0, 2)]
@@ -993,6 +994,16 @@ fn figures_are_written_as_svg_or_png_with_units_in_the_labels() {
         let png = image::open(dir.join(name)).expect(name).to_rgb8();
         assert_eq!(png.dimensions(), (1150, 700), "{name}");
         assert!(png.pixels().any(|p| p.0 != [255, 255, 255]), "{name}: something is drawn");
+    }
+    // One figure per run, named after its recording.
+    let runs_dir = dir.join("runs");
+    plot(&["--run-plots", runs_dir.to_str().expect("utf-8 path")]);
+    for f in &files {
+        let stem = f.0.file_stem().expect("stem").to_string_lossy().into_owned();
+        let svg = std::fs::read_to_string(runs_dir.join(format!("{stem}.svg"))).expect("the run's figure");
+        for text in ["depth (mm)", "v_y (m/s)", "(eq. 1)", "αv² + βv + γ", "energy partition", "dissipated: normal damping"] {
+            assert!(svg.contains(text), "{stem}: {text}");
+        }
     }
     let refused = std::process::Command::new(env!("CARGO_BIN_EXE_plunge-stats"))
         .args(files.iter().map(|f| &f.0))

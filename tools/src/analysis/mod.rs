@@ -131,6 +131,25 @@ fn params(rec: &Recording) -> Result<RunParams, RecordingError> {
 
 /// Analyses the impact recorded in `rec`, reading only the channels it needs.
 pub fn analyse(rec: &Recording) -> Result<RunStats, RecordingError> {
+    analyse_in_full(rec).map(|a| a.stats)
+}
+
+/// An analysis with the samples it read and the descent samples of its drag fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// The statistics.
+    pub stats: RunStats,
+    /// Every projectile sample, in time order.
+    pub projectile: Vec<samples::ProjectileSample>,
+    /// Every energy sample, in time order.
+    pub energy: Vec<samples::EnergySample>,
+    /// The samples of the first descent that the drag law is fitted to: (speed (m/s),
+    /// deceleration −dv/dt (m/s²)).
+    pub drag_samples: Vec<(f64, f64)>,
+}
+
+/// [`analyse`], keeping what it read (for per-run plots).
+pub fn analyse_in_full(rec: &Recording) -> Result<Analysis, RecordingError> {
     let p = params(rec)?;
     let proj = samples::projectile_samples(rec)?;
     let energy = samples::energy_samples(rec)?;
@@ -182,7 +201,7 @@ pub fn analyse(rec: &Recording) -> Result<RunStats, RecordingError> {
     let projectile_end = 0.5 * p.mass * (last.vx_m_per_s.powi(2) + last.vy_m_per_s.powi(2))
         + 0.25 * p.mass * radius * radius * last.omega_rad_per_s.powi(2);
     let max_overlap_ratio = energy.iter().map(|e| e.max_overlap_ratio).fold(0.0, f64::max);
-    Ok(RunStats {
+    let stats = RunStats {
         file: rec.path().into(),
         impact_speed_m_per_s: p.speed,
         projectile_diameter_m: p.diameter,
@@ -209,7 +228,8 @@ pub fn analyse(rec: &Recording) -> Result<RunStats, RecordingError> {
         froude_number: p.speed * p.speed / (p.gravity * p.diameter),
         contact_number: p.contact_time * p.speed / p.grain_diameter,
         drag: drag::fit(&speeds, &decelerations),
-    })
+    };
+    Ok(Analysis { stats, projectile: proj, energy, drag_samples: speeds.into_iter().zip(decelerations).collect() })
 }
 
 impl RunStats {

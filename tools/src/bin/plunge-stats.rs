@@ -8,10 +8,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use plunge_tools::analysis::{analyse, RunStats};
+use plunge_tools::analysis::{analyse_in_full, RunStats};
 use plunge_tools::figure_file::FigureFormat;
 use plunge_tools::provenance;
 use plunge_tools::recording::Recording;
+use plunge_tools::run_plot::write_run_figure;
 use plunge_tools::stats::{group_stats, FitOptions, GroupStats};
 
 /// Penetration-depth statistics of plunge impact recordings (SI units; depths in m unless a
@@ -36,8 +37,13 @@ struct Args {
     /// (`fig2-depth-vs-speed.FORMAT`, `fig3-depth-vs-speed-loglog.FORMAT`).
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// File format of the --plot figures.
-    #[arg(long, value_enum, default_value_t = FigureFormat::Svg, requires = "plot")]
+    /// Write one figure per run into this folder, named after its recording
+    /// (`run-seed1-v35mps.FORMAT`): depth and v_y against time, −dv/dt against the speed with
+    /// the eq. 1 fit, and the energy partition over time.
+    #[arg(long, value_name = "DIR")]
+    run_plots: Option<PathBuf>,
+    /// File format of the --plot and --run-plots figures.
+    #[arg(long, value_enum, default_value_t = FigureFormat::Svg)]
     format: FigureFormat,
     /// Lowest impact speed in the power-law fit (m/s); the table still lists every speed.
     #[arg(long)]
@@ -211,9 +217,21 @@ fn main() -> ExitCode {
     let mut left_out: Vec<(String, String)> = Vec::new();
     let mut seen: HashMap<String, String> = HashMap::new();
     let mut failed = 0;
+    if let Some(dir) = &args.run_plots {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            eprintln!("error: --run-plots {}: cannot create this folder for the plots: {e}", dir.display());
+            return ExitCode::FAILURE;
+        }
+    }
     for file in &args.files {
         let outcome = Recording::open(file).map_err(anyhow::Error::from).and_then(|rec| {
-            let stats = analyse(&rec)?;
+            let analysis = analyse_in_full(&rec)?;
+            if let Some(dir) = &args.run_plots {
+                let name = std::path::Path::new(file).file_stem().unwrap_or_default().to_string_lossy().into_owned();
+                let path = dir.join(format!("{name}.{}", args.format.extension()));
+                write_run_figure(&analysis, &path, args.format).map_err(|e| anyhow::anyhow!("--run-plots {}: {e}", path.display()))?;
+            }
+            let stats = analysis.stats;
             let metadata = rec.metadata()?;
             let why = if args.include_partial { None } else { provenance::incomplete(&metadata, stats.stop_reason) };
             let duplicate = provenance::content_key(&metadata).and_then(|key| match seen.get(&key) {
