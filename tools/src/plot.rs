@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 
 use crate::figure_file::{write_figure, DrawResult, Figure, FigureFormat};
@@ -226,36 +227,15 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
     let title = if log_axes { "Max depth vs impact speed (log-log, power-law fits)" } else { "Max depth vs impact speed" };
     let mut builder = ChartBuilder::on(&plot);
     builder.caption(title, (FONT, 24)).margin(20).x_label_area_size(55).y_label_area_size(75);
-    let format = |v: &f64| tick_label(*v);
     if log_axes {
         let (x_bold, x_light) = log_ticks(v_min, v_max);
         let (y_bold, y_light) = log_ticks(d_min, d_max);
         let x = (v_min..v_max).log_scale().with_key_points(x_bold).with_light_points(x_light);
         let y = (d_min..d_max).log_scale().with_key_points(y_bold).with_light_points(y_light);
-        let mut chart = builder.build_cartesian_2d(x, y)?;
-        chart
-            .configure_mesh()
-            .x_desc("impact speed v₀ (m/s)")
-            .y_desc("max depth (mm)")
-            .axis_desc_style((FONT, 20))
-            .label_style((FONT, 16))
-            .x_label_formatter(&format)
-            .y_label_formatter(&format)
-            .draw()?;
-        series(&mut chart, groups, d_min, true)?;
+        // plotters' default limit of light lines; the key points' own (1…9 per decade) are fewer.
+        axes_and_series(&mut builder.build_cartesian_2d(x, y)?, groups, d_min, true, 10)?;
     } else {
-        let mut chart = builder.build_cartesian_2d(0.0..v_max, 0.0..d_max)?;
-        chart
-            .configure_mesh()
-            .max_light_lines(1)
-            .x_desc("impact speed v₀ (m/s)")
-            .y_desc("max depth (mm)")
-            .axis_desc_style((FONT, 20))
-            .label_style((FONT, 16))
-            .x_label_formatter(&format)
-            .y_label_formatter(&format)
-            .draw()?;
-        series(&mut chart, groups, 0.0, false)?;
+        axes_and_series(&mut builder.build_cartesian_2d(0.0..v_max, 0.0..d_max)?, groups, 0.0, false, 1)?;
     }
     legend_panel(&legend, groups, group_by)?;
     caption.draw_text(
@@ -271,17 +251,30 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
     Ok(())
 }
 
-/// The groups' points, CI bars, run counts and fits (log axes) or connecting lines (linear).
-fn series<DB: DrawingBackend, X, Y>(
+/// The axes (at most `light_lines` grid lines between labelled ones) and the groups' points,
+/// CI bars, run counts and fits (log axes) or connecting lines (linear).
+fn axes_and_series<DB: DrawingBackend, X, Y>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
     groups: &[GroupStats],
     d_floor: f64,
     log_axes: bool,
+    light_lines: usize,
 ) -> DrawResult<DB>
 where
-    X: Ranged<ValueType = f64>,
-    Y: Ranged<ValueType = f64>,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
+    let format = |v: &f64| tick_label(*v);
+    chart
+        .configure_mesh()
+        .max_light_lines(light_lines)
+        .x_desc("impact speed v₀ (m/s)")
+        .y_desc("max depth (mm)")
+        .axis_desc_style((FONT, 20))
+        .label_style((FONT, 16))
+        .x_label_formatter(&format)
+        .y_label_formatter(&format)
+        .draw()?;
     for (k, g) in groups.iter().enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
         let points = measured(g);
