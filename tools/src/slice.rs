@@ -11,6 +11,10 @@
 //!   several regexes of one kind combine with "any"; include and exclude regexes cannot be
 //!   combined;
 //! - messages are kept when `start <= log_time < end`; an end before the start is an error;
+//! - on kept topics that match [`SliceOptions::last_per_channel`] (`mcap filter -l`), the last
+//!   message before the start is kept too, written just before the first message in the range
+//!   (the `plunge-slice` command does it for `/tf` and `/checkpoint` unless told otherwise, so a
+//!   time slice keeps its frame transform and the state it starts from);
 //! - only the channels (and their schemas) that carry at least one kept message are written,
 //!   just before their first kept message, with the input's channel and schema IDs;
 //! - messages keep the input's file order (`mcap filter` re-sorts by log time when it can seek;
@@ -75,6 +79,8 @@ pub struct SliceOptions {
     pub topics: TopicFilter,
     /// Which log times to keep.
     pub time_range: TimeRange,
+    /// Kept topics whose last message before the time range's start is kept too (`None`: none).
+    pub last_per_channel: Option<TopicFilter>,
     /// Keep every N-th message of each [`DECIMATED_TOPICS`] channel, counted among the messages
     /// that pass the topic and time filters; the first one is kept. 1 keeps them all.
     pub every: NonZeroU64,
@@ -96,6 +102,7 @@ impl Default for SliceOptions {
         Self {
             topics: TopicFilter::all(),
             time_range: TimeRange::all(),
+            last_per_channel: None,
             every: NonZeroU64::MIN,
             metadata: true,
             attachments: true,
@@ -150,6 +157,11 @@ impl TimeRange {
             Some(end_ns) if end_ns < start_ns => Err(SliceError::EndBeforeStart { start_ns, end_ns }),
             _ => Ok(Self { start_ns, end_ns }),
         }
+    }
+
+    /// The first log time kept (ns).
+    pub fn start_ns(&self) -> u64 {
+        self.start_ns
     }
 
     /// Whether a message logged at `log_time_ns` is kept.
@@ -337,6 +349,8 @@ pub struct SliceReport {
     pub messages_read: u64,
     /// Messages written to the output.
     pub messages_kept: u64,
+    /// Of those, the last messages before the start ([`SliceOptions::last_per_channel`]).
+    pub kept_before_start: u64,
     /// Channels written (those with kept messages).
     pub channels_kept: u64,
     /// Metadata records written.
@@ -361,6 +375,9 @@ impl fmt::Display for SliceReport {
             plural(self.attachments_kept, "attachment", "attachments"),
             plural(self.chunks_written as u64, "chunk", "chunks"),
         )?;
+        if self.kept_before_start > 0 {
+            write!(f, " ({} from before the start)", self.kept_before_start)?;
+        }
         match &self.damage {
             Some(damage) => write!(f, "; recovered a damaged input: {damage}"),
             None => Ok(()),
@@ -458,6 +475,7 @@ pub fn slice<W: Write + Seek>(input: &[u8], options: &SliceOptions, out: W) -> R
             ("start_log_time_ns".to_string(), options.time_range.start_ns.to_string()),
             ("end_log_time_ns".to_string(), options.time_range.end_ns.map_or("none".to_string(), |t| t.to_string())),
             ("every".to_string(), options.every.to_string()),
+            ("kept_before_start".to_string(), slicer.kept_before_start.to_string()),
             ("all_topics".to_string(), options.topics.keeps_all().to_string()),
         ]
         .into(),
@@ -467,6 +485,7 @@ pub fn slice<W: Write + Seek>(input: &[u8], options: &SliceOptions, out: W) -> R
     Ok(SliceReport {
         messages_read: slicer.messages_read,
         messages_kept: slicer.messages_kept,
+        kept_before_start: slicer.kept_before_start,
         channels_kept: slicer.channels_kept,
         metadata_kept: slicer.metadata_kept,
         attachments_kept: slicer.attachments_kept,
@@ -525,6 +544,10 @@ struct InputChannel {
     passed: u64,
     /// Whether it has been written to the output.
     written: bool,
+    /// Whether its last message before the start is kept ([`SliceOptions::last_per_channel`]).
+    keeps_last: bool,
+    /// That message, until the first message in the time range is written.
+    last_before_start: Option<(MessageHeader, Vec<u8>)>,
 }
 
 /// The state of one slice: what the input defined, what was written.
@@ -541,6 +564,11 @@ struct Slicer<'o, W: Write + Seek> {
     channels_kept: u64,
     metadata_kept: u64,
     attachments_kept: u64,
+    /// Whether a message in the time range has been written (the last ones before its start
+    /// go first).
+    range_started: bool,
+    /// Messages kept from before the start ([`SliceOptions::last_per_channel`]).
+    kept_before_start: u64,
 }
 
 impl<'o, W: Write + Seek> Slicer<'o, W> {
@@ -558,6 +586,8 @@ impl<'o, W: Write + Seek> Slicer<'o, W> {
             channels_kept: 0,
             metadata_kept: 0,
             attachments_kept: 0,
+            range_started: false,
+            kept_before_start: 0,
         }
     }
 
@@ -669,6 +699,8 @@ impl<'o, W: Write + Seek> Slicer<'o, W> {
                         decimated: DECIMATED_TOPICS.contains(&channel.topic.as_str()),
                         passed: 0,
                         written: false,
+                        keeps_last: self.options.last_per_channel.as_ref().is_some_and(|f| f.matches(&channel.topic)),
+                        last_before_start: None,
                         record: channel,
                     });
                 }
@@ -697,14 +729,24 @@ impl<'o, W: Write + Seek> Slicer<'o, W> {
     }
 
     /// Filters one message and writes it if kept, after its schema and channel if they are not
-    /// written yet.
+    /// written yet (and, before the first message in the time range, the last messages before
+    /// the start that are kept).
     fn message(&mut self, header: &MessageHeader, data: &[u8], at: RecordAt) -> Result<(), Stop> {
         let Some(channel) = self.channels.get_mut(&header.channel_id) else {
             return Err(Stop::input(at, McapError::UnknownChannel(header.sequence, header.channel_id)));
         };
         self.messages_read += 1;
         self.last_log_time_ns = Some(self.last_log_time_ns.map_or(header.log_time, |t| t.max(header.log_time)));
-        if !channel.selected || !self.options.time_range.contains(header.log_time) {
+        if !channel.selected {
+            return Ok(());
+        }
+        if header.log_time < self.options.time_range.start_ns() {
+            if channel.keeps_last {
+                channel.last_before_start = Some((header.clone(), data.to_vec()));
+            }
+            return Ok(());
+        }
+        if !self.options.time_range.contains(header.log_time) {
             return Ok(());
         }
         if channel.decimated {
@@ -714,6 +756,23 @@ impl<'o, W: Write + Seek> Slicer<'o, W> {
                 return Ok(());
             }
         }
+        if !self.range_started {
+            self.range_started = true;
+            let mut last: Vec<(MessageHeader, Vec<u8>)> = self.channels.values_mut().filter_map(|c| c.last_before_start.take()).collect();
+            last.sort_by_key(|(h, _)| (h.log_time, h.channel_id));
+            for (h, d) in &last {
+                self.write(h, d, at)?;
+                self.kept_before_start += 1;
+            }
+        }
+        self.write(header, data, at)
+    }
+
+    /// Writes a kept message, after its schema and channel if they are not written yet.
+    fn write(&mut self, header: &MessageHeader, data: &[u8], at: RecordAt) -> Result<(), Stop> {
+        let Some(channel) = self.channels.get_mut(&header.channel_id) else {
+            return Err(Stop::input(at, McapError::UnknownChannel(header.sequence, header.channel_id)));
+        };
         if !channel.written {
             let c = &channel.record;
             if c.schema_id != 0 && !self.written_schemas.contains(&c.schema_id) {

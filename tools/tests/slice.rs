@@ -288,6 +288,32 @@ fn assert_valid_and_return(mcap: &[u8]) -> Vec<u8> {
 }
 
 #[test]
+fn the_last_message_before_the_start_is_kept_on_the_chosen_topics() {
+    let input = recording(Some(Compression::Zstd));
+    let start = 5 * STEP_NS + 1;
+    let range = TimeRange::new(Some(start), None).expect("range");
+    let chosen = TopicFilter::new(&["/checkpoint".to_string(), "/energy".to_string()], &[]).expect("regexes");
+    let (out, report) = sliced(&input, &SliceOptions { time_range: range, last_per_channel: Some(chosen), ..SliceOptions::default() });
+    assert_valid(&out);
+    let kept = messages(&out);
+    // First the last /checkpoint (step 0) and /energy (step 5) before the start, in log-time
+    // order, exactly as in the input; then what the time range alone keeps.
+    let before: Vec<(&str, u64)> = kept.iter().take_while(|m| m.log_time < start).map(|m| (m.topic.as_str(), m.log_time)).collect();
+    assert_eq!(before, [("/checkpoint", 0), ("/energy", 5 * STEP_NS)]);
+    assert_eq!(report.kept_before_start, 2);
+    let all = messages(&input);
+    assert!(kept[..2].iter().all(|m| all.contains(m)));
+    let (plain, _) = sliced(&input, &SliceOptions { time_range: range, ..SliceOptions::default() });
+    assert_eq!(kept[2..], messages(&plain)[..]);
+    // Only on kept topics: excluded ones stay out.
+    let only_state = TopicFilter::new(&["/particles/state".to_string()], &[]).expect("regexes");
+    let chosen = TopicFilter::new(&["/checkpoint".to_string()], &[]).expect("regexes");
+    let (out, report) = sliced(&input, &SliceOptions { topics: only_state, time_range: range, last_per_channel: Some(chosen), ..SliceOptions::default() });
+    assert_eq!(report.kept_before_start, 0);
+    assert!(messages(&out).iter().all(|m| m.topic == "/particles/state" && m.log_time >= start));
+}
+
+#[test]
 fn every_n_decimates_particle_topics_within_the_selection_only() {
     let input = recording(Some(Compression::Zstd));
     let all = messages(&input);
@@ -616,6 +642,17 @@ fn the_binary_slices_a_file_end_to_end() {
         assert_eq!(failed.status.code(), Some(1), "{}", String::from_utf8_lossy(&failed.stderr));
         assert_eq!(std::fs::read(&out_path).expect("the earlier output"), out, "{extra:?}");
         assert!(plunge_tools::output::PartialFile::leftovers(&out_path).is_empty(), "{extra:?}");
+    }
+
+    // A time slice keeps the last /tf and /checkpoint before its start by default (-l), none
+    // with `-l ''`.
+    for (extra, expected) in [(&[][..], &["/checkpoint"][..]), (&["-l", ""][..], &[][..])] {
+        let _ = std::fs::remove_file(&out_path);
+        let sliced = std::process::Command::new(bin).arg(&in_path).arg("-o").arg(&out_path).args(["-s", "0.002"]).args(extra).output().expect("run");
+        assert!(sliced.status.success(), "{}", String::from_utf8_lossy(&sliced.stderr));
+        let kept = messages(&std::fs::read(&out_path).expect("output"));
+        let before: Vec<&str> = kept.iter().filter(|m| m.log_time < 2 * STEP_NS).map(|m| m.topic.as_str()).collect();
+        assert_eq!(before, expected, "{extra:?}");
     }
 
     // Usage errors exit with 1; --help names the units.

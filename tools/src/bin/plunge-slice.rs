@@ -47,6 +47,12 @@ struct Args {
     /// Keep messages logged before this log time (s, decimals allowed).
     #[arg(short = 'e', long, value_name = "S")]
     end_secs: Option<f64>,
+    /// With a start time: on kept topics matching any of these regexes (whole topics), also
+    /// keep the last message before the start, as `mcap filter -l` does. By default the frame
+    /// transform and the latest checkpoint, so that a time slice still shows in the viewer and
+    /// holds the state it starts from; `-l ''` keeps none.
+    #[arg(short = 'l', long = "last-per-channel-topic-regex", value_name = "RE", default_values_t = [String::from("/tf"), String::from("/checkpoint")])]
+    last_per_channel: Vec<String>,
     /// Keep every N-th message of /particles/state and of /particles/scene (counted among the
     /// messages the other filters keep; the first is kept). Other topics keep all.
     #[arg(long, value_name = "N", default_value = "1")]
@@ -76,6 +82,7 @@ impl Args {
         Ok(SliceOptions {
             topics: TopicFilter::new(&self.include, &self.exclude)?,
             time_range: TimeRange::new(time(self.start, self.start_secs)?, time(self.end, self.end_secs)?)?,
+            last_per_channel: Some(TopicFilter::new(&self.last_per_channel, &[])?),
             every: self.every,
             metadata: !self.exclude_metadata,
             attachments: !self.exclude_attachments,
