@@ -169,6 +169,15 @@ fn check_summary(bytes: &[u8], messages: &[Message<'static>], what: &str) -> Sum
         );
     }
     assert_eq!(summary.channels.len(), topics::ALL.len(), "{what}: channels");
+    // Particle frames, viewer scenes, checkpoints and contact batches each have chunks of their
+    // own, so that a reader of the small topics decompresses none of them.
+    let alone = [topics::PARTICLES_STATE, topics::PARTICLES_SCENE, topics::CHECKPOINT, topics::CONTACTS].map(|t| topics_in_summary[t]);
+    for chunk in &summary.chunk_indexes {
+        let held: Vec<u16> = chunk.message_index_offsets.keys().copied().collect();
+        if held.iter().any(|id| alone.contains(id)) {
+            assert_eq!(held.len(), 1, "{what}: the chunk at byte {} mixes channels {held:?}", chunk.chunk_start_offset);
+        }
+    }
     summary
 }
 

@@ -189,8 +189,12 @@ fn write_loop(
                 put(&mut writer, topics::PROJECTILE_STATE, log_time(s.header.time_s), &encode::projectile(&mut fbb, &s))?
             }
             Packet::Energy(e) => put(&mut writer, topics::ENERGY, log_time(e.header.time_s), &encode::energy(&mut fbb, &e))?,
+            // Contact batches get chunks of their own, so that a reader of the projectile track
+            // and the ledger (`plunge-stats`) never decompresses them.
             Packet::Contacts(c) => {
-                put(&mut writer, topics::CONTACTS, log_time(c.header.time_s), &encode::contacts(&mut fbb, &c))?
+                writer.flush()?;
+                put(&mut writer, topics::CONTACTS, log_time(c.header.time_s), &encode::contacts(&mut fbb, &c))?;
+                writer.flush()?;
             }
             Packet::Checkpoint(c) => {
                 writer.flush()?;

@@ -132,7 +132,7 @@ pub fn chunk_messages(
     }
     let plain: Vec<u8> = match header.compression.as_str() {
         "" => data.to_vec(),
-        "zstd" => zstd::bulk::decompress(data, size as usize).map_err(|e| format!("zstd: {e}"))?,
+        "zstd" => decompress_zstd(data, size as usize)?,
         "lz4" => {
             let mut out = Vec::new();
             let mut decoder = lz4::Decoder::new(data).map_err(|e| format!("lz4: {e}"))?;
@@ -164,6 +164,22 @@ pub fn chunk_messages(
         at += RECORD_PREFIX + len;
     }
     Ok(messages)
+}
+
+/// Decompresses one zstd chunk of at most `capacity` bytes with this thread's decompression
+/// context: creating a context per chunk was 17 % of a `plunge-stats` read (a file has one
+/// chunk per particle frame).
+fn decompress_zstd(data: &[u8], capacity: usize) -> Result<Vec<u8>, Damage> {
+    thread_local! {
+        static CONTEXT: std::cell::RefCell<Option<zstd::bulk::Decompressor<'static>>> = const { std::cell::RefCell::new(None) };
+    }
+    CONTEXT.with_borrow_mut(|context| {
+        let decompressor = match context {
+            Some(d) => d,
+            None => context.insert(zstd::bulk::Decompressor::new().map_err(|e| format!("zstd: {e}"))?),
+        };
+        decompressor.decompress(data, capacity).map_err(|e| format!("zstd: {e}"))
+    })
 }
 
 /// Takes in one record (opcode and body) of a chunk or of the top level of a file: a message
