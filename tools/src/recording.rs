@@ -137,8 +137,7 @@ impl Recording {
                 let last = holding.iter().max_by_key(|c| (c.message_end_time, c.chunk_start_offset));
                 let mut out = Vec::new();
                 for chunk in first.into_iter().chain(last) {
-                    let messages = crate::replay::integrity::indexed_chunk_messages(self.file.bytes(), chunk, &summary.channels)
-                        .map_err(|what| RecordingError::Missing { path: self.path().to_string(), what })?;
+                    let messages = self.file.chunk_messages(chunk)?;
                     for m in messages.into_iter().filter(|m| m.channel.id == id) {
                         out.push(RecordedMessage {
                             topic: topic.to_string(),

@@ -742,7 +742,7 @@ impl<'o, W: Write + Seek> Slicer<'o, W> {
         }
         if header.log_time < self.options.time_range.start_ns() {
             if channel.keeps_last {
-                channel.last_before_start = Some((header.clone(), data.to_vec()));
+                channel.last_before_start = Some((*header, data.to_vec()));
             }
             return Ok(());
         }

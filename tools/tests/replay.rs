@@ -576,6 +576,34 @@ fn files_without_summary_replay_the_same() {
 }
 
 #[test]
+fn files_read_from_disk_replay_as_from_memory() {
+    // A finished file on disk is read where its indexes point (not copied whole into memory):
+    // every message, frame and metadata record must come out as from the whole file's bytes.
+    let dir = temp_dir("on-disk");
+    let path = dir.join("fixture.mcap");
+    std::fs::write(&path, recording(true)).expect("write fixture");
+    let on_disk = McapFile::open(&path).expect("open from disk");
+    let in_memory = indexed();
+    assert!(on_disk.summary().is_some(), "read through its indexes");
+    assert_eq!(on_disk.metadata(), in_memory.metadata());
+    let all = filter(&[], &[], 0, None);
+    assert_eq!(json_lines(&on_disk, &all), json_lines(&in_memory, &all));
+    for k in 0..4 {
+        let (a, b) = (bed_state_at(&on_disk, frame_time(k)).expect("frame"), bed_state_at(&in_memory, frame_time(k)).expect("frame"));
+        assert_eq!(a, b, "frame {k}");
+    }
+    // One flipped byte in a particle frame's chunk refuses the file at open (data-section CRC),
+    // although no reader of the projectile track would decompress that chunk.
+    let mut bytes = recording(true);
+    let frame_chunk = on_disk.summary().expect("summary").chunk_indexes.iter().max_by_key(|c| c.chunk_length).expect("chunk").clone();
+    bytes[(frame_chunk.chunk_start_offset + frame_chunk.chunk_length / 2) as usize] ^= 0x10;
+    std::fs::write(&path, &bytes).expect("write damaged");
+    let err = McapFile::open(&path).expect_err("a damaged file is refused");
+    assert!(err.to_string().contains("data section") && err.to_string().contains("CRC"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn decode_errors_name_file_topic_and_sequence() {
     let mut w = mcap::WriteOptions::new().create(Cursor::new(Vec::new())).expect("writer");
     let schema = w.add_schema("plunge.Energy", SCHEMA_ENCODING, plunge_schemas::schema::ENERGY.bfbs).expect("schema");

@@ -210,6 +210,11 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
     }
 }
 
+/// Creates the folder that the figures of `flag` go into (with its parents).
+fn create_plot_folder(flag: &str, dir: &std::path::Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{flag} {}: cannot create this folder for the plots: {e}", dir.display()))
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     let mut runs: Vec<(String, RunStats)> = Vec::new();
@@ -218,8 +223,8 @@ fn main() -> ExitCode {
     let mut seen: HashMap<String, String> = HashMap::new();
     let mut failed = 0;
     if let Some(dir) = &args.run_plots {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!("error: --run-plots {}: cannot create this folder for the plots: {e}", dir.display());
+        if let Err(e) = create_plot_folder("--run-plots", dir) {
+            eprintln!("error: {e:#}");
             return ExitCode::FAILURE;
         }
     }
@@ -309,13 +314,11 @@ fn main() -> ExitCode {
     if let Some(dir) = &args.plot {
         let extension = args.format.extension();
         let (fig2, fig3) = (format!("fig2-depth-vs-speed.{extension}"), format!("fig3-depth-vs-speed-loglog.{extension}"));
-        let result = std::fs::create_dir_all(dir)
-            .map_err(|e| anyhow::anyhow!("--plot {}: cannot create this folder for the plots: {e}", dir.display()))
-            .and_then(|()| {
-                plunge_tools::plot::depth_vs_speed(&groups, &args.group_by, &dir.join(&fig2), false)?;
-                plunge_tools::plot::depth_vs_speed(&groups, &args.group_by, &dir.join(&fig3), true)?;
-                Ok(())
-            });
+        let result = create_plot_folder("--plot", dir).and_then(|()| {
+            plunge_tools::plot::depth_vs_speed(&groups, &args.group_by, &dir.join(&fig2), false)?;
+            plunge_tools::plot::depth_vs_speed(&groups, &args.group_by, &dir.join(&fig3), true)?;
+            Ok(())
+        });
         if let Err(e) = result {
             eprintln!("error: {e:#}");
             return ExitCode::FAILURE;

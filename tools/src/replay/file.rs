@@ -6,36 +6,46 @@ use std::path::Path;
 use mcap::records::Record;
 use mcap::Summary;
 
+use mcap::records::{ChunkIndex, MessageIndexEntry};
+use mcap::Message;
+
 use super::error::{ReplayError, Result};
+use super::file_bytes::FileBytes;
 use super::filter::MessageFilter;
-use super::integrity;
+use super::integrity::{self, Damage};
 use super::ordered::OrderedMessages;
 
 /// Metadata records by name, each a key → value map (a later record of the same name
 /// replaces an earlier one).
 pub type MetadataRecords = BTreeMap<String, BTreeMap<String, String>>;
 
-/// A recording held in memory, with what its summary says about it.
+/// A recording opened for reading, with what its summary says about it.
 ///
-/// A file whose summary has chunk indexes is read chunk by chunk (only the chunks holding
-/// the wanted topics and times); any other file (no summary, truncated, unchunked) is
-/// read linearly.
+/// A finished file whose summary has chunk indexes is read chunk by chunk from disk (only the
+/// chunks holding the wanted topics and times, see [`FileBytes`]); any other file (no
+/// summary, truncated, unchunked) is read into memory and linearly.
 pub struct McapFile {
     name: String,
-    bytes: Vec<u8>,
-    summary: Option<Summary>,
+    layout: Layout,
     /// Whether the file ends with its footer (its writer finished it).
     finished: bool,
     metadata: MetadataRecords,
     notes: Vec<String>,
 }
 
+/// How a recording is read.
+enum Layout {
+    /// A finished file with chunk indexes, read where they point.
+    Indexed { bytes: FileBytes, summary: Box<Summary> },
+    /// Any other file, held whole and read from its start.
+    Linear(Vec<u8>),
+}
+
 impl std::fmt::Debug for McapFile {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("McapFile")
             .field("name", &self.name)
-            .field("bytes", &self.bytes.len())
-            .field("indexed", &self.summary.is_some())
+            .field("indexed", &self.summary().is_some())
             .field("metadata", &self.metadata)
             .finish()
     }
@@ -51,8 +61,10 @@ impl McapFile {
     /// or its writer killed) is read linearly up to its damage instead of being refused.
     pub fn open_with(path: &Path, allow_unfinished: bool) -> Result<Self> {
         let name = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| ReplayError::Io { path: name.clone(), source })?;
-        Self::from_bytes_with(name, bytes, allow_unfinished)
+        let io = |source| ReplayError::Io { path: name.clone(), source };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let len = file.metadata().map_err(io)?.len();
+        Self::from_file_bytes(name.clone(), FileBytes::OnDisk { file, len }, allow_unfinished)
     }
 
     /// A finished recording from its bytes; `name` is used in messages.
@@ -60,18 +72,21 @@ impl McapFile {
         Self::from_bytes_with(name, bytes, false)
     }
 
-    /// A recording from its bytes (see [`open_with`](Self::open_with)). Before anything is
-    /// read, the magic is checked and, in a finished file, the data- and summary-section CRCs,
-    /// so a damaged byte anywhere refuses the file, naming the section.
+    /// A recording from its bytes (see [`open_with`](Self::open_with)).
     pub fn from_bytes_with(name: impl Into<String>, bytes: Vec<u8>, allow_unfinished: bool) -> Result<Self> {
-        let name = name.into();
+        Self::from_file_bytes(name.into(), FileBytes::Whole(bytes), allow_unfinished)
+    }
+
+    /// Before anything is read, the magic is checked and, in a finished file, the data- and
+    /// summary-section CRCs, so a damaged byte anywhere refuses the file, naming the section.
+    fn from_file_bytes(name: String, bytes: FileBytes, allow_unfinished: bool) -> Result<Self> {
         let damaged = |reason: String| ReplayError::Unavailable { path: name.clone(), reason };
         integrity::check_magic(&bytes).map_err(damaged)?;
         let mut notes = Vec::new();
         let finished = integrity::has_footer(&bytes);
         let summary = if finished {
             integrity::check_section_crcs(&bytes).map_err(damaged)?;
-            match Summary::read(&bytes).map_err(|e| damaged(format!("summary unreadable: {e}")))? {
+            match bytes.summary().map_err(|e| damaged(format!("summary unreadable: {e}")))? {
                 Some(s) if !s.chunk_indexes.is_empty() => Some(s),
                 Some(_) => {
                     notes.push("summary has no chunk indexes: reading the whole file".into());
@@ -92,7 +107,11 @@ impl McapFile {
                     .into(),
             ));
         };
-        let mut file = Self { name, bytes, summary, finished, metadata: BTreeMap::new(), notes };
+        let layout = match summary {
+            Some(summary) => Layout::Indexed { bytes, summary: Box::new(summary) },
+            None => Layout::Linear(bytes.into_whole().map_err(|source| ReplayError::Io { path: name.clone(), source })?),
+        };
+        let mut file = Self { name, layout, finished, metadata: BTreeMap::new(), notes };
         file.metadata = file.read_metadata()?;
         Ok(file)
     }
@@ -102,9 +121,43 @@ impl McapFile {
         &self.name
     }
 
-    /// The whole file.
-    pub fn bytes(&self) -> &[u8] {
-        &self.bytes
+    /// The whole file, for a file read linearly (`None` for an indexed one).
+    pub(crate) fn linear_bytes(&self) -> Option<&[u8]> {
+        match &self.layout {
+            Layout::Linear(bytes) => Some(bytes),
+            Layout::Indexed { .. } => None,
+        }
+    }
+
+    /// The bytes and summary of an indexed file, or the error of a caller that needs them.
+    fn indexed(&self) -> Result<(&FileBytes, &Summary)> {
+        match &self.layout {
+            Layout::Indexed { bytes, summary } => Ok((bytes, summary)),
+            Layout::Linear(_) => Err(ReplayError::Invalid(format!("{}: an indexed read of a file without a usable summary", self.name))),
+        }
+    }
+
+    fn damaged(&self, reason: Damage) -> ReplayError {
+        ReplayError::Unavailable { path: self.name.clone(), reason }
+    }
+
+    /// The messages of the chunk that `index` (of this file's summary) points to, in chunk
+    /// order, the chunk checked first ([`integrity::indexed_chunk_messages`]).
+    pub(crate) fn chunk_messages(&self, index: &ChunkIndex) -> Result<Vec<Message<'static>>> {
+        let (bytes, summary) = self.indexed()?;
+        integrity::indexed_chunk_messages(bytes, index, &summary.channels).map_err(|e| self.damaged(e))
+    }
+
+    /// The message at `offset` of the decompressed chunk that `index` points to.
+    pub(crate) fn chunk_message_at(&self, index: &ChunkIndex, offset: u64) -> Result<Message<'static>> {
+        let (bytes, summary) = self.indexed()?;
+        integrity::indexed_chunk_message_at(bytes, index, offset, &summary.channels).map_err(|e| self.damaged(e))
+    }
+
+    /// The message index entries of channel `channel_id` in the chunk that `index` points to.
+    pub(crate) fn message_index_entries(&self, index: &ChunkIndex, channel_id: u16) -> Result<Vec<MessageIndexEntry>> {
+        let (bytes, _) = self.indexed()?;
+        integrity::message_index_entries(bytes, index, channel_id).map_err(|e| self.damaged(e))
     }
 
     /// Whether the file was finished: it ends with its footer (and its CRCs were checked).
@@ -114,7 +167,10 @@ impl McapFile {
 
     /// The summary, if it has chunk indexes (otherwise the file is read linearly).
     pub fn summary(&self) -> Option<&Summary> {
-        self.summary.as_ref()
+        match &self.layout {
+            Layout::Indexed { summary, .. } => Some(summary),
+            Layout::Linear(_) => None,
+        }
     }
 
     /// Remarks on how the file is read (no summary, …), for diagnostics.
@@ -131,15 +187,17 @@ impl McapFile {
     /// attachment index, or for a file without one from its top-level records.
     pub fn attachment(&self, name: &str) -> Result<Option<Vec<u8>>> {
         let unreadable = |at: u64, e: String| ReplayError::Unavailable { path: self.name.clone(), reason: format!("attachment at byte {at}: {e}") };
-        if let Some(summary) = &self.summary {
-            let Some(index) = summary.attachment_indexes.iter().find(|a| a.name == name) else { return Ok(None) };
-            if !integrity::index_in_file(index.offset, index.length, self.bytes.len()) {
-                return Err(unreadable(index.offset, format!("its index (length {}) points outside the file", index.length)));
+        let bytes = match &self.layout {
+            Layout::Indexed { bytes, summary } => {
+                let Some(index) = summary.attachment_indexes.iter().find(|a| a.name == name) else { return Ok(None) };
+                let record = bytes.read(index.offset, index.length).map_err(|e| unreadable(index.offset, format!("its index points outside the file: {e}")))?;
+                let at_start = mcap::records::AttachmentIndex { offset: 0, ..index.clone() };
+                let a = mcap::read::attachment(&record, &at_start).map_err(|e| unreadable(index.offset, e.to_string()))?;
+                return Ok(Some(a.data.into_owned()));
             }
-            let a = mcap::read::attachment(&self.bytes, index).map_err(|e| unreadable(index.offset, e.to_string()))?;
-            return Ok(Some(a.data.into_owned()));
-        }
-        for record in integrity::top_level_records(&self.bytes) {
+            Layout::Linear(bytes) => bytes,
+        };
+        for record in integrity::top_level_records(bytes) {
             let Ok(r) = record else { break };
             if r.opcode == mcap::records::op::ATTACHMENT {
                 if let Record::Attachment { header, data, .. } =
@@ -172,7 +230,7 @@ impl McapFile {
     /// The topics `filter` selects that have messages (per the summary's statistics, when
     /// present), known without reading any message; `None` for a file read linearly.
     pub fn selected_topics(&self, filter: &MessageFilter) -> Option<BTreeSet<String>> {
-        let summary = self.summary.as_ref()?;
+        let summary = self.summary()?;
         let counts = summary.stats.as_ref().map(|s| &s.channel_message_counts);
         Some(
             summary
@@ -197,21 +255,25 @@ impl McapFile {
 
     fn read_metadata(&mut self) -> Result<MetadataRecords> {
         let mut out = BTreeMap::new();
-        if let Some(summary) = self.summary.as_ref().filter(|s| !s.metadata_indexes.is_empty()) {
-            for index in &summary.metadata_indexes {
-                if !integrity::index_in_file(index.offset, index.length, self.bytes.len()) {
-                    return Err(ReplayError::Unavailable {
+        let bytes = match &self.layout {
+            Layout::Indexed { bytes, summary } if !summary.metadata_indexes.is_empty() => {
+                for index in &summary.metadata_indexes {
+                    let record = bytes.read(index.offset, index.length).map_err(|e| ReplayError::Unavailable {
                         path: self.name.clone(),
-                        reason: format!("metadata index `{}` points outside the file (byte {}, length {})", index.name, index.offset, index.length),
-                    });
+                        reason: format!("metadata index `{}` points outside the file (byte {}, length {}): {e}", index.name, index.offset, index.length),
+                    })?;
+                    let at_start = mcap::records::MetadataIndex { offset: 0, ..index.clone() };
+                    let m = mcap::read::metadata(&record, &at_start).map_err(|e| self.mcap_error(e))?;
+                    out.insert(m.name, m.metadata);
                 }
-                let m = mcap::read::metadata(&self.bytes, index).map_err(|e| self.mcap_error(e))?;
-                out.insert(m.name, m.metadata);
+                return Ok(out);
             }
-            return Ok(out);
-        }
+            // A summary without metadata indexes (another writer's choice): scan the whole file.
+            Layout::Indexed { bytes, .. } => bytes.read(0, bytes.len()).map_err(|reason| self.damaged(reason))?,
+            Layout::Linear(bytes) => std::borrow::Cow::Borrowed(&bytes[..]),
+        };
         // Linear scan of the top level: only metadata records are parsed, chunks are skipped.
-        for record in integrity::top_level_records(&self.bytes) {
+        for record in integrity::top_level_records(&bytes) {
             match record {
                 Ok(r) if r.opcode == mcap::records::op::METADATA => match mcap::parse_record(r.opcode, r.body) {
                     Ok(Record::Metadata(m)) => {

@@ -68,11 +68,9 @@ impl<'a> FrameCatalogue<'a> {
             if !chunk.message_index_offsets.keys().any(|id| ids.contains(id)) {
                 continue;
             }
-            let indexes = summary.read_message_indexes(file.bytes(), chunk).map_err(|e| file.mcap_error(e))?;
-            for (channel, list) in indexes {
-                if ids.contains(&channel.id) {
-                    entries.extend(list.into_iter().map(|entry| (entry.log_time, Locator::Indexed { chunk: k, entry })));
-                }
+            for id in &ids {
+                let list = file.message_index_entries(chunk, *id)?;
+                entries.extend(list.into_iter().map(|entry| (entry.log_time, Locator::Indexed { chunk: k, entry })));
             }
         }
         entries.sort_by_key(|(t, l)| match l {
@@ -130,8 +128,7 @@ impl<'a> FrameCatalogue<'a> {
             Locator::Indexed { chunk, entry } => {
                 let summary = self.file.summary().ok_or_else(missing)?;
                 let index = summary.chunk_indexes.get(*chunk).ok_or_else(missing)?;
-                let message =
-                    summary.seek_message(self.file.bytes(), index, entry).map_err(|e| self.file.mcap_error(e))?;
+                let message = self.file.chunk_message_at(index, entry.offset)?;
                 self.decode(&message)
             }
             Locator::Linear { ordinal } => {

@@ -8,13 +8,16 @@
 //! ends with the footer record (1 + 8 + 20 bytes) and the magic (8 bytes); the data section
 //! (from byte 0, magic included) ends where the data-end record (1 + 8 + 4 bytes) begins.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use mcap::records::{op, ChunkHeader, ChunkIndex, Record};
+use mcap::records::{op, ChunkHeader, ChunkIndex, MessageIndexEntry, Record};
 use mcap::{Channel, Message, McapError};
 
 use mcap::MAGIC;
+
+use super::file_bytes::FileBytes;
 
 /// Largest uncompressed chunk accepted (1 GiB): plunge writes chunks of a few MiB (one viewer
 /// scene of a 100,000-disc bed is about 12 MB); a larger declared size is damage.
@@ -31,10 +34,10 @@ const RECORD_PREFIX: usize = 1 + 8;
 pub type Damage = String;
 
 /// Refuses a file that does not start with the MCAP magic.
-pub fn check_magic(bytes: &[u8]) -> Result<(), Damage> {
+pub fn check_magic(bytes: &FileBytes) -> Result<(), Damage> {
     match bytes.len() {
         0 => Err("empty file (0 bytes): not an MCAP recording".into()),
-        n if n < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC => {
+        n if n < MAGIC.len() as u64 || *bytes.read(0, MAGIC.len() as u64)? != *MAGIC => {
             Err("not an MCAP file (it does not start with the MCAP magic bytes)".into())
         }
         _ => Ok(()),
@@ -42,40 +45,41 @@ pub fn check_magic(bytes: &[u8]) -> Result<(), Damage> {
 }
 
 /// Whether the file ends with a footer record and the magic (it was finished).
-pub fn has_footer(bytes: &[u8]) -> bool {
-    let n = bytes.len();
-    n >= 2 * MAGIC.len() + FOOTER_RECORD
-        && bytes.ends_with(MAGIC)
-        && bytes[n - MAGIC.len() - FOOTER_RECORD] == op::FOOTER
-        && u64_at(bytes, n - MAGIC.len() - FOOTER_RECORD + 1) == Some(20)
+pub fn has_footer(bytes: &FileBytes) -> bool {
+    let tail_len = (MAGIC.len() + FOOTER_RECORD) as u64;
+    if bytes.len() < MAGIC.len() as u64 + tail_len {
+        return false;
+    }
+    let Ok(tail) = bytes.tail(tail_len) else { return false };
+    tail.ends_with(MAGIC) && tail[0] == op::FOOTER && u64_at(&tail, 1) == Some(20)
 }
 
 /// Checks the data-section and summary-section CRCs of a finished file (a CRC stored as 0
 /// means "not computed" and is not checked).
-pub fn check_section_crcs(bytes: &[u8]) -> Result<(), Damage> {
+pub fn check_section_crcs(bytes: &FileBytes) -> Result<(), Damage> {
     let n = bytes.len();
-    let footer_at = n.checked_sub(MAGIC.len() + FOOTER_RECORD).ok_or("too short for an MCAP footer")?;
-    let footer = &bytes[footer_at..n - MAGIC.len()];
-    if footer[0] != op::FOOTER || u64_at(footer, 1) != Some(20) {
+    let footer_at = n.checked_sub((MAGIC.len() + FOOTER_RECORD) as u64).ok_or("too short for an MCAP footer")?;
+    let footer = bytes.read(footer_at, FOOTER_RECORD as u64)?;
+    if footer[0] != op::FOOTER || u64_at(&footer, 1) != Some(20) {
         return Err(format!("no footer record at byte {footer_at}"));
     }
-    let summary_start = u64_at(footer, 9).ok_or("footer cut")?;
+    let summary_start = u64_at(&footer, 9).ok_or("footer cut")?;
     let summary_crc = u32::from_le_bytes([footer[25], footer[26], footer[27], footer[28]]);
     // Where the data section ends: before the summary, or before the footer without one.
     let data_end_at = match summary_start {
         0 => footer_at,
-        s if s as usize <= footer_at => s as usize,
+        s if s <= footer_at => s,
         s => return Err(format!("footer at byte {footer_at}: summary start {s} is past the footer")),
     }
-    .checked_sub(DATA_END_RECORD)
+    .checked_sub(DATA_END_RECORD as u64)
     .ok_or("too short for a data-end record")?;
-    let data_end = &bytes[data_end_at..data_end_at + DATA_END_RECORD];
-    if data_end[0] != op::DATA_END || u64_at(data_end, 1) != Some(4) {
+    let data_end = bytes.read(data_end_at, DATA_END_RECORD as u64)?;
+    if data_end[0] != op::DATA_END || u64_at(&data_end, 1) != Some(4) {
         return Err(format!("no data-end record at byte {data_end_at} (the footer's summary start is damaged?)"));
     }
     let data_crc = u32::from_le_bytes([data_end[9], data_end[10], data_end[11], data_end[12]]);
     if data_crc != 0 {
-        let computed = crc32fast::hash(&bytes[..data_end_at]);
+        let computed = bytes.crc32_of_prefix(data_end_at)?;
         if computed != data_crc {
             return Err(format!(
                 "data section (bytes 0–{data_end_at}) fails its CRC (stored {data_crc:08X}, computed {computed:08X}): the file is damaged"
@@ -84,7 +88,8 @@ pub fn check_section_crcs(bytes: &[u8]) -> Result<(), Damage> {
     }
     if summary_start != 0 && summary_crc != 0 {
         // The summary CRC covers the summary section and the footer up to its CRC field.
-        let computed = crc32fast::hash(&bytes[summary_start as usize..footer_at + FOOTER_RECORD - 4]);
+        let covered = bytes.read(summary_start, footer_at + FOOTER_RECORD as u64 - 4 - summary_start)?;
+        let computed = crc32fast::hash(&covered);
         if computed != summary_crc {
             return Err(format!(
                 "summary section (bytes {summary_start}–{footer_at}) fails its CRC (stored {summary_crc:08X}, computed {computed:08X}): the file is damaged"
@@ -94,38 +99,86 @@ pub fn check_section_crcs(bytes: &[u8]) -> Result<(), Damage> {
     Ok(())
 }
 
+/// The record (opcode, length and body) that an index puts at `at` with `length` bytes, if it
+/// is there, is of kind `opcode` and its length field agrees with the index.
+fn indexed_record<'b>(bytes: &'b FileBytes, at: u64, length: u64, opcode: u8, what: &str) -> Result<Cow<'b, [u8]>, Damage> {
+    let no_record = || format!("{what} index points to no {what} record at byte {at} (length {length})");
+    let record = bytes.read(at, length).map_err(|_| no_record())?;
+    if record.len() < RECORD_PREFIX || record[0] != opcode || u64_at(&record, 1) != Some((record.len() - RECORD_PREFIX) as u64) {
+        return Err(no_record());
+    }
+    Ok(record)
+}
+
+/// The decompressed contents of the chunk that `index` points to: the record checked against
+/// the index, its sizes bounded and its CRC checked.
+fn indexed_chunk_contents(bytes: &FileBytes, index: &ChunkIndex) -> Result<Vec<u8>, Damage> {
+    let at = index.chunk_start_offset;
+    let record = indexed_record(bytes, at, index.chunk_length, op::CHUNK, "chunk")?;
+    match mcap::parse_record(op::CHUNK, &record[RECORD_PREFIX..]).map_err(|e| format!("chunk at byte {at}: {e}"))? {
+        Record::Chunk { header, data } => decompress_chunk(&header, &data).map_err(|e| format!("chunk at byte {at}: {e}")),
+        _ => Err(format!("chunk at byte {at}: not a chunk")),
+    }
+}
+
 /// The messages of the chunk that `index` points to, in chunk order, with the channels of
 /// `channels`; the chunk's bounds, sizes and CRC are checked before any message is returned.
 pub fn indexed_chunk_messages(
-    bytes: &[u8],
+    bytes: &FileBytes,
     index: &ChunkIndex,
     channels: &HashMap<u16, Arc<Channel<'static>>>,
 ) -> Result<Vec<Message<'static>>, Damage> {
-    let at = index.chunk_start_offset;
-    let record = usize::try_from(at)
-        .ok()
-        .zip(usize::try_from(index.chunk_length).ok())
-        .and_then(|(start, len)| Some(start..start.checked_add(len)?))
-        .and_then(|range| bytes.get(range))
-        .filter(|r| r.len() >= RECORD_PREFIX && r[0] == op::CHUNK && u64_at(r, 1) == Some((r.len() - RECORD_PREFIX) as u64))
-        .ok_or_else(|| format!("chunk index points to no chunk record at byte {at} (length {})", index.chunk_length))?;
-    let Record::Chunk { header, data } = mcap::parse_record(op::CHUNK, &record[RECORD_PREFIX..]).map_err(|e| format!("chunk at byte {at}: {e}"))?
-    else {
-        return Err(format!("chunk at byte {at}: not a chunk"));
-    };
+    let plain = indexed_chunk_contents(bytes, index)?;
     let mut channels = channels.clone();
-    chunk_messages(&header, &data, &mut channels, None).map_err(|e| format!("chunk at byte {at}: {e}"))
+    records_into_messages(&plain, &mut channels, None).map_err(|e| format!("chunk at byte {}: {e}", index.chunk_start_offset))
 }
 
-/// Decompresses a chunk's `data` (its declared sizes bounded, its CRC checked) and returns its
-/// messages; schema and channel records inside it are added to `channels` (with `schemas`,
-/// when given, for a file read without a summary).
-pub fn chunk_messages(
-    header: &ChunkHeader,
-    data: &[u8],
-    channels: &mut HashMap<u16, Arc<Channel<'static>>>,
-    mut schemas: Option<&mut HashMap<u16, Arc<mcap::Schema<'static>>>>,
-) -> Result<Vec<Message<'static>>, Damage> {
+/// The message at `offset` of the decompressed chunk that `index` points to (an entry of its
+/// message index); the chunk is checked as in [`indexed_chunk_messages`].
+pub fn indexed_chunk_message_at(
+    bytes: &FileBytes,
+    index: &ChunkIndex,
+    offset: u64,
+    channels: &HashMap<u16, Arc<Channel<'static>>>,
+) -> Result<Message<'static>, Damage> {
+    let at = index.chunk_start_offset;
+    let plain = indexed_chunk_contents(bytes, index)?;
+    let not_a_message = || format!("chunk at byte {at}: its message index points to no message at byte {offset}");
+    let (opcode, body) = usize::try_from(offset).ok().and_then(|o| record_at(&plain, o)).ok_or_else(not_a_message)?;
+    if opcode != op::MESSAGE {
+        return Err(not_a_message());
+    }
+    let mut messages = Vec::new();
+    let mut channels = channels.clone();
+    add_record(opcode, body, &mut channels, None, &mut messages).map_err(|e| format!("chunk at byte {at}: {e}"))?;
+    messages.pop().ok_or_else(not_a_message)
+}
+
+/// The message index entries of channel `channel_id` in the chunk that `index` points to
+/// (offsets into the decompressed chunk); empty if the chunk holds none of that channel.
+pub fn message_index_entries(bytes: &FileBytes, index: &ChunkIndex, channel_id: u16) -> Result<Vec<MessageIndexEntry>, Damage> {
+    let Some(&at) = index.message_index_offsets.get(&channel_id) else { return Ok(Vec::new()) };
+    // A message index record runs at most to the end of the chunk's message indexes.
+    let region_end = index.chunk_start_offset.saturating_add(index.chunk_length).saturating_add(index.message_index_length);
+    let prefix = bytes.read(at, RECORD_PREFIX as u64).map_err(|e| format!("message index at byte {at}: {e}"))?;
+    let length = u64_at(&prefix, 1).and_then(|l| l.checked_add(RECORD_PREFIX as u64)).filter(|l| at.saturating_add(*l) <= region_end);
+    let record = indexed_record(bytes, at, length.unwrap_or(0), op::MESSAGE_INDEX, "message index")?;
+    match mcap::parse_record(op::MESSAGE_INDEX, &record[RECORD_PREFIX..]).map_err(|e| format!("message index at byte {at}: {e}"))? {
+        Record::MessageIndex(m) if m.channel_id == channel_id => Ok(m.records),
+        _ => Err(format!("message index at byte {at}: not the index of channel {channel_id}")),
+    }
+}
+
+/// The opcode and body of the record starting at `at` in `plain`, if it lies within it.
+fn record_at(plain: &[u8], at: usize) -> Option<(u8, &[u8])> {
+    let opcode = *plain.get(at)?;
+    let len = usize::try_from(u64_at(plain, at + 1)?).ok()?;
+    Some((opcode, plain.get(at + RECORD_PREFIX..(at + RECORD_PREFIX).checked_add(len)?)?))
+}
+
+/// Decompresses a chunk's `data`, its declared size bounded by [`MAX_CHUNK_BYTES`] and its
+/// CRC checked.
+fn decompress_chunk(header: &ChunkHeader, data: &[u8]) -> Result<Vec<u8>, Damage> {
     let size = header.uncompressed_size;
     if size > MAX_CHUNK_BYTES {
         return Err(format!("declares {size} uncompressed bytes (more than the {MAX_CHUNK_BYTES} accepted)"));
@@ -150,18 +203,35 @@ pub fn chunk_messages(
             return Err(format!("fails its CRC (stored {:08X}, computed {computed:08X})", header.uncompressed_crc));
         }
     }
+    Ok(plain)
+}
+
+/// Decompresses a chunk's `data` (its declared sizes bounded, its CRC checked) and returns its
+/// messages; schema and channel records inside it are added to `channels` (with `schemas`,
+/// when given, for a file read without a summary).
+pub fn chunk_messages(
+    header: &ChunkHeader,
+    data: &[u8],
+    channels: &mut HashMap<u16, Arc<Channel<'static>>>,
+    schemas: Option<&mut HashMap<u16, Arc<mcap::Schema<'static>>>>,
+) -> Result<Vec<Message<'static>>, Damage> {
+    records_into_messages(&decompress_chunk(header, data)?, channels, schemas)
+}
+
+/// The messages of a decompressed chunk, every record parsed within its bytes (see
+/// [`add_record`]).
+fn records_into_messages(
+    plain: &[u8],
+    channels: &mut HashMap<u16, Arc<Channel<'static>>>,
+    mut schemas: Option<&mut HashMap<u16, Arc<mcap::Schema<'static>>>>,
+) -> Result<Vec<Message<'static>>, Damage> {
     let mut messages = Vec::new();
     let mut at = 0usize;
     while at < plain.len() {
-        let opcode = plain[at];
-        let body = u64_at(&plain, at + 1)
-            .and_then(|l| usize::try_from(l).ok())
-            .and_then(|l| plain.get(at + RECORD_PREFIX..(at + RECORD_PREFIX).checked_add(l)?))
-            .ok_or_else(|| format!("record at byte {at} of the chunk runs past its end"))?;
-        let len = body.len();
+        let (opcode, body) = record_at(plain, at).ok_or_else(|| format!("record at byte {at} of the chunk runs past its end"))?;
         add_record(opcode, body, channels, schemas.as_deref_mut(), &mut messages)
             .map_err(|e| format!("record at byte {at} of the chunk: {e}"))?;
-        at += RECORD_PREFIX + len;
+        at += RECORD_PREFIX + body.len();
     }
     Ok(messages)
 }

@@ -33,6 +33,7 @@ mod draw;
 pub mod decoded;
 mod error;
 mod file;
+mod file_bytes;
 mod filter;
 mod frames;
 mod geometry;

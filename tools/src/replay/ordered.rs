@@ -98,11 +98,8 @@ impl<'a> OrderedMessages<'a> {
         let Source::Indexed { heap, channels, .. } = &mut self.source else {
             return Ok(());
         };
-        let file = self.file;
-        let summary = file.summary().ok_or_else(|| ReplayError::Invalid("indexed read without a summary".into()))?;
         self.chunks_read += 1;
-        let messages = integrity::indexed_chunk_messages(file.bytes(), index, &summary.channels)
-            .map_err(|reason| ReplayError::Unavailable { path: file.name().to_string(), reason })?;
+        let messages = self.file.chunk_messages(index)?;
         for (position, message) in messages.into_iter().enumerate() {
             if channels.contains(&message.channel.id) && self.filter.keeps_time(message.log_time) {
                 heap.push(Pending { key: (message.log_time, index.chunk_start_offset, position), message });
@@ -139,7 +136,8 @@ impl<'a> OrderedMessages<'a> {
             return None;
         };
         if loaded.is_none() {
-            let (messages, damage) = linear_messages(file.bytes(), &self.filter);
+            let bytes = file.linear_bytes().unwrap_or_default();
+            let (messages, damage) = linear_messages(bytes, &self.filter);
             *error = damage.map(|reason| ReplayError::Unavailable {
                 path: file.name().to_string(),
                 reason: format!("{reason}; the {} selected messages before it were read", messages.len()),
