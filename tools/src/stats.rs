@@ -85,19 +85,13 @@ pub struct GroupStats {
     pub local_slopes: Vec<(f64, f64)>,
 }
 
-/// Two-sided 95 % Student-t quantile for `dof` degrees of freedom.
+/// Two-sided 95 % Student-t quantile for `dof` degrees of freedom (the 0.975 quantile, from
+/// statrs); NaN for 0.
 pub fn t95(dof: usize) -> f64 {
-    const TABLE: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
-        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
-    ];
-    // Beyond the table, t is close to linear in 1/dof: 2.042 at 30, 2.000 at 60, 1.980 at
-    // 120, 1.960 at infinity.
-    let (a, b) = (30.0f64, 1.960f64);
-    match dof {
-        0 => f64::NAN,
-        d if d <= 30 => TABLE[d - 1],
-        d => b + (2.042 - b) * a / d as f64,
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    match StudentsT::new(0.0, 1.0, dof as f64) {
+        Ok(t) if dof > 0 => t.inverse_cdf(0.975),
+        _ => f64::NAN,
     }
 }
 
@@ -230,10 +224,16 @@ mod tests {
     }
 
     #[test]
-    fn t_quantiles_match_the_table_values() {
-        assert_eq!(t95(1), 12.706);
-        assert_eq!(t95(4), 2.776);
-        assert!((t95(1000) - 1.962).abs() < 1e-3);
-        assert!((t95(120) - 1.980).abs() < 1e-3);
+    fn t_quantiles_match_published_values() {
+        // Two-sided 95 % quantiles t(0.975, dof) to 10 significant digits (as R's `qt` prints
+        // them). The table this replaced was
+        // off by up to 5e-4 (3 decimals, linear in 1/dof beyond 30).
+        for (dof, t) in [(1, 12.70620474), (4, 2.776445105), (10, 2.228138852), (30, 2.042272456), (120, 1.979930405)] {
+            assert!((t95(dof) - t).abs() < 1e-6, "t95({dof}) = {} against {t}", t95(dof));
+        }
+        // (statrs's inversion drifts beyond ~10^5 degrees of freedom: 1.95985 at 10^6, 1.2e-4
+        // low; a CI here has beds − 1 of them.)
+        assert!((t95(1000) - 1.962339081).abs() < 1e-6);
+        assert!(t95(0).is_nan());
     }
 }

@@ -694,17 +694,18 @@ fn power_law_exponent_and_its_bootstrap_interval() {
     assert!((lo - EXPONENT).abs() < 1e-12 && (hi - EXPONENT).abs() < 1e-12, "CI [{lo}, {hi}]");
 }
 
-/// Mean, sample std, 95 % CI half-width with t(0.975, 4) = 2.776, by hand.
+/// Mean, sample std, 95 % CI half-width with t(0.975, 4) = 2.7764 (checked in `t95`'s own
+/// test), by hand.
 fn hand_point(depths: &[f64]) -> (f64, f64, f64) {
     assert_eq!(depths.len(), 5);
     let mean = depths.iter().sum::<f64>() / 5.0;
     let std = (depths.iter().map(|d| (d - mean) * (d - mean)).sum::<f64>() / 4.0).sqrt();
-    (mean, std, 2.776 * std / 5f64.sqrt())
+    (mean, std, t95(4) * std / 5f64.sqrt())
 }
 
 #[test]
 fn grouped_statistics_match_a_hand_computation() {
-    assert_eq!(t95(4), 2.776);
+    assert!((t95(4) - 2.776445105).abs() < 1e-6);
     let runs = power_law_runs(0.05);
     let refs: Vec<&RunStats> = runs.iter().collect();
     let g = group_stats("g", &refs, &FitOptions::default());
@@ -729,7 +730,7 @@ fn grouped_statistics_match_a_hand_computation() {
     }
 
     // Round numbers: depths 1…5 mm at 5 m/s and 2…6 mm at 10 m/s, given out of order.
-    // Mean 3 mm, s = √2.5 mm, CI = 2.776·√2.5/√5 = 2.776/√2 mm; slope ln(4/3)/ln 2 at √50.
+    // Mean 3 mm, s = √2.5 mm, CI = t·√2.5/√5 = t/√2 mm (t = t(0.975, 4)); slope ln(4/3)/ln 2 at √50.
     let template = &runs[0];
     let mk = |v: f64, seed: u64, depth_mm: f64| RunStats {
         impact_speed_m_per_s: v,
@@ -748,7 +749,7 @@ fn grouped_statistics_match_a_hand_computation() {
     assert_eq!((p.impact_speed_m_per_s, p.runs), (5.0, 5));
     assert_close("mean", p.mean_max_depth_m.expect("mean"), 3e-3, 1e-12);
     assert_close("std", p.std_max_depth_m.expect("std"), 2.5f64.sqrt() * 1e-3, 1e-12);
-    assert_close("ci95", p.ci95_max_depth_m.expect("ci"), 2.776 / 2f64.sqrt() * 1e-3, 1e-12);
+    assert_close("ci95", p.ci95_max_depth_m.expect("ci"), t95(4) / 2f64.sqrt() * 1e-3, 1e-12);
     assert_close("mean at 10 m/s", g.points[1].mean_max_depth_m.expect("mean"), 4e-3, 1e-12);
     assert_eq!(g.local_slopes.len(), 1);
     assert_close("slope speed", g.local_slopes[0].0, 50f64.sqrt(), 1e-12);
