@@ -12,7 +12,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use flatbuffers::FlatBufferBuilder;
 use plunge_schemas::{plunge as pb, schema, topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
 use plunge_tools::analysis::descent::StopReason;
-use plunge_tools::analysis::{analyse, RunStats};
+use plunge_tools::analysis::surface::SurfaceDefinition;
+use plunge_tools::analysis::{analyse, analyse_in_full_with, RunStats};
 use plunge_tools::recording::Recording;
 use plunge_tools::stats::{group_stats, t95, FitOptions};
 
@@ -924,6 +925,40 @@ fn crater_width_is_the_dip_around_the_impact_point() {
     // An untouched bed has no crater.
     let (fixture, _) = poncelet_fixture(Scene::new(V0, 5), 1e-5, &mut |_| 1.0);
     assert_eq!(fixture.analyse().crater_width_m, 0.0);
+}
+
+#[test]
+fn depths_from_the_highest_top_surface_move_by_the_difference_of_the_surfaces() {
+    // On the first frame, column 12 (2.2 mm from the impact point) stands 1.5 d above the flat
+    // surface and column 3 (6.8 mm away, outside ±5 mm) 4 d: the highest top within ±5 mm is
+    // column 12's.
+    let (mut fixture, _) = poncelet_fixture(Scene::new(V0, 1), DT, &mut |_| 1.0);
+    let raised = |c: usize| match c {
+        12 => -1.5 * GRAIN_D_M,
+        3 => -4.0 * GRAIN_D_M,
+        _ => 0.0,
+    };
+    fixture.frames[0] = bed_frame(0.0, &raised, SURFACE_M + 3.0 * PROJECTILE_RADIUS_M);
+    let top_of_column_12 = {
+        let f = &fixture.frames[0];
+        let k = 12 * LAYERS + LAYERS - 1;
+        f64::from(f.y[k]) + f64::from(f.r[k])
+    };
+    let file = fixture.write();
+    let rec = Recording::open(&file.0).expect("open");
+    let recorded = analyse_in_full_with(&rec, SurfaceDefinition::ColumnMean).expect("analyse").stats;
+    let highest = analyse_in_full_with(&rec, SurfaceDefinition::HighestTop).expect("analyse").stats;
+    assert_eq!(recorded, analyse(&rec).expect("analyse"), "column-mean is the default");
+    assert_eq!(recorded.surface_height_m, SURFACE_M, "the recording's surface");
+    assert_eq!(highest.surface_height_m, top_of_column_12);
+    let shift = top_of_column_12 - SURFACE_M;
+    assert!((shift - 1.5 * GRAIN_D_M).abs() < 1e-6, "shift {shift}");
+    assert_eq!(highest.max_depth_m, recorded.max_depth_m + shift);
+    assert_eq!(highest.final_depth_m, recorded.final_depth_m + shift);
+    // Nothing else of the run depends on where the surface is.
+    assert_eq!(highest.time_of_max_depth_s, recorded.time_of_max_depth_s);
+    assert_eq!(highest.drag, recorded.drag);
+    assert_eq!(highest.stop_reason, recorded.stop_reason);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -4,12 +4,14 @@ pub mod crater;
 pub mod descent;
 pub mod drag;
 pub mod samples;
+pub mod surface;
 
 use serde::Serialize;
 
 use crate::recording::{Recording, RecordingError};
 use descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
 use drag::DragFit;
+use surface::SurfaceDefinition;
 
 /// What one impact recording says (SI; fractions of the launch kinetic energy).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -150,10 +152,26 @@ pub struct Analysis {
 
 /// [`analyse`], keeping what it read (for per-run plots).
 pub fn analyse_in_full(rec: &Recording) -> Result<Analysis, RecordingError> {
-    let p = params(rec)?;
-    let proj = samples::projectile_samples(rec)?;
+    analyse_in_full_with(rec, SurfaceDefinition::default())
+}
+
+/// [`analyse_in_full`] with depths measured from the surface of `surface` (the samples it
+/// returns carry those depths too).
+pub fn analyse_in_full_with(rec: &Recording, surface: SurfaceDefinition) -> Result<Analysis, RecordingError> {
+    let mut p = params(rec)?;
+    let mut proj = samples::projectile_samples(rec)?;
     let energy = samples::energy_samples(rec)?;
     let missing = |what: &str| RecordingError::Missing { path: rec.path().into(), what: what.into() };
+    let (f0, f1) = samples::first_and_last_frames(rec)?;
+    if surface == SurfaceDefinition::HighestTop {
+        // The projectile is the last disc of an impact recording's frames.
+        let projectile = f0.x_m.len().checked_sub(1);
+        let top = surface::highest_top_m(&f0.x_m, &f0.y_m, &f0.radius_m, p.impact_x, |i| Some(i) != projectile)
+            .ok_or_else(|| missing("no bed disc within ±5 mm of the impact point on the first frame (surface = highest-top)"))?;
+        let shift = top - p.surface;
+        proj.iter_mut().for_each(|s| s.depth_m += shift);
+        p.surface = top;
+    }
     let (first, last) = (proj.first().ok_or_else(|| missing("no /projectile/state"))?, proj.last().ok_or_else(|| missing("no /projectile/state"))?);
     let (e0, e1) = (energy.first().ok_or_else(|| missing("no /energy"))?, energy.last().ok_or_else(|| missing("no /energy"))?);
 
@@ -183,7 +201,6 @@ pub fn analyse_in_full(rec: &Recording) -> Result<Analysis, RecordingError> {
     }
     let stop_reason = p.outcome.or(replayed).unwrap_or(StopReason::NotArrested);
 
-    let (f0, f1) = samples::first_and_last_frames(rec)?;
     let column = p.grain_diameter;
     // The projectile is the last disc of an impact recording's frames. On the last frame the
     // surface is that of the bed: grains connected to the floor through grains within a tenth

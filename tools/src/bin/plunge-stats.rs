@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use plunge_tools::analysis::{analyse_in_full, RunStats};
+use plunge_tools::analysis::surface::SurfaceDefinition;
+use plunge_tools::analysis::{analyse_in_full_with, RunStats};
 use plunge_tools::figure_file::FigureFormat;
 use plunge_tools::provenance;
 use plunge_tools::recording::Recording;
@@ -60,6 +61,11 @@ struct Args {
     /// the reason and kept out of the groups.
     #[arg(long)]
     include_partial: bool,
+    /// The surface depths are measured from: the recording's (`column-mean`: the mean column
+    /// top within ±3 projectile radii of the impact point, at launch) or `highest-top` (the
+    /// highest disc top within ±5 mm of it, on the first frame).
+    #[arg(long, value_enum, default_value_t = SurfaceDefinition::ColumnMean)]
+    surface: SurfaceDefinition,
     /// Analyse together runs whose scenes differ in more than the grouping key, the impact
     /// speed and the seed (another bed size, box, contact law, step, …). Default: refused,
     /// naming the first differing scene key.
@@ -230,7 +236,7 @@ fn main() -> ExitCode {
     }
     for file in &args.files {
         let outcome = Recording::open(file).map_err(anyhow::Error::from).and_then(|rec| {
-            let analysis = analyse_in_full(&rec)?;
+            let analysis = analyse_in_full_with(&rec, args.surface)?;
             if let Some(dir) = &args.run_plots {
                 let name = std::path::Path::new(file).file_stem().unwrap_or_default().to_string_lossy().into_owned();
                 let path = dir.join(format!("{name}.{}", args.format.extension()));
@@ -294,7 +300,7 @@ fn main() -> ExitCode {
         outln!(
             out,
             "{}",
-            serde_json::json!({ "group_by": args.group_by, "fit_options": args.fit_options(), "runs": all, "left_out": left_out, "groups": groups })
+            serde_json::json!({ "group_by": args.group_by, "fit_options": args.fit_options(), "surface": args.surface, "runs": all, "left_out": left_out, "groups": groups })
         );
     } else if args.csv {
         outln!(out, "{CSV_COLUMNS}");
