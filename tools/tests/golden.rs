@@ -635,3 +635,18 @@ fn each_tool_names_and_describes_itself() {
         assert!(String::from_utf8_lossy(&help.stdout).starts_with(about), "{name} -h: {}", String::from_utf8_lossy(&help.stdout));
     }
 }
+
+#[test]
+fn a_bed_and_the_impact_on_it_have_the_same_structure() {
+    // The settled bed of bed.mcap (its last frame) is the bed of run.mcap at launch (its first
+    // frame without the projectile): two paths through `--bed-structure`, one answer.
+    use plunge_tools::analysis::structure;
+    use plunge_tools::recording::Recording;
+    let of = |name: &str| structure::of_recording(&Recording::open(&golden_dir().join(name)).expect("open")).expect("structure");
+    let (bed, run) = (of("bed.mcap"), of("run.mcap"));
+    assert_eq!(bed, run);
+    assert!(bed.window_discs > 0 && bed.packing_fraction > 0.5 && bed.packing_fraction < 0.91, "{bed:?}");
+    let (stdout, _) = run_tool(STATS, &["--bed-structure".as_ref(), "--json".as_ref(), golden_dir().join("bed.mcap").as_os_str()]);
+    let json: serde_json::Value = serde_json::from_str(&stdout).expect("json");
+    assert_eq!(json["beds"][0]["structure"]["window_discs"].as_u64(), Some(bed.window_discs as u64));
+}

@@ -4,6 +4,7 @@ pub mod crater;
 pub mod descent;
 pub mod drag;
 pub mod samples;
+pub mod structure;
 pub mod surface;
 
 use serde::Serialize;

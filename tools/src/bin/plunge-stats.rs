@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use plunge_tools::analysis::structure;
 use plunge_tools::analysis::surface::SurfaceDefinition;
 use plunge_tools::analysis::{analyse_in_full_with, RunStats};
 use plunge_tools::figure_file::FigureFormat;
@@ -66,6 +67,11 @@ struct Args {
     /// highest disc top within ±5 mm of it, on the first frame).
     #[arg(long, value_enum, default_value_t = SurfaceDefinition::ColumnMean)]
     surface: SurfaceDefinition,
+    /// Report the structure of each recording's bed instead of its impact: packing fraction,
+    /// coordination number, rattlers and crystallinity (|ψ₆|) away from walls and top
+    /// (docs/physics.md); of a bed recording its settled bed, of an impact its bed at launch.
+    #[arg(long)]
+    bed_structure: bool,
     /// Analyse together runs whose scenes differ in more than the grouping key, the impact
     /// speed and the seed (another bed size, box, contact law, step, …). Default: refused,
     /// naming the first differing scene key.
@@ -221,8 +227,63 @@ fn create_plot_folder(flag: &str, dir: &std::path::Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{flag} {}: cannot create this folder for the plots: {e}", dir.display()))
 }
 
+/// Writes the report to stdout; false (after saying why) if that failed. A reader that closed
+/// stdout early (`| head`) is not an error: the rest is dropped quietly.
+fn print_report(out: &str) -> bool {
+    match std::io::stdout().lock().write_all(out.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            eprintln!("error: cannot write the report: {e}");
+            false
+        }
+        _ => true,
+    }
+}
+
+/// `--bed-structure`: one row (or JSON object) per recording; exit status 1 if one failed.
+fn report_bed_structures(args: &Args) -> ExitCode {
+    let mut rows = Vec::new();
+    let mut failed = 0;
+    for file in &args.files {
+        match Recording::open(file).map_err(anyhow::Error::from).and_then(|rec| {
+            let seed = rec.metadata()?.get("scene").and_then(|m| m.get("seed")).cloned().unwrap_or_default();
+            Ok((seed, structure::of_recording(&rec)?))
+        }) {
+            Ok((seed, b)) => rows.push((file.display().to_string(), seed, b)),
+            Err(e) => {
+                eprintln!("error: {}: {e:#}", file.display());
+                failed += 1;
+            }
+        }
+    }
+    let mut out = String::new();
+    if args.json {
+        let beds: Vec<_> = rows.iter().map(|(file, seed, b)| serde_json::json!({ "file": file, "seed": seed, "structure": b })).collect();
+        outln!(out, "{}", serde_json::json!({ "beds": beds }));
+    } else {
+        outln!(out, "{:<40} {:>5} {:>7} {:>8} {:>6} {:>9} {:>6} {:>12}", "file", "seed", "discs", "phi", "Z", "rattlers", "psi6", "crystalline");
+        for (file, seed, b) in &rows {
+            outln!(
+                out,
+                "{file:<40} {seed:>5} {:>7} {:>8.4} {:>6.3} {:>9.3} {:>6.3} {:>12.3}",
+                b.window_discs, b.packing_fraction, b.coordination_number, b.rattler_fraction, b.mean_psi6, b.crystalline_fraction
+            );
+        }
+    }
+    if !print_report(&out) {
+        return ExitCode::FAILURE;
+    }
+    if failed > 0 {
+        eprintln!("{failed} of {} recordings could not be analysed", args.files.len());
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
+    if args.bed_structure {
+        return report_bed_structures(&args);
+    }
     let mut runs: Vec<(String, RunStats)> = Vec::new();
     let mut scenes: Vec<provenance::Metadata> = Vec::new();
     let mut left_out: Vec<(String, String)> = Vec::new();
@@ -310,12 +371,8 @@ fn main() -> ExitCode {
     } else {
         print_table(&mut out, &runs, &groups, &args.group_by);
     }
-    // A reader that closed stdout early (`| head`) is not an error: stop quietly.
-    if let Err(e) = std::io::stdout().lock().write_all(out.as_bytes()) {
-        if e.kind() != std::io::ErrorKind::BrokenPipe {
-            eprintln!("error: cannot write the report: {e}");
-            return ExitCode::FAILURE;
-        }
+    if !print_report(&out) {
+        return ExitCode::FAILURE;
     }
     if let Some(dir) = &args.plot {
         let extension = args.format.extension();

@@ -1,0 +1,192 @@
+//! The structure of a settled bed: packing fraction, coordination number and crystallinity,
+//! so that beds made by different protocols (plunge's pour, another code's settling, a
+//! jittered lattice) can be told apart before their impacts are compared.
+//!
+//! Definitions (2D discs; docs/physics.md):
+//! - the **window**: discs whose centres lie at least [`EDGE_GAP_DIAMETERS`] mean diameters
+//!   from the side walls, the floor and the bed's top (the highest disc top), so that the
+//!   walls' and the free surface's layering does not count;
+//! - **packing fraction** φ: the disc area inside the window over the window's area (each
+//!   disc cut by the window's edges, so a lattice gives its exact φ);
+//! - **coordination number** Z: the mean number of discs each window disc overlaps
+//!   (centre distance below r_i + r_j); discs without a contact (rattlers) count with 0;
+//! - **crystallinity**: the bond-orientational order |ψ₆| = |⟨exp(6iθ)⟩| over the bonds to
+//!   the neighbours within [`NEIGHBOUR_CUTOFF`] × (r_i + r_j), averaged over the window's
+//!   discs, and the fraction of them with |ψ₆| > [`CRYSTALLINE_PSI6`]. A triangular lattice
+//!   has |ψ₆| = 1, a square one 0, a random close packing of discs about 0.4–0.6.
+
+use serde::Serialize;
+
+use crate::recording::{Recording, RecordingError};
+
+/// Distance of the window from walls, floor and top, in mean disc diameters.
+pub const EDGE_GAP_DIAMETERS: f64 = 2.0;
+/// Neighbours of the bond-order parameter: centres within this factor of r_i + r_j.
+pub const NEIGHBOUR_CUTOFF: f64 = 1.2;
+/// A disc whose |ψ₆| exceeds this is counted as crystalline.
+pub const CRYSTALLINE_PSI6: f64 = 0.7;
+
+/// The structure of one bed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BedStructure {
+    /// Discs whose centres lie in the window (those Z and ψ₆ average over).
+    pub window_discs: usize,
+    /// Packing fraction φ in the window (dimensionless).
+    pub packing_fraction: f64,
+    /// Mean contacts per window disc (dimensionless).
+    pub coordination_number: f64,
+    /// Fraction of window discs without a contact.
+    pub rattler_fraction: f64,
+    /// Mean |ψ₆| over the window's discs (dimensionless, 0–1).
+    pub mean_psi6: f64,
+    /// Fraction of window discs with |ψ₆| > [`CRYSTALLINE_PSI6`].
+    pub crystalline_fraction: f64,
+}
+
+/// The structure of the discs `(x_m[i], y_m[i], radius_m[i])` for the `i` with `counts(i)`,
+/// in a box from x = 0 to `width_m` with its floor at y = 0; `None` if the window holds no disc.
+pub fn bed_structure(x_m: &[f32], y_m: &[f32], radius_m: &[f32], width_m: f64, counts: impl Fn(usize) -> bool) -> Option<BedStructure> {
+    let discs: Vec<(f64, f64, f64)> =
+        (0..x_m.len()).filter(|&i| counts(i)).map(|i| (f64::from(x_m[i]), f64::from(y_m[i]), f64::from(radius_m[i]))).collect();
+    if discs.is_empty() {
+        return None;
+    }
+    let mean_diameter = 2.0 * discs.iter().map(|d| d.2).sum::<f64>() / discs.len() as f64;
+    let top = discs.iter().map(|d| d.1 + d.2).fold(f64::NEG_INFINITY, f64::max);
+    let gap = EDGE_GAP_DIAMETERS * mean_diameter;
+    let (x0, x1, y0, y1) = (gap, width_m - gap, gap, top - gap);
+    if x1 <= x0 || y1 <= y0 {
+        return None;
+    }
+    let inside: Vec<usize> = (0..discs.len()).filter(|&k| (x0..x1).contains(&discs[k].0) && (y0..y1).contains(&discs[k].1)).collect();
+    if inside.is_empty() {
+        return None;
+    }
+    // Each disc's area inside the window: its area less the segments beyond each edge (exact
+    // but for a disc that crosses two edges at a corner, of which there are at most four).
+    let area: f64 = discs
+        .iter()
+        .map(|&(x, y, r)| {
+            let beyond = outside_segment_m2(x - x0, r) + outside_segment_m2(x1 - x, r) + outside_segment_m2(y - y0, r) + outside_segment_m2(y1 - y, r);
+            (std::f64::consts::PI * r * r - beyond).max(0.0)
+        })
+        .sum();
+    let (mut contacts, mut rattlers, mut psi6_sum, mut crystalline) = (0usize, 0usize, 0.0, 0usize);
+    for &k in &inside {
+        let (xk, yk, rk) = discs[k];
+        let (mut touching, mut re, mut im, mut bonds) = (0usize, 0.0, 0.0, 0usize);
+        for (m, &(xm, ym, rm)) in discs.iter().enumerate() {
+            if m == k {
+                continue;
+            }
+            let (dx, dy) = (xm - xk, ym - yk);
+            let distance = dx.hypot(dy);
+            if distance < rk + rm {
+                touching += 1;
+            }
+            if distance < NEIGHBOUR_CUTOFF * (rk + rm) {
+                let angle = 6.0 * dy.atan2(dx);
+                re += angle.cos();
+                im += angle.sin();
+                bonds += 1;
+            }
+        }
+        contacts += touching;
+        rattlers += usize::from(touching == 0);
+        let psi6 = if bonds > 0 { re.hypot(im) / bonds as f64 } else { 0.0 };
+        psi6_sum += psi6;
+        crystalline += usize::from(psi6 > CRYSTALLINE_PSI6);
+    }
+    let n = inside.len() as f64;
+    Some(BedStructure {
+        window_discs: inside.len(),
+        packing_fraction: area / ((x1 - x0) * (y1 - y0)),
+        coordination_number: contacts as f64 / n,
+        rattler_fraction: rattlers as f64 / n,
+        mean_psi6: psi6_sum / n,
+        crystalline_fraction: crystalline as f64 / n,
+    })
+}
+
+/// The structure of the bed a recording holds: the settled bed of a bed recording
+/// (`run.kind = prepare`: its last particle frame), the bed at launch of an impact recording
+/// (its first frame, without the projectile, the last disc).
+pub fn of_recording(rec: &Recording) -> Result<BedStructure, RecordingError> {
+    let metadata = rec.metadata()?;
+    let path = rec.path();
+    let width_m = Recording::metadata_number(&metadata, path, "scene", "box.width_m")?;
+    let (first, last) = super::samples::first_and_last_frames(rec)?;
+    let (frame, skip_last) = match metadata.get("run").and_then(|m| m.get("kind")).map(String::as_str) {
+        Some("prepare") => (last, false),
+        Some("impact") => (first, true),
+        other => {
+            let what = format!("neither a bed nor an impact recording (run.kind = {})", other.unwrap_or("none"));
+            return Err(RecordingError::Missing { path: path.into(), what });
+        }
+    };
+    let projectile = if skip_last { frame.x_m.len().checked_sub(1) } else { None };
+    bed_structure(&frame.x_m, &frame.y_m, &frame.radius_m, width_m, |i| Some(i) != projectile)
+        .ok_or_else(|| RecordingError::Missing { path: path.into(), what: "no disc far enough from the walls and the top".into() })
+}
+
+/// The area of a disc of radius `r` beyond a straight edge, its centre at signed distance
+/// `inside` from the edge (positive on the window's side): a circular segment.
+fn outside_segment_m2(inside: f64, r: f64) -> f64 {
+    let d = inside.clamp(-r, r);
+    r * r * (d / r).acos() - d * (r * r - d * d).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Discs of radius `r` on a lattice with spacing slightly below 2r (so neighbours overlap),
+    /// rows `dy` apart, every other row shifted by `shift`, filling a box `width` wide.
+    fn lattice(r: f64, spacing: f64, dy: f64, shift: f64, width: f64, rows: usize) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        let (mut x, mut y, mut rs) = (Vec::new(), Vec::new(), Vec::new());
+        for row in 0..rows {
+            let mut cx = r + if row % 2 == 1 { shift } else { 0.0 };
+            while cx + r <= width {
+                x.push(cx as f32);
+                y.push((r + row as f64 * dy) as f32);
+                rs.push(r as f32);
+                cx += spacing;
+            }
+        }
+        (x, y, rs)
+    }
+
+    #[test]
+    fn a_triangular_lattice_is_crystalline_with_six_contacts() {
+        let (r, s) = (0.0005, 0.000999);
+        let (x, y, rs) = lattice(r, s, s * 3f64.sqrt() / 2.0, s / 2.0, 0.05, 40);
+        let b = bed_structure(&x, &y, &rs, 0.05, |_| true).expect("structure");
+        // Close packing: φ = π/(2√3) at touching spacing (here 0.1 % tighter).
+        let close = std::f64::consts::PI / (2.0 * 3f64.sqrt()) * (2.0 * r / s).powi(2);
+        assert!((b.packing_fraction - close).abs() < 0.002, "φ = {} against {close}", b.packing_fraction);
+        assert_eq!(b.coordination_number, 6.0);
+        assert_eq!(b.rattler_fraction, 0.0);
+        assert!(b.mean_psi6 > 0.999 && b.crystalline_fraction == 1.0, "{b:?}");
+    }
+
+    #[test]
+    fn a_square_lattice_has_four_contacts_and_no_sixfold_order() {
+        let (r, s) = (0.0005, 0.000999);
+        let (x, y, rs) = lattice(r, s, s, 0.0, 0.05, 40);
+        let b = bed_structure(&x, &y, &rs, 0.05, |_| true).expect("structure");
+        let square = std::f64::consts::PI / 4.0 * (2.0 * r / s).powi(2);
+        assert!((b.packing_fraction - square).abs() < 0.002, "φ = {} against {square}", b.packing_fraction);
+        assert_eq!(b.coordination_number, 4.0);
+        // The four bonds at 0°, 90°, 180°, 270°: exp(6iθ) = 1, −1, 1, −1, which cancel.
+        assert!(b.mean_psi6 < 1e-9 && b.crystalline_fraction == 0.0, "{b:?}");
+    }
+
+    #[test]
+    fn separated_discs_are_rattlers_and_skipped_discs_do_not_count() {
+        let (r, s) = (0.0005, 0.0015);
+        let (x, y, rs) = lattice(r, s, s, 0.0, 0.05, 30);
+        let b = bed_structure(&x, &y, &rs, 0.05, |_| true).expect("structure");
+        assert_eq!((b.coordination_number, b.rattler_fraction), (0.0, 1.0));
+        assert_eq!(bed_structure(&x, &y, &rs, 0.05, |_| false), None);
+    }
+}
