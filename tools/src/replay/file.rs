@@ -3,11 +3,8 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use mcap::records::Record;
-use mcap::Summary;
-
-use mcap::records::{ChunkIndex, MessageIndexEntry};
-use mcap::Message;
+use mcap::records::{ChunkIndex, MessageIndexEntry, Record};
+use mcap::{Message, Summary};
 
 use super::error::{ReplayError, Result};
 use super::file_bytes::FileBytes;
@@ -64,7 +61,7 @@ impl McapFile {
         let io = |source| ReplayError::Io { path: name.clone(), source };
         let file = std::fs::File::open(path).map_err(io)?;
         let len = file.metadata().map_err(io)?.len();
-        Self::from_file_bytes(name.clone(), FileBytes::OnDisk { file, len }, allow_unfinished)
+        Self::from_file_bytes(name, FileBytes::OnDisk { file, len }, allow_unfinished)
     }
 
     /// A finished recording from its bytes; `name` is used in messages.

@@ -294,12 +294,6 @@ pub fn add_record(
     Ok(())
 }
 
-/// Whether a record that an index puts at `offset` with `length` bytes lies in a file of
-/// `file_len` bytes and can hold a record prefix.
-pub fn index_in_file(offset: u64, length: u64, file_len: usize) -> bool {
-    length >= RECORD_PREFIX as u64 && offset.checked_add(length).is_some_and(|end| end <= file_len as u64)
-}
-
 /// The little-endian u64 at `at`, if the bytes are there.
 fn u64_at(bytes: &[u8], at: usize) -> Option<u64> {
     let b = bytes.get(at..at.checked_add(8)?)?;
