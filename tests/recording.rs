@@ -1086,3 +1086,115 @@ fn unstable_step_records_the_failed_state() {
         "last recorded step of each channel vs the failed step {failed_step}"
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// 6. Contact forces: `/contacts/forces` on request, each force the one the step applied.
+// ---------------------------------------------------------------------------------------
+
+/// Recorded with `contact_forces`, checkpoints and samples at every frame step: at each frame
+/// step after the first, the recorded forces, added onto the bodies they act on, give every
+/// disc's contact force of that step as its checkpoint holds it (to rounding: the bed's sums
+/// run in another order), the projectile's exactly (its contacts are recorded in the order the
+/// stepper adds them); their count is the step's contact count; a default recording has no
+/// such channel.
+#[test]
+fn recorded_contact_forces_add_up_to_every_discs_contact_force() {
+    let dir = TempDir::new("contact-forces");
+    let scene = Scene::from_toml(&short_scene_toml(), "short small scene").expect("valid scene");
+    let bed = small_bed(&scene);
+    let mut impact = Impact::launch(&scene, &bed);
+    let dt = scene.time.dt_s;
+    let every = 10u64;
+    let interval_s = every as f64 * dt;
+    let options = RecorderOptions {
+        frame_interval_s: interval_s,
+        viewer_interval_s: interval_s,
+        sample_interval_s: interval_s,
+        checkpoint_interval_s: Some(interval_s),
+        contact_forces: true,
+        ..RecorderOptions::impact()
+    };
+    let walls = &scene.container.walls;
+    let geometry = ViewerGeometry {
+        width_m: scene.container.width_m,
+        height_m: scene.container.height_m,
+        walls: (walls.contains(&WallName::Bottom), walls.contains(&WallName::Left), walls.contains(&WallName::Right)),
+        projectile: Some(impact.projectile),
+        hot_speed_m_per_s: scene.projectile.impact_speed_m_per_s,
+    };
+    let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
+    let path = dir.join("forces.mcap");
+    let mut recorder =
+        Recorder::create(&path, options, dt, geometry.clone(), Some(context), Vec::new(), Vec::new()).expect("recorder");
+    recorder.start(&impact.world, dt).expect("start");
+    impact.run(&mut recorder, &AtomicBool::new(false)).expect("the short impact runs");
+    let last = impact.world.step;
+    recorder.finish(&impact.world, dt).expect("finish");
+
+    let bytes = read_bytes(&path);
+    let messages = read_messages(&bytes, "contact forces");
+    let forces = on(&messages, topics::CONTACT_FORCES);
+    let steps: Vec<u64> = forces.iter().map(|m| pb::root_as_contact_forces(&m.data).expect("decodes").step()).collect();
+    assert_eq!(steps, (1..=last / every).map(|k| k * every).collect::<Vec<_>>(), "/contacts/forces at every frame step after the first");
+    let checkpoints: BTreeMap<u64, pb::Checkpoint<'_>> = on(&messages, topics::CHECKPOINT)
+        .into_iter()
+        .map(|m| pb::root_as_checkpoint(&m.data).expect("decodes"))
+        .map(|c| (c.step(), c))
+        .collect();
+    let samples = |topic| -> BTreeMap<u64, &Message<'static>> {
+        on(&messages, topic).into_iter().map(|m| (m.log_time, m)).collect()
+    };
+    let (projectile_samples, energy_samples) = (samples(topics::PROJECTILE_STATE), samples(topics::ENERGY));
+    let p = impact.projectile;
+    let (mut touched_projectile, mut walls_seen, mut sliding_or_sticking) = (0, 0, 0);
+    for m in &forces {
+        let f = pb::root_as_contact_forces(&m.data).expect("decodes");
+        let what = format!("/contacts/forces at step {}", f.step());
+        let records: Vec<pb::ContactForce> = f.forces().expect("forces").iter().copied().collect();
+        let c = checkpoints.get(&f.step()).unwrap_or_else(|| panic!("{what}: no checkpoint at that step"));
+        let n = c.x_m().expect("x").len();
+        let mut sum = vec![glam::DVec2::ZERO; n];
+        let mut scale = 0.0f64;
+        for r in &records {
+            let normal = glam::DVec2::new(r.normal_x(), r.normal_y());
+            assert!((normal.length() - 1.0).abs() < 1e-12, "{what}: normal {normal} is not a unit vector");
+            assert!(r.overlap_m() > 0.0, "{what}: a contact of overlap {} m", r.overlap_m());
+            let on_second = normal * r.normal_force_n() + normal.perp() * r.tangential_force_n();
+            sum[r.first() as usize] -= on_second;
+            match r.second() as usize {
+                j if j < n => sum[j] += on_second,
+                _ => walls_seen += 1,
+            }
+            scale = scale.max(r.normal_force_n().abs());
+            sliding_or_sticking += usize::from(r.tangential_force_n() != 0.0);
+        }
+        let (fx, fy) = (c.force_x_n().expect("fx"), c.force_y_n().expect("fy"));
+        for i in 0..n {
+            let want = glam::DVec2::new(fx.get(i), fy.get(i));
+            if i == p {
+                assert_eq!(sum[i], want, "{what}: the projectile's contact force, added up in the stepper's order");
+            } else {
+                assert!((sum[i] - want).length() <= 1e-12 * scale, "{what}: disc {i}: forces add up to {}, checkpoint {want}", sum[i]);
+            }
+        }
+        let t = log_time_of(f.time_s());
+        let energy = pb::root_as_energy(&energy_samples[&t].data).expect("decodes");
+        assert_eq!(records.len() as u32, energy.contact_count(), "{what}: one record per touching contact");
+        let projectile = pb::root_as_projectile_state(&projectile_samples[&t].data).expect("decodes");
+        let projectile_contacts =
+            records.iter().filter(|r| (r.first() as usize == p || r.second() as usize == p) && (r.second() as usize) < n).count();
+        assert_eq!(projectile_contacts as u32, projectile.contact_count(), "{what}: the projectile's contacts");
+        touched_projectile += usize::from(projectile_contacts > 0);
+    }
+    assert!(touched_projectile > 0 && walls_seen > 0 && sliding_or_sticking > 0, "the test saw projectile contacts ({touched_projectile} frames), wall contacts ({walls_seen}) and friction ({sliding_or_sticking})");
+
+    // Off by default: no channel at all.
+    let default_path = dir.join("default.mcap");
+    let mut impact = Impact::launch(&scene, &bed);
+    let mut recorder = Recorder::create(&default_path, RecorderOptions::impact(), dt, geometry, Some(context), Vec::new(), Vec::new()).expect("recorder");
+    recorder.start(&impact.world, dt).expect("start");
+    impact.run(&mut recorder, &AtomicBool::new(false)).expect("the short impact runs");
+    recorder.finish(&impact.world, dt).expect("finish");
+    let summary = Summary::read(&read_bytes(&default_path)).expect("summary").expect("a summary");
+    assert!(summary.channels.values().all(|c| c.topic != topics::CONTACT_FORCES), "a default recording has /contacts/forces");
+}

@@ -31,6 +31,13 @@ replay=${CARGO_TARGET_DIR:-target}/release/plunge-replay
 "$replay" "$recordings/run.mcap" --at-s 2e-4 > "$recordings/bed-at.csv" 2>/dev/null
 "$venv/bin/python" tests/python/numpy_reader.py "$recordings/run.mcap" "$recordings/projectile.csv" \
   "$recordings/energy.csv" "$recordings/bed-at.csv" 2e-4
+# /contacts/forces (recorded on request) through the package, against plunge-replay and against
+# the projectile's recorded contact force.
+"$plunge" run --scene fixtures/scenes/small.toml --bed "$recordings/bed.mcap" --out-dir "$recordings" \
+  -o forces.mcap --time-cap-s 5e-4 --contact-forces true --frame-interval-s 2e-5 --sample-interval-s 2e-5 >/dev/null
+"$venv/bin/python" tests/python/read_recording.py "$recordings/forces.mcap"
+"$replay" "$recordings/forces.mcap" -y '^/contacts/forces$' --format csv > "$recordings/forces.csv"
+"$venv/bin/python" tests/python/contact_forces.py "$recordings/forces.mcap" "$recordings/forces.csv"
 # A sliced recording (plunge-slice) is a valid MCAP for the independent reader too.
 "${CARGO_TARGET_DIR:-target}/release/plunge-slice" "$recordings/run.mcap" -o "$recordings/sliced.mcap" --every 2 -n '/contacts'
 "$venv/bin/python" - "$recordings/sliced.mcap" <<'PY'

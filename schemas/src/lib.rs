@@ -62,6 +62,9 @@ pub mod topics {
     pub const PARTICLES_STATE: &str = "/particles/state";
     /// Contacts that began or ended: `plunge.ContactEvents`.
     pub const CONTACTS: &str = "/contacts";
+    /// The force of every touching contact at the particle-frame steps:
+    /// `plunge.ContactForces` (only in recordings that ask for it; see [`OPTIONAL`]).
+    pub const CONTACT_FORCES: &str = "/contacts/forces";
     /// The projectile's state: `plunge.ProjectileState`.
     pub const PROJECTILE_STATE: &str = "/projectile/state";
     /// The energy ledger: `plunge.Energy`.
@@ -86,6 +89,9 @@ pub mod topics {
         (TF, &crate::schema::FRAME_TRANSFORM),
         (LOG, &crate::schema::LOG),
     ];
+
+    /// Topics whose channel a recording has only when it was asked to record them.
+    pub const OPTIONAL: [(&str, &crate::schema::SchemaInfo); 1] = [(CONTACT_FORCES, &crate::schema::CONTACT_FORCES)];
 }
 
 /// What the viewer scenes and the pictures of the tools show alike.
@@ -139,6 +145,11 @@ pub mod schema {
         name: "plunge.ContactEvents",
         bfbs: include_bytes!("../bfbs/plunge/ContactEvents.bfbs"),
     };
+    /// `plunge.ContactForces`.
+    pub const CONTACT_FORCES: SchemaInfo = SchemaInfo {
+        name: "plunge.ContactForces",
+        bfbs: include_bytes!("../bfbs/plunge/ContactForces.bfbs"),
+    };
     /// `plunge.ProjectileState`.
     pub const PROJECTILE_STATE: SchemaInfo = SchemaInfo {
         name: "plunge.ProjectileState",
@@ -170,9 +181,10 @@ pub mod schema {
         bfbs: include_bytes!("../bfbs/foxglove/Log.bfbs"),
     };
 
-    const ALL: [SchemaInfo; 8] = [
+    const ALL: [SchemaInfo; 9] = [
         PARTICLE_FRAME,
         CONTACT_EVENTS,
+        CONTACT_FORCES,
         PROJECTILE_STATE,
         ENERGY,
         CHECKPOINT,
@@ -190,6 +202,7 @@ pub mod schema {
     pub fn for_topic(topic: &str) -> Option<&'static SchemaInfo> {
         crate::topics::ALL
             .iter()
+            .chain(&crate::topics::OPTIONAL)
             .find(|(t, _)| *t == topic)
             .map(|(_, s)| *s)
     }

@@ -70,6 +70,7 @@ fn names_encodings_and_topics() {
         [
             "plunge.ParticleFrame",
             "plunge.ContactEvents",
+            "plunge.ContactForces",
             "plunge.ProjectileState",
             "plunge.Energy",
             "plunge.Checkpoint",
@@ -92,10 +93,15 @@ fn names_encodings_and_topics() {
         schema::for_topic(topics::TF),
         Some(&schema::FRAME_TRANSFORM)
     );
+    assert_eq!(
+        schema::for_topic(topics::CONTACT_FORCES),
+        Some(&schema::CONTACT_FORCES)
+    );
     assert_eq!(schema::for_topic("/nope"), None);
-    let topic_names: BTreeSet<&str> = topics::ALL.iter().map(|(t, _)| *t).collect();
-    assert_eq!(topic_names.len(), 8, "topics are distinct");
-    let topic_schemas: BTreeSet<&str> = topics::ALL.iter().map(|(_, s)| s.name).collect();
+    let every_topic = || topics::ALL.iter().chain(&topics::OPTIONAL);
+    let topic_names: BTreeSet<&str> = every_topic().map(|(t, _)| *t).collect();
+    assert_eq!(topic_names.len(), 9, "topics are distinct");
+    let topic_schemas: BTreeSet<&str> = every_topic().map(|(_, s)| s.name).collect();
     assert_eq!(
         topic_schemas,
         names.into_iter().collect(),
@@ -148,6 +154,34 @@ fn particle_frame_round_trip() {
     assert_eq!(get_f32(f.angle_rad()), angle);
     assert_eq!(get_f32(f.omega_rad_per_s()), omega);
     assert_eq!(get_f32(f.radius_m()), radius);
+}
+
+#[test]
+fn contact_forces_round_trip() {
+    let forces = [
+        plunge::ContactForce::new(0.6, -0.8, 1.0e-6, 2.5, -0.125, 3, 9),
+        plunge::ContactForce::new(0.0, -1.0, 2.5e-7, 12.5, 0.5, 9, u32::MAX - 2),
+    ];
+    let mut fbb = FlatBufferBuilder::new();
+    let args = plunge::ContactForcesArgs {
+        step: 42,
+        time_s: 0.75,
+        forces: Some(fbb.create_vector(&forces)),
+    };
+    let root = plunge::ContactForces::create(&mut fbb, &args);
+    plunge::finish_contact_forces_buffer(&mut fbb, root);
+
+    let c = plunge::root_as_contact_forces(fbb.finished_data()).expect("valid ContactForces");
+    assert_eq!((c.step(), c.time_s()), (42, 0.75));
+    let got: Vec<plunge::ContactForce> = c.forces().expect("forces").iter().copied().collect();
+    assert_eq!(got, forces);
+    let wall = &got[1];
+    assert_eq!((wall.first(), wall.second()), (9, u32::MAX - 2));
+    assert_eq!((wall.normal_x(), wall.normal_y()), (0.0, -1.0));
+    assert_eq!(
+        (wall.overlap_m(), wall.normal_force_n(), wall.tangential_force_n()),
+        (2.5e-7, 12.5, 0.5)
+    );
 }
 
 #[test]
@@ -845,6 +879,17 @@ fn plunge_struct_layouts() {
     assert_eq!(event.bytesize(), 72);
     assert_eq!(std::mem::size_of::<plunge::ContactEvent>(), 72);
 
+    let forces = parse(&schema::CONTACT_FORCES);
+    let force = forces
+        .objects()
+        .iter()
+        .find(|o| o.name() == "plunge.ContactForce")
+        .expect("ContactForce");
+    assert!(force.is_struct());
+    // 5 doubles and 2 uint32, no padding.
+    assert_eq!(force.bytesize(), 48);
+    assert_eq!(std::mem::size_of::<plunge::ContactForce>(), 48);
+
     let checkpoint = parse(&schema::CHECKPOINT);
     let spring = checkpoint
         .objects()
@@ -858,7 +903,7 @@ fn plunge_struct_layouts() {
 
 #[test]
 fn plunge_fields_are_documented_with_units() {
-    for info in &schema::all()[..5] {
+    for info in &schema::all()[..6] {
         let s = parse(info);
         for o in s.objects().iter() {
             assert!(

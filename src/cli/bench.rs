@@ -25,7 +25,8 @@ pub struct BenchCmd {
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
     /// Recording modes to compare: off, contacts (contact events computed, nothing written),
-    /// default (the impact defaults), every-step (every channel at every step).
+    /// default (the impact defaults), forces (the defaults and `/contacts/forces`), every-step
+    /// (every channel at every step).
     #[arg(long, value_delimiter = ',', default_value = "off")]
     recording: Vec<String>,
     /// Repetitions of the whole set of modes.
@@ -100,13 +101,14 @@ impl BenchCmd {
         let options = match mode {
             "off" | "contacts" => None,
             "default" => Some(RecorderOptions::impact()),
+            "forces" => Some(RecorderOptions { contact_forces: true, ..RecorderOptions::impact() }),
             "every-step" => Some(RecorderOptions {
                 frame_interval_s: 0.0,
                 viewer_interval_s: 0.0,
                 sample_interval_s: 0.0,
                 ..RecorderOptions::impact()
             }),
-            other => anyhow::bail!("--recording: unknown mode {other:?} (off, contacts, default, every-step)"),
+            other => anyhow::bail!("--recording: unknown mode {other:?} (off, contacts, default, forces, every-step)"),
         };
         let clock = std::time::Instant::now();
         let mut bytes = 0;

@@ -31,6 +31,11 @@ pub struct RecordArgs {
     /// Record contact begins and ends on `/contacts` [impact default true, prepare false].
     #[arg(long)]
     pub contact_events: Option<bool>,
+    /// Record the force of every touching contact (pair indices, normal, overlap in m, normal
+    /// and tangential force in N) on `/contacts/forces` at each particle-frame step after the
+    /// first, for force-chain studies [default false; ≈ 48 bytes per contact per frame].
+    #[arg(long)]
+    pub contact_forces: Option<bool>,
 }
 
 impl RecordArgs {
@@ -58,6 +63,9 @@ impl RecordArgs {
         }
         if let Some(v) = self.contact_events {
             o.contact_events = v;
+        }
+        if let Some(v) = self.contact_forces {
+            o.contact_forces = v;
         }
         if let Some(v) = self.viewer_time_scale {
             o.viewer_time_scale = check("viewer-time-scale", v, true)?;

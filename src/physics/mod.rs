@@ -2,6 +2,7 @@
 //! lists and the velocity-Verlet stepper. Knows nothing of scene files or recordings.
 
 pub mod bed_blocks;
+pub mod contact_forces;
 pub mod contacts;
 pub mod energy;
 pub mod error;
@@ -17,6 +18,7 @@ pub mod sleep;
 pub mod stepper;
 pub mod walls;
 
+pub use contact_forces::ContactForceRecord;
 pub use contacts::{ContactEvent, ContactEventKind, ContactMemory, ContactSet, SpringRecord};
 pub use energy::EnergyLedger;
 pub use error::StepError;

@@ -2,6 +2,7 @@
 //!
 //! The stepper is generic over its sink, so `()` (no sink) compiles to nothing.
 
+use super::contact_forces::ContactForceRecord;
 use super::contacts::{ContactEvent, ContactSet};
 use super::energy::EnergyLedger;
 use super::law::ContactTally;
@@ -26,6 +27,9 @@ pub struct StepView<'a> {
     pub tally: &'a ContactTally,
     /// Contacts that opened or closed during the step (empty unless the sink asks for them).
     pub contact_events: &'a [ContactEvent],
+    /// The force of every touching contact of the step (empty unless the sink asked for
+    /// them with [`StepSink::wants_contact_forces`]).
+    pub contact_forces: &'a [ContactForceRecord],
     /// Calm steps in a row of each disc towards sleeping (empty without sleeping).
     pub calm_steps: &'a [u32],
 }
@@ -37,6 +41,13 @@ pub trait StepSink {
 
     /// Whether the stepper should detect contact begins and ends for this sink.
     const CONTACT_EVENTS: bool = false;
+
+    /// Whether the step that ends at step index `step` should hand this sink the force of
+    /// every touching contact ([`StepView::contact_forces`]); asked before the step's force
+    /// evaluation. They cost a second pass over the contacts on those steps only.
+    fn wants_contact_forces(&self, _step: u64) -> bool {
+        false
+    }
 
     /// Called once per step after the state has advanced.
     fn end_step(&mut self, view: &StepView<'_>) -> Result<(), Self::Error>;

@@ -16,6 +16,7 @@ use glam::DVec2;
 use rayon::prelude::*;
 
 use super::bed_blocks::BedBlocks;
+use super::contact_forces::{self, ContactForceRecord};
 use super::contacts::{ContactEvent, ContactSet};
 use super::energy::EnergyLedger;
 use super::error::StepError;
@@ -87,6 +88,7 @@ impl World {
             ledger: &self.ledger,
             tally: &self.tally,
             contact_events,
+            contact_forces: &[],
             calm_steps: self.sleep.calm_steps(),
         }
     }
@@ -111,6 +113,8 @@ pub struct Stepper {
     config: StepperConfig,
     neighbours: NeighbourBuilder,
     events: Vec<ContactEvent>,
+    /// The step's contact forces, when the sink asks for them.
+    contact_forces: Vec<ContactForceRecord>,
     blow_up_scale_j: f64,
     energy_floor_j: f64,
     /// Block layout of the current bed pair list.
@@ -134,6 +138,7 @@ impl Stepper {
             config,
             neighbours,
             events: Vec::new(),
+            contact_forces: Vec::new(),
             blow_up_scale_j: 0.0,
             energy_floor_j: 0.0,
             blocks: BedBlocks::default(),
@@ -283,6 +288,11 @@ impl Stepper {
             self.rebuild(world);
         }
         self.events.clear();
+        self.contact_forces.clear();
+        if sink.wants_contact_forces(world.step + 1) {
+            let ctx = self.config.force_context(dt);
+            contact_forces::collect(&world.particles, &world.contacts, &ctx, &mut self.contact_forces);
+        }
         world.tally = if S::CONTACT_EVENTS {
             self.evaluate_forces::<true>(world, dt)
         } else {
@@ -311,7 +321,7 @@ impl Stepper {
         ledger.dissipated_friction_j += world.tally.dissipated_friction_j;
         ledger.lever_arm_work_j += world.tally.lever_arm_work_j;
         self.check(world, total_before_j)?;
-        let view = world.view(dt, &self.events);
+        let view = StepView { contact_forces: &self.contact_forces, ..world.view(dt, &self.events) };
         sink.end_step(&view).map_err(StepError::Sink)
     }
 

@@ -2,7 +2,7 @@
 
 use glam::DVec2;
 
-use crate::physics::{ContactEvent, EnergyLedger, Particles, SpringRecord, StepView, World};
+use crate::physics::{ContactEvent, ContactForceRecord, EnergyLedger, Particles, SpringRecord, StepView, World};
 
 
 /// Step index and exact simulated time of a message.
@@ -139,6 +139,15 @@ pub struct ContactBatch {
     pub events: Vec<(f64, ContactEvent)>,
 }
 
+/// The force of every touching contact at one step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactForcesData {
+    /// The step.
+    pub header: RecordHeader,
+    /// The contacts, in the stepper's order.
+    pub forces: Vec<ContactForceRecord>,
+}
+
 /// Severity of a `/log` message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LogLevel {
@@ -157,6 +166,7 @@ pub(crate) enum Packet {
     Projectile(ProjectileData),
     Energy(EnergyData),
     Contacts(ContactBatch),
+    ContactForces(ContactForcesData),
     Checkpoint(Box<CheckpointData>),
     Log { header: RecordHeader, level: LogLevel, message: String },
     Metadata { name: String, metadata: std::collections::BTreeMap<String, String> },

@@ -3,7 +3,7 @@
 use flatbuffers::FlatBufferBuilder;
 use plunge_schemas::{foxglove as fg, plunge as pb};
 
-use super::capture::{CheckpointData, ContactBatch, EnergyData, FrameData, LogLevel, ProjectileData};
+use super::capture::{CheckpointData, ContactBatch, ContactForcesData, EnergyData, FrameData, LogLevel, ProjectileData};
 use crate::physics::ContactEventKind;
 
 /// What the viewer scene draws besides the discs.
@@ -265,6 +265,23 @@ pub fn contacts(fbb: &mut FlatBufferBuilder<'_>, batch: &ContactBatch) -> Vec<u8
     let root = pb::ContactEvents::create(
         fbb,
         &pb::ContactEventsArgs { step: batch.header.step, time_s: batch.header.time_s, events: Some(events) },
+    );
+    fbb.finish(root, None);
+    fbb.finished_data().to_vec()
+}
+
+/// `plunge.ContactForces`.
+pub fn contact_forces(fbb: &mut FlatBufferBuilder<'_>, c: &ContactForcesData) -> Vec<u8> {
+    fbb.reset();
+    let forces: Vec<pb::ContactForce> = c
+        .forces
+        .iter()
+        .map(|f| pb::ContactForce::new(f.normal.x, f.normal.y, f.overlap_m, f.normal_force_n, f.tangential_force_n, f.first, f.second))
+        .collect();
+    let forces = fbb.create_vector(&forces);
+    let root = pb::ContactForces::create(
+        fbb,
+        &pb::ContactForcesArgs { step: c.header.step, time_s: c.header.time_s, forces: Some(forces) },
     );
     fbb.finish(root, None);
     fbb.finished_data().to_vec()

@@ -16,6 +16,9 @@ pub struct RecorderOptions {
     pub viewer_time_scale: f64,
     /// Whether `/contacts` records contact begins and ends.
     pub contact_events: bool,
+    /// Whether `/contacts/forces` records the force of every touching contact at the
+    /// particle-frame steps (after the first).
+    pub contact_forces: bool,
     /// zstd level.
     pub zstd_level: u32,
     /// Target uncompressed size of a chunk of small messages (bytes).
@@ -37,6 +40,7 @@ impl RecorderOptions {
             checkpoint_interval_s: Some(IMPACT_CHECKPOINT_INTERVAL_S),
             viewer_time_scale: 1.0,
             contact_events: true,
+            contact_forces: false,
             zstd_level: 3,
             chunk_size_bytes: 1 << 20,
         }

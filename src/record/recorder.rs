@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use crate::physics::{StepSink, StepView, World};
 
 use super::capture::{
-    CheckpointData, ContactBatch, EnergyData, FrameData, LogLevel, Packet, ProjectileData, RecordHeader,
+    CheckpointData, ContactBatch, ContactForcesData, EnergyData, FrameData, LogLevel, Packet, ProjectileData, RecordHeader,
 };
 use super::encode::ViewerGeometry;
 use super::error::RecordError;
@@ -44,6 +44,7 @@ pub struct Recorder {
     sample_every: u64,
     checkpoint_every: Option<u64>,
     contact_events: bool,
+    contact_forces: bool,
     projectile: Option<ProjectileContext>,
     batch: ContactBatch,
     start_total_j: Option<f64>,
@@ -70,6 +71,7 @@ impl Recorder {
             sample_every: every(options.sample_interval_s),
             checkpoint_every: options.checkpoint_interval_s.map(every),
             contact_events: options.contact_events,
+            contact_forces: options.contact_forces,
             projectile,
             batch: ContactBatch { header: RecordHeader { step: 0, time_s: 0.0 }, events: Vec::new() },
             start_total_j: None,
@@ -187,6 +189,10 @@ impl StepSink for Recorder {
     type Error = RecordError;
     const CONTACT_EVENTS: bool = true;
 
+    fn wants_contact_forces(&self, step: u64) -> bool {
+        self.contact_forces && step % self.frame_every == 0
+    }
+
     fn end_step(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
         let step = view.step;
         self.seen_step = Some(step);
@@ -205,6 +211,10 @@ impl StepSink for Recorder {
         }
         if frame || scene {
             self.writer.send(Packet::Frame { frame: Box::new(FrameData::capture(view)), particles: frame, scene })?;
+        }
+        if frame && self.contact_forces {
+            let header = RecordHeader { step, time_s: view.time_s };
+            self.writer.send(Packet::ContactForces(ContactForcesData { header, forces: view.contact_forces.to_vec() }))?;
         }
         if self.checkpoint_every.is_some_and(|k| step % k == 0) {
             self.checkpoint(view)?;

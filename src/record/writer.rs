@@ -44,7 +44,8 @@ pub struct WriteStats {
     pub message_bytes: u64,
 }
 
-/// The channels, in the order of `topics::ALL`, with their next sequence numbers.
+/// The channels, in the order of `topics::ALL` (then the optional ones written), with their
+/// next sequence numbers.
 struct Channels {
     ids: Vec<(&'static str, u16)>,
     sequences: Vec<u32>,
@@ -85,6 +86,12 @@ impl WriterThread {
         for (topic, info) in topics::ALL {
             let schema_id = writer.add_schema(info.name, SCHEMA_ENCODING, info.bfbs)?;
             ids.push((topic, writer.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())?));
+        }
+        for (topic, info) in topics::OPTIONAL {
+            if topic == topics::CONTACT_FORCES && start.options.contact_forces {
+                let schema_id = writer.add_schema(info.name, SCHEMA_ENCODING, info.bfbs)?;
+                ids.push((topic, writer.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())?));
+            }
         }
         let mut channels = Channels { sequences: vec![0; ids.len()], ids };
         for (name, metadata) in &start.metadata {
@@ -194,6 +201,12 @@ fn write_loop(
             Packet::Contacts(c) => {
                 writer.flush()?;
                 put(&mut writer, topics::CONTACTS, log_time(c.header.time_s), &encode::contacts(&mut fbb, &c))?;
+                writer.flush()?;
+            }
+            // In chunks of their own, as contact events.
+            Packet::ContactForces(c) => {
+                writer.flush()?;
+                put(&mut writer, topics::CONTACT_FORCES, log_time(c.header.time_s), &encode::contact_forces(&mut fbb, &c))?;
                 writer.flush()?;
             }
             Packet::Checkpoint(c) => {

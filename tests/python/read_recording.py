@@ -33,6 +33,7 @@ sys.path.insert(0, str(REPO / "schemas" / "python"))
 
 from plunge.Checkpoint import Checkpoint  # noqa: E402
 from plunge.ContactEvents import ContactEvents  # noqa: E402
+from plunge.ContactForces import ContactForces  # noqa: E402
 from plunge.Energy import Energy  # noqa: E402
 from plunge.ParticleFrame import ParticleFrame  # noqa: E402
 from plunge.ProjectileState import ProjectileState  # noqa: E402
@@ -47,6 +48,10 @@ TOPICS = {
     "/particles/scene": "foxglove.SceneUpdate",
     "/tf": "foxglove.FrameTransform",
     "/log": "foxglove.Log",
+}
+# Channels a recording has only when asked for.
+OPTIONAL_TOPICS = {
+    "/contacts/forces": "plunge.ContactForces",
 }
 
 FOXGLOVE_LOG_LEVELS = {0, 1, 2, 3, 4, 5}
@@ -125,12 +130,12 @@ def main(path):
         check(stats.metadata_count == len(metadata), "statistics metadata_count")
         check(stats.attachment_count == len(attachments), "statistics attachment_count")
         topics = {c.topic: c for c in summary.channels.values()}
-        check(set(topics) == set(TOPICS), f"channels {sorted(topics)}")
+        check(set(TOPICS) <= set(topics) <= set(TOPICS) | set(OPTIONAL_TOPICS), f"channels {sorted(topics)}")
         for topic, channel in topics.items():
             schema = summary.schemas.get(channel.schema_id)
             if not check(schema is not None, f"{topic}: no schema"):
                 continue
-            check(schema.name == TOPICS.get(topic), f"{topic}: schema {schema.name}")
+            check(schema.name == {**TOPICS, **OPTIONAL_TOPICS}.get(topic), f"{topic}: schema {schema.name}")
             check(schema.encoding == "flatbuffer", f"{topic}: schema encoding {schema.encoding}")
             check(channel.message_encoding == "flatbuffer", f"{topic}: message encoding {channel.message_encoding}")
             check(schema.data == bfbs_for(schema.name), f"{topic}: schema data is not schemas/bfbs/…/{schema.name}.bfbs")
@@ -215,7 +220,7 @@ def main(path):
         for e in errors[:50]:
             print(f"  {e}", file=sys.stderr)
         return 1
-    topics = ", ".join(f"{t} {counts[t]}" for t in TOPICS if counts[t])
+    topics = ", ".join(f"{t} {counts[t]}" for t in {**TOPICS, **OPTIONAL_TOPICS} if counts[t])
     print(
         f"read_recording: {path}: OK: {kind or '?'}, {len(in_file_order)} messages ({topics}), "
         f"{discs} discs, {len(metadata)} metadata, {len(attachments)} attachments, "
@@ -293,6 +298,17 @@ def decode(topic, data, what, frames, scenes, checkpoints, last_step, message: M
                           f"{what}: event {k}"):
                 break
             check(abs(math.hypot(e.NormalX(), e.NormalY()) - 1) < 1e-9, f"{what}: event {k} normal is not a unit vector")
+        increasing(topic, b.Step(), what, last_step)
+        return time_ns(b.TimeS())
+    if topic == "/contacts/forces":
+        b = ContactForces.GetRootAs(data, 0)
+        for k in range(b.ForcesLength()):
+            f = b.Forces(k)
+            check(f.First() < f.Second(), f"{what}: contact {k} bodies {f.First()}, {f.Second()}")
+            if not finite([f.NormalX(), f.NormalY(), f.OverlapM(), f.NormalForceN(), f.TangentialForceN()], f"{what}: contact {k}"):
+                break
+            check(f.OverlapM() > 0, f"{what}: contact {k} overlap {f.OverlapM()} m")
+            check(abs(math.hypot(f.NormalX(), f.NormalY()) - 1) < 1e-9, f"{what}: contact {k} normal is not a unit vector")
         increasing(topic, b.Step(), what, last_step)
         return time_ns(b.TimeS())
     if topic == "/particles/scene":

@@ -1,8 +1,10 @@
 """Read plunge recordings (MCAP with FlatBuffers messages) into numpy arrays.
 
 `Recording(path)` opens a recording; its methods return the scalar channels
-(/projectile/state, /energy) as dicts of 1-D arrays, one element per message, and the
-particle frames (/particles/state) one `Frame` at a time. Units are SI, named in the keys.
+(/projectile/state, /energy) as dicts of 1-D arrays, one element per message, the
+particle frames (/particles/state) one `Frame` at a time, and the contact forces
+(/contacts/forces, in recordings made with `--contact-forces true`) one `ContactForces`
+at a time. Units are SI, named in the keys.
 Messages come in log-time order, through the file's summary and indexes (`mcap`'s seeking
 reader, which checks the chunks' CRCs).
 """
@@ -14,11 +16,14 @@ from typing import Dict, Iterator, List, Optional
 import numpy as np
 from mcap.reader import make_reader
 
+from plunge.ContactForces import ContactForces as _ContactForcesTable
 from plunge.Energy import Energy
 from plunge.ParticleFrame import ParticleFrame
 from plunge.ProjectileState import ProjectileState
 
-__all__ = ["Recording", "Frame", "PROJECTILE_FIELDS", "ENERGY_FIELDS", "FRAME_COLUMNS"]
+__all__ = [
+    "Recording", "Frame", "ContactForces", "PROJECTILE_FIELDS", "ENERGY_FIELDS", "FRAME_COLUMNS", "CONTACT_FORCE_COLUMNS",
+]
 
 #: Fields of plunge.ProjectileState (schemas/fbs/plunge/ProjectileState.fbs).
 PROJECTILE_FIELDS = (
@@ -33,6 +38,17 @@ ENERGY_FIELDS = (
 )
 #: Per-disc columns of plunge.ParticleFrame (schemas/fbs/plunge/ParticleFrame.fbs).
 FRAME_COLUMNS = ("id", "x_m", "y_m", "vx_m_per_s", "vy_m_per_s", "angle_rad", "omega_rad_per_s", "radius_m")
+
+#: Per-contact columns of plunge.ContactForces (schemas/fbs/plunge/ContactForces.fbs): on
+#: `second` the force is normal_force_n * n + tangential_force_n * (-normal_y, normal_x), with
+#: n = (normal_x, normal_y) from `first` to `second`; `second` >= 2**32 - 1 - wall index is a wall.
+CONTACT_FORCE_COLUMNS = ("first", "second", "normal_x", "normal_y", "overlap_m", "normal_force_n", "tangential_force_n")
+
+#: The layout of a plunge.ContactForce struct in a FlatBuffers vector (little-endian, 48 bytes).
+_CONTACT_FORCE_DTYPE = np.dtype([
+    ("normal_x", "<f8"), ("normal_y", "<f8"), ("overlap_m", "<f8"), ("normal_force_n", "<f8"),
+    ("tangential_force_n", "<f8"), ("first", "<u4"), ("second", "<u4"),
+])
 
 _INTEGER_FIELDS = {"step", "contact_count"}
 
@@ -60,6 +76,25 @@ class Frame:
 
     def __len__(self) -> int:
         return len(self.id)
+
+
+@dataclass(frozen=True)
+class ContactForces:
+    """One /contacts/forces message: every touching contact at one step (CONTACT_FORCE_COLUMNS)."""
+
+    step: int
+    time_s: float
+    log_time_ns: int
+    first: np.ndarray
+    second: np.ndarray
+    normal_x: np.ndarray
+    normal_y: np.ndarray
+    overlap_m: np.ndarray
+    normal_force_n: np.ndarray
+    tangential_force_n: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.first)
 
 
 class Recording:
@@ -105,6 +140,11 @@ class Recording:
         for message in self._messages("/particles/state"):
             yield _frame(message)
 
+    def contact_forces(self) -> Iterator[ContactForces]:
+        """Every /contacts/forces message, in log-time order (none unless recorded)."""
+        for message in self._messages("/contacts/forces"):
+            yield _contact_forces(message)
+
     def frame_at(self, time_s: float) -> Frame:
         """The frame at or just before simulated time `time_s` (s)."""
         if self._frame_times is None:
@@ -129,3 +169,19 @@ def _frame(message) -> Frame:
 
     columns = {name: column(name, np.uint32 if name == "id" else np.float32) for name in FRAME_COLUMNS}
     return Frame(step=t.Step(), time_s=t.TimeS(), log_time_ns=message.log_time, **columns)
+
+
+def _contact_forces(message) -> ContactForces:
+    t = _ContactForcesTable.GetRootAs(message.data, 0)
+    # A vector of structs is one contiguous block: read it as a structured array (the
+    # generated classes offer only one struct at a time). Field 2 is at vtable slot 8.
+    offset = t._tab.Offset(8)
+    if offset == 0:
+        records = np.empty(0, dtype=_CONTACT_FORCE_DTYPE)
+    else:
+        start = t._tab.Vector(offset)
+        records = np.frombuffer(message.data, dtype=_CONTACT_FORCE_DTYPE, count=t._tab.VectorLen(offset), offset=start)
+    return ContactForces(
+        step=t.Step(), time_s=t.TimeS(), log_time_ns=message.log_time,
+        **{name: records[name] for name in CONTACT_FORCE_COLUMNS},
+    )

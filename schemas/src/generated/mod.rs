@@ -62,6 +62,10 @@ pub mod plunge {
   pub use self::contact_event_generated::*;
   mod contact_events_generated;
   pub use self::contact_events_generated::*;
+  mod contact_force_generated;
+  pub use self::contact_force_generated::*;
+  mod contact_forces_generated;
+  pub use self::contact_forces_generated::*;
   mod energy_generated;
   pub use self::energy_generated::*;
   mod particle_frame_generated;

@@ -8,6 +8,7 @@
 //! |---|---|---|
 //! | `plunge.ParticleFrame` | disc | `step,time_s,id,x_m,…,radius_m` |
 //! | `plunge.ContactEvents` | event | `step,time_s,event_time_s,point_x_m,…,first,second,wall,kind` |
+//! | `plunge.ContactForces` | contact | `step,time_s,first,second,wall,normal_x,…,tangential_force_n` |
 //! | `plunge.ProjectileState`, `plunge.Energy` | message | every field |
 //! | `plunge.Checkpoint` | body | `step,time_s,dt_s,projectile_index,body,x_m,…,torque_n_m` (springs and ledger: JSON only) |
 //! | `foxglove.SceneUpdate` | entity | `entity,frame_id,sphere_count,cube_count,other_primitive_count` |
@@ -112,6 +113,37 @@ pub fn table(message: &Decoded) -> Table {
                         int(e.second),
                         e.wall.map_or_else(String::new, int),
                         e.kind.to_string(),
+                    ]
+                })
+                .collect(),
+        ),
+        Decoded::ContactForces(c) => (
+            vec![
+                "step",
+                "time_s",
+                "first",
+                "second",
+                "wall",
+                "normal_x",
+                "normal_y",
+                "overlap_m",
+                "normal_force_n",
+                "tangential_force_n",
+            ],
+            c.forces
+                .iter()
+                .map(|f| {
+                    vec![
+                        int(c.step),
+                        num(c.time_s),
+                        int(f.first),
+                        int(f.second),
+                        f.wall.map_or_else(String::new, int),
+                        num(f.normal_x),
+                        num(f.normal_y),
+                        num(f.overlap_m),
+                        num(f.normal_force_n),
+                        num(f.tangential_force_n),
                     ]
                 })
                 .collect(),

@@ -4,7 +4,7 @@ use flatbuffers::{Follow, Vector, VerifierOptions};
 use plunge_schemas::{foxglove as fg, plunge as pb, MESSAGE_ENCODING};
 
 use super::decoded::{
-    wall_index, Checkpoint, Color, ContactEvent, ContactEvents, Decoded, DecodedMessage, Duration, Energy, FrameTransform,
+    wall_index, Checkpoint, Color, ContactEvent, ContactEvents, ContactForce, ContactForces, Decoded, DecodedMessage, Duration, Energy, FrameTransform,
     Log, ParticleFrame, Pose, Primitive, ProjectileState, Quaternion, SceneEntity, SceneUpdate, Spring, Time, Undecoded,
     Vector3,
 };
@@ -46,6 +46,7 @@ pub fn decode_payload(message: &mcap::Message<'_>, options: DecodeOptions) -> Re
     Ok(match schema {
         "plunge.ParticleFrame" => Decoded::ParticleFrame(particle_frame(&pb::root_as_particle_frame(data).map_err(bad)?)),
         "plunge.ContactEvents" => Decoded::ContactEvents(contact_events(&pb::root_as_contact_events(data).map_err(bad)?)),
+        "plunge.ContactForces" => Decoded::ContactForces(contact_forces(&pb::root_as_contact_forces(data).map_err(bad)?)),
         "plunge.ProjectileState" => {
             Decoded::ProjectileState(projectile_state(&pb::root_as_projectile_state(data).map_err(bad)?))
         }
@@ -122,6 +123,28 @@ fn contact_events(c: &pb::ContactEvents<'_>) -> ContactEvents {
         })
         .unwrap_or_default();
     ContactEvents { step: c.step(), time_s: c.time_s(), events }
+}
+
+fn contact_forces(c: &pb::ContactForces<'_>) -> ContactForces {
+    let forces = c
+        .forces()
+        .map(|forces| {
+            forces
+                .iter()
+                .map(|f| ContactForce {
+                    first: f.first(),
+                    second: f.second(),
+                    wall: wall_index(f.second()),
+                    normal_x: f.normal_x(),
+                    normal_y: f.normal_y(),
+                    overlap_m: f.overlap_m(),
+                    normal_force_n: f.normal_force_n(),
+                    tangential_force_n: f.tangential_force_n(),
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    ContactForces { step: c.step(), time_s: c.time_s(), forces }
 }
 
 pub(crate) fn projectile_state(s: &pb::ProjectileState<'_>) -> ProjectileState {

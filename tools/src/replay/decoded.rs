@@ -55,6 +55,8 @@ pub enum Decoded {
     ParticleFrame(ParticleFrame),
     /// `plunge.ContactEvents`.
     ContactEvents(ContactEvents),
+    /// `plunge.ContactForces`.
+    ContactForces(ContactForces),
     /// `plunge.ProjectileState`.
     ProjectileState(ProjectileState),
     /// `plunge.Energy`.
@@ -176,6 +178,40 @@ pub struct ContactEvents {
     pub time_s: f64,
     /// The events in order.
     pub events: Vec<ContactEvent>,
+}
+
+/// The force of one touching contact (`plunge.ContactForce`): on `second`
+/// `normal_force_n · n + tangential_force_n · t` with `n = (normal_x, normal_y)` and
+/// `t = (−normal_y, normal_x)`; `first` gets the opposite.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContactForce {
+    /// First particle index.
+    pub first: u32,
+    /// Second particle index, or `4294967295 − wall_index` for a wall.
+    pub second: u32,
+    /// The wall index when `second` is a wall, else `null` (added by the decoder).
+    pub wall: Option<u32>,
+    /// Unit normal x, from `first` to `second`.
+    pub normal_x: f64,
+    /// Unit normal y, from `first` to `second`.
+    pub normal_y: f64,
+    /// Overlap (m).
+    pub overlap_m: f64,
+    /// Normal force on `second` (N, positive pushes the bodies apart).
+    pub normal_force_n: f64,
+    /// Tangential force on `second` along `t` (N).
+    pub tangential_force_n: f64,
+}
+
+/// `plunge.ContactForces`: every touching contact at one step.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContactForces {
+    /// Step (steps).
+    pub step: u64,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// The contacts.
+    pub forces: Vec<ContactForce>,
 }
 
 /// `plunge.ProjectileState` (f64).
