@@ -370,7 +370,10 @@ struct Tee {
 
 impl StepSink for Tee {
     type Error = RecordError;
-    const CONTACT_EVENTS: bool = true;
+
+    fn wants_contact_events(&self) -> bool {
+        self.recorder.wants_contact_events()
+    }
 
     fn end_step(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
         self.steps.push(StepRef {

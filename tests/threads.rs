@@ -63,7 +63,10 @@ struct Events(Vec<plunge::physics::ContactEvent>);
 
 impl plunge::physics::StepSink for Events {
     type Error = std::convert::Infallible;
-    const CONTACT_EVENTS: bool = true;
+
+    fn wants_contact_events(&self) -> bool {
+        true
+    }
 
     fn end_step(&mut self, view: &plunge::physics::StepView<'_>) -> Result<(), Self::Error> {
         self.0.extend_from_slice(view.contact_events);

@@ -221,3 +221,54 @@ fn resumed_and_sliced_recordings_are_not_complete_impacts_and_a_copy_is_a_duplic
     assert_eq!(copy_key, run_key, "a copy is the same impact");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The topics of a recording with their message counts.
+fn topic_counts(path: &Path) -> std::collections::BTreeMap<String, u64> {
+    let bytes = std::fs::read(path).expect("read");
+    let summary = mcap::Summary::read(&bytes).expect("summary").expect("a summary");
+    let stats = summary.stats.expect("statistics");
+    summary.channels.values().map(|c| (c.topic.clone(), stats.channel_message_counts.get(&c.id).copied().unwrap_or(0))).collect()
+}
+
+#[test]
+fn a_sweep_recording_for_analysis_gives_the_statistics_of_the_full_recording() {
+    let dir = temp_dir("sweep-recording");
+    let stats_of = |recording: &str| {
+        let sweep = dir.join(format!("{recording}.toml"));
+        let small = std::fs::read_to_string(fixture("sweeps/small.toml")).expect("small sweep");
+        let small = small.replace("scene = \"../scenes/small.toml\"", &format!("scene = {:?}", fixture("scenes/small.toml")));
+        std::fs::write(&sweep, format!("{small}\nrecording = \"{recording}\"\n")).expect("sweep file");
+        let out = dir.join(recording);
+        run_ok(plunge().arg("sweep").arg(&sweep).arg("--out").arg(&out).args(["--jobs", "2"]));
+        let mut runs: Vec<PathBuf> = std::fs::read_dir(out.join("runs")).expect("runs").map(|e| e.expect("entry").path()).collect();
+        runs.sort();
+        let stats: Vec<serde_json::Value> = runs
+            .iter()
+            .map(|path| {
+                let rec = plunge_tools::recording::Recording::open(path).expect("open");
+                let mut stats = serde_json::to_value(plunge_tools::analysis::analyse(&rec).expect("analyse")).expect("json");
+                // The one field that names the file (in another folder).
+                stats.as_object_mut().expect("an object").remove("file");
+                stats
+            })
+            .collect();
+        (stats, runs)
+    };
+    let (full, full_runs) = stats_of("full");
+    let (analysis, analysis_runs) = stats_of("analysis");
+    assert_eq!(full.len(), 4, "2 speeds × 2 seeds");
+    assert!(full.iter().all(|s| s["max_depth_m"].as_f64().expect("depth") > 0.0), "real analyses: {full:?}");
+    assert_eq!(analysis, full, "the analysis of each run from its analysis recording");
+    for (a, f) in analysis_runs.iter().zip(&full_runs) {
+        let (a_topics, f_topics) = (topic_counts(a), topic_counts(f));
+        for topic in ["/particles/state", "/particles/scene"] {
+            assert_eq!(a_topics[topic], 2, "{}: {topic} at the start and the end only", a.display());
+            assert!(f_topics[topic] > 2, "{}: {topic}", f.display());
+        }
+        assert_eq!(a_topics["/contacts"], 0, "{}: no contact events", a.display());
+        for topic in ["/projectile/state", "/energy", "/checkpoint"] {
+            assert_eq!(a_topics[topic], f_topics[topic], "{}: {topic} as in the full recording", a.display());
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -25,8 +25,8 @@ pub struct BenchCmd {
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
     /// Recording modes to compare: off, contacts (contact events computed, nothing written),
-    /// default (the impact defaults), forces (the defaults and `/contacts/forces`), every-step
-    /// (every channel at every step).
+    /// analysis (what a sweep records by default), default (the impact defaults), forces (the
+    /// defaults and `/contacts/forces`), every-step (every channel at every step).
     #[arg(long, value_delimiter = ',', default_value = "off")]
     recording: Vec<String>,
     /// Repetitions of the whole set of modes.
@@ -44,7 +44,10 @@ struct EventsOnly;
 
 impl StepSink for EventsOnly {
     type Error = std::convert::Infallible;
-    const CONTACT_EVENTS: bool = true;
+
+    fn wants_contact_events(&self) -> bool {
+        true
+    }
 
     fn end_step(&mut self, _view: &StepView<'_>) -> Result<(), Self::Error> {
         Ok(())
@@ -102,13 +105,14 @@ impl BenchCmd {
             "off" | "contacts" => None,
             "default" => Some(RecorderOptions::impact()),
             "forces" => Some(RecorderOptions { contact_forces: true, ..RecorderOptions::impact() }),
+            "analysis" => Some(RecorderOptions::analysis()),
             "every-step" => Some(RecorderOptions {
                 frame_interval_s: 0.0,
                 viewer_interval_s: 0.0,
                 sample_interval_s: 0.0,
                 ..RecorderOptions::impact()
             }),
-            other => anyhow::bail!("--recording: unknown mode {other:?} (off, contacts, default, forces, every-step)"),
+            other => anyhow::bail!("--recording: unknown mode {other:?} (off, contacts, analysis, default, forces, every-step)"),
         };
         let clock = std::time::Instant::now();
         let mut bytes = 0;

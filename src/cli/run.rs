@@ -163,7 +163,7 @@ fn record_and_analyse(
     bed_path: &Path,
     progress: Option<Duration>,
 ) -> anyhow::Result<(RunSummary, plunge_tools::analysis::RunStats)> {
-    let online = record_run(scene, impact, path, record, bed_path, progress)?;
+    let online = record_run(scene, impact, path, record.options(RecorderOptions::impact())?, bed_path, progress)?;
     // The summary is the offline analysis of the file just written: the same numbers as
     // `plunge-stats` gives for it, by construction.
     let stats = plunge_tools::analysis::analyse(&plunge_tools::recording::Recording::open(path)?)?;
@@ -176,12 +176,11 @@ pub fn record_run(
     scene: &Scene,
     mut impact: Impact,
     path: &Path,
-    record: &RecordArgs,
+    options: RecorderOptions,
     bed_path: &Path,
     progress: Option<Duration>,
 ) -> anyhow::Result<RunSummary> {
     let dt = scene.time.dt_s;
-    let options = record.options(RecorderOptions::impact())?;
     let mut run = run_metadata("impact", scene, &scene.time, Some(bed_path), &options);
     run.insert(SURFACE_KEY.into(), impact.surface_m.to_string());
     if impact.world.step > 0 {

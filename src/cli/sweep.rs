@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use anyhow::Context;
-use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Manifest, SweepFile, SweepJob};
+use plunge::record::RecorderOptions;
+use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Manifest, SweepFile, SweepJob, SweepRecording};
 use plunge::run::Impact;
 use plunge::scene::file::{ProjectileFile, SceneFile};
 use plunge::scene::{Scene, SceneError};
@@ -103,7 +104,11 @@ fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
     }
     // No analysis here: plunge-stats reads the recordings afterwards.
     // No progress rows: a pool runs several jobs at once, and the manifest tracks them.
-    record_run(&scene, Impact::launch(&scene, &bed), &job.output, &RecordArgs::default(), &bed_path, None)?;
+    let options = match job.recording {
+        SweepRecording::Analysis => RecorderOptions::analysis(),
+        SweepRecording::Full => RecorderOptions::impact(),
+    };
+    record_run(&scene, Impact::launch(&scene, &bed), &job.output, options, &bed_path, None)?;
     Ok(true)
 }
 

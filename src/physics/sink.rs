@@ -39,8 +39,12 @@ pub trait StepSink {
     /// Error the sink can fail with; it stops the run.
     type Error: std::error::Error + Send + Sync + 'static;
 
-    /// Whether the stepper should detect contact begins and ends for this sink.
-    const CONTACT_EVENTS: bool = false;
+    /// Whether the stepper should detect contact begins and ends for this sink (asked at
+    /// every step; a sink answers the same for a whole run, since a contact's peak force is
+    /// kept only while events are detected).
+    fn wants_contact_events(&self) -> bool {
+        false
+    }
 
     /// Whether the step that ends at step index `step` should hand this sink the force of
     /// every touching contact ([`StepView::contact_forces`]); asked before the step's force

@@ -293,7 +293,7 @@ impl Stepper {
             let ctx = self.config.force_context(dt);
             contact_forces::collect(&world.particles, &world.contacts, &ctx, &mut self.contact_forces);
         }
-        world.tally = if S::CONTACT_EVENTS {
+        world.tally = if sink.wants_contact_events() {
             self.evaluate_forces::<true>(world, dt)
         } else {
             self.evaluate_forces::<false>(world, dt)

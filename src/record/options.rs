@@ -46,6 +46,14 @@ impl RecorderOptions {
         }
     }
 
+    /// What `plunge-stats` reads and a resume needs, for sweeps (`recording = "analysis"` in a
+    /// sweep file): an impact's projectile and energy samples and checkpoints as
+    /// [`RecorderOptions::impact`], but particle frames and viewer scenes only at the start and
+    /// the end, and no contact events (so the kernel does not detect them either).
+    pub fn analysis() -> Self {
+        Self { frame_interval_s: f64::INFINITY, viewer_interval_s: f64::INFINITY, contact_events: false, ..Self::impact() }
+    }
+
     /// Defaults for bed preparation: a frame and a scene every 20 ms, samples every 0.5 ms,
     /// no contact events (a pour makes millions of them, and nobody analyses them).
     pub fn prepare() -> Self {
@@ -59,7 +67,8 @@ impl RecorderOptions {
         }
     }
 
-    /// An interval in whole steps of `dt_s` (at least one).
+    /// An interval in whole steps of `dt_s` (at least one; an infinite interval saturates to
+    /// `u64::MAX` steps, i.e. only the start and the end).
     pub fn steps(interval_s: f64, dt_s: f64) -> u64 {
         ((interval_s / dt_s).round() as u64).max(1)
     }

@@ -187,7 +187,10 @@ impl Recorder {
 
 impl StepSink for Recorder {
     type Error = RecordError;
-    const CONTACT_EVENTS: bool = true;
+
+    fn wants_contact_events(&self) -> bool {
+        self.contact_events
+    }
 
     fn wants_contact_forces(&self, step: u64) -> bool {
         self.contact_forces && step % self.frame_every == 0

@@ -24,6 +24,30 @@ pub struct SweepFile {
     pub projectile_densities_kg_per_m3: Vec<f64>,
     /// Bed seeds: one bed is prepared per seed and shared by every impact on it.
     pub seeds: Vec<u64>,
+    /// What each run records: `"analysis"` (the default) or `"full"`.
+    #[serde(default)]
+    pub recording: SweepRecording,
+}
+
+/// What each run of a sweep records.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepRecording {
+    /// What `plunge-stats` reads, and checkpoints to resume from: the projectile and energy
+    /// samples, the particles at the start and the end; no particle frames or viewer scenes
+    /// between, no contact events. `plunge-stats` gives the same statistics as from `Full`.
+    #[default]
+    Analysis,
+    /// Everything a single `plunge run` records (frames, viewer scenes, contact events).
+    Full,
+}
+
+impl SweepRecording {
+    /// What a manifest line without the field meant: it was written before sweeps had a
+    /// choice, when every run recorded in full.
+    fn before_the_choice() -> Self {
+        Self::Full
+    }
 }
 
 /// One job of a sweep: everything needed to run it alone.
@@ -41,6 +65,9 @@ pub struct SweepJob {
     pub projectile_diameter_m: Option<f64>,
     /// Projectile density (kg/m³), if the sweep sets it.
     pub projectile_density_kg_per_m3: Option<f64>,
+    /// What the run records.
+    #[serde(default = "SweepRecording::before_the_choice")]
+    pub recording: SweepRecording,
     /// The bed recording this job uses (shared by the jobs of its seed).
     pub bed: PathBuf,
     /// The job's recording.
@@ -127,6 +154,7 @@ impl SweepFile {
                             impact_speed_m_per_s: speed,
                             projectile_diameter_m: diameter,
                             projectile_density_kg_per_m3: density,
+                            recording: self.recording,
                             bed: out.join("beds").join(bed_file_name(seed)),
                             output: out.join("runs").join(impact_file_name(seed, diameter, density, speed)),
                         });
