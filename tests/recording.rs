@@ -375,6 +375,10 @@ impl StepSink for Tee {
         self.recorder.wants_contact_events()
     }
 
+    fn wants_contact_forces(&self, step: u64) -> bool {
+        self.recorder.wants_contact_forces(step)
+    }
+
     fn end_step(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
         self.steps.push(StepRef {
             step: view.step,
@@ -1158,26 +1162,44 @@ fn recorded_contact_forces_add_up_to_every_discs_contact_force() {
         let n = c.x_m().expect("x").len();
         let mut sum = vec![glam::DVec2::ZERO; n];
         let mut scale = 0.0f64;
+        let (x, y, radius) = (c.x_m().expect("x"), c.y_m().expect("y"), c.radius_m().expect("radius"));
+        let centre = |i: u32| glam::DVec2::new(x.get(i as usize), y.get(i as usize));
         for r in &records {
             let normal = glam::DVec2::new(r.normal_x(), r.normal_y());
             assert!((normal.length() - 1.0).abs() < 1e-12, "{what}: normal {normal} is not a unit vector");
             assert!(r.overlap_m() > 0.0, "{what}: a contact of overlap {} m", r.overlap_m());
+            assert!(r.normal_force_n() >= 0.0, "{what}: a pulling contact ({} N) where the normal force is clamped", r.normal_force_n());
             let on_second = normal * r.normal_force_n() + normal.perp() * r.tangential_force_n();
             sum[r.first() as usize] -= on_second;
             match r.second() as usize {
-                j if j < n => sum[j] += on_second,
-                _ => walls_seen += 1,
+                j if j < n => {
+                    assert!(r.first() < r.second(), "{what}: bodies {} and {} out of order", r.first(), r.second());
+                    assert!(normal.dot(centre(r.second()) - centre(r.first())) > 0.0, "{what}: normal {normal} does not point from first to second");
+                    sum[j] += on_second;
+                }
+                _ => {
+                    // From the disc into the wall: the disc is within its radius of that side of the box.
+                    let p = centre(r.first());
+                    let gap_m = match (normal.x, normal.y) {
+                        (nx, ny) if nx == 0.0 && ny == -1.0 => p.y,
+                        (nx, ny) if nx == -1.0 && ny == 0.0 => p.x,
+                        (nx, ny) if nx == 1.0 && ny == 0.0 => scene.container.width_m - p.x,
+                        _ => panic!("{what}: wall normal {normal} is not one of the box's outward normals"),
+                    };
+                    assert!(gap_m < radius.get(r.first() as usize), "{what}: disc {} is {gap_m} m from the wall its normal points to", r.first());
+                    walls_seen += 1;
+                }
             }
             scale = scale.max(r.normal_force_n().abs());
             sliding_or_sticking += usize::from(r.tangential_force_n() != 0.0);
         }
         let (fx, fy) = (c.force_x_n().expect("fx"), c.force_y_n().expect("fy"));
-        for i in 0..n {
+        for (i, got) in sum.iter().enumerate() {
             let want = glam::DVec2::new(fx.get(i), fy.get(i));
             if i == p {
-                assert_eq!(sum[i], want, "{what}: the projectile's contact force, added up in the stepper's order");
+                assert_eq!(*got, want, "{what}: the projectile's contact force, added up in the stepper's order");
             } else {
-                assert!((sum[i] - want).length() <= 1e-12 * scale, "{what}: disc {i}: forces add up to {}, checkpoint {want}", sum[i]);
+                assert!((*got - want).length() <= 1e-12 * scale, "{what}: disc {i}: forces add up to {got}, checkpoint {want}");
             }
         }
         let t = log_time_of(f.time_s());

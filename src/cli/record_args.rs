@@ -32,8 +32,9 @@ pub struct RecordArgs {
     #[arg(long)]
     pub contact_events: Option<bool>,
     /// Record the force of every touching contact (pair indices, normal, overlap in m, normal
-    /// and tangential force in N) on `/contacts/forces` at each particle-frame step after the
-    /// first, for force-chain studies [default false; ≈ 48 bytes per contact per frame].
+    /// and tangential force in N; contacts held by sleeping discs left out) on
+    /// `/contacts/forces` at each particle-frame step after the first, for force-chain studies
+    /// [default false; ≈ 48 bytes per contact per frame].
     #[arg(long)]
     pub contact_forces: Option<bool>,
 }

@@ -4,9 +4,10 @@
 //! The stepper calls [`collect`] just before its force evaluation, on the same state (new
 //! positions, half-step velocities, the springs before their update) and through the same
 //! geometry and law functions as the kernel, so each force is the one that step applies;
-//! the springs and the ledger are not touched (the law works on copies). Contacts the kernel
-//! skips (between two sleeping discs, of a sleeping disc with a wall) are left out, since
-//! their loads are held elsewhere.
+//! the springs and the ledger are not touched (the law works on copies). With sleeping discs,
+//! the contacts the kernel skips (between two sleeping discs, of a sleeping disc with a wall)
+//! are left out: their loads are held by [`super::sleep`], so the records then no longer add
+//! up to those discs' forces.
 
 use glam::DVec2;
 
@@ -37,16 +38,17 @@ pub struct ContactForceRecord {
 }
 
 /// Appends to `out` the force of every touching contact of `contacts` in the state of
-/// `particles`, as a force evaluation with `ctx` would apply it: the bed pairs row by row,
-/// then the projectile's contacts, then each wall's.
-pub fn collect(particles: &Particles, contacts: &ContactSet, ctx: &ForceContext<'_>, out: &mut Vec<ContactForceRecord>) {
+/// `particles`, as a force evaluation with `ctx` would apply it (with `sleeping`, as it does
+/// when some disc sleeps), in pair-list order: the bed pairs row by row, then the projectile's
+/// contacts, then each wall's.
+pub fn collect(particles: &Particles, contacts: &ContactSet, ctx: &ForceContext<'_>, sleeping: bool, out: &mut Vec<ContactForceRecord>) {
     let kinematics = particles.kinematics();
     let asleep = &particles.asleep;
     let bed = &contacts.bed;
     for i in 0..bed.first.len().saturating_sub(1) {
         for k in bed.first[i] as usize..bed.first[i + 1] as usize {
             let j = bed.second[k] as usize;
-            if asleep[i] && asleep[j] {
+            if sleeping && asleep[i] && asleep[j] {
                 continue;
             }
             if let Some(c) = disc_contact(Checked, &kinematics, i, j) {
@@ -65,7 +67,7 @@ pub fn collect(particles: &Particles, contacts: &ContactSet, ctx: &ForceContext<
     for (w, (wall, list)) in ctx.walls.iter().zip(&contacts.walls).enumerate() {
         for (j, memory) in list.index.iter().zip(&list.memory) {
             let j = *j as usize;
-            if asleep[j] {
+            if sleeping && asleep[j] {
                 continue;
             }
             if let Some(c) = wall_contact(particles, wall, j) {
@@ -104,12 +106,6 @@ fn disc_record(i: usize, j: usize, c: &ContactState, law: &ContactLaw, spring_m:
 /// The law's normal and tangential force on a copy of the spring (the real one is advanced
 /// by the force evaluation that follows).
 fn law_force(law: &ContactLaw, c: &ContactState, spring_m: f64, ctx: &ForceContext<'_>) -> (f64, f64) {
-    let mut spring_m = spring_m;
-    let mut scratch = ContactTally::default();
-    let f = if law.has_friction() {
-        law.force::<true>(ctx.options, c, &mut spring_m, ctx.dt_s, &mut scratch)
-    } else {
-        law.force::<false>(ctx.options, c, &mut spring_m, ctx.dt_s, &mut scratch)
-    };
+    let f = law.force_on_copy(ctx.options, c, spring_m, ctx.dt_s, &mut ContactTally::default());
     (f.normal_n, f.tangential_n)
 }

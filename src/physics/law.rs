@@ -215,6 +215,24 @@ impl ContactLaw {
         ContactForce { normal_n, tangential_n }
     }
 
+    /// [`ContactLaw::force`] on a copy of the spring (which is returned unchanged to its
+    /// owner), for a force that must not advance the contact's history: a sleeping disc's
+    /// held load, a recorded contact force.
+    pub fn force_on_copy(
+        &self,
+        options: ContactOptions,
+        contact: &ContactState,
+        mut spring_m: f64,
+        dt_s: f64,
+        tally: &mut ContactTally,
+    ) -> ContactForce {
+        if self.has_friction() {
+            self.force::<true>(options, contact, &mut spring_m, dt_s, tally)
+        } else {
+            self.force::<false>(options, contact, &mut spring_m, dt_s, tally)
+        }
+    }
+
     /// Books the energy of a spring released when its contact opens and resets it.
     #[inline(always)]
     pub fn release(&self, spring_m: &mut f64, tally: &mut ContactTally) {

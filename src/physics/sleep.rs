@@ -23,7 +23,7 @@ use glam::DVec2;
 use super::contacts::{ContactSet, PairList};
 use super::forces::{disc_contact, wall_contact, ForceContext};
 use super::kernel::Checked;
-use super::law::{ContactForce, ContactLaw, ContactOptions, ContactState, ContactTally};
+use super::law::{ContactLaw, ContactState, ContactTally};
 use super::particles::Particles;
 
 /// When bed discs fall asleep and wake.
@@ -273,7 +273,7 @@ fn held_load(i: usize, particles: &Particles, inputs: &SleepInputs<'_>) -> HeldL
     // `arm_m`: where the tangential force acts on disc i (a pair's lever arm, or the radius).
     let mut add = |c: &ContactState, law: &ContactLaw, spring_m: f64, force_sign: f64, share: f64, half_contacts: u32, arm_m: f64| {
         let mut tally = ContactTally::default();
-        let f = static_force(law, ctx.options, c, spring_m, &mut tally);
+        let f = law.force_on_copy(ctx.options, c, spring_m, 0.0, &mut tally);
         load.force_n += force_sign * (c.normal * f.normal_n + c.normal.perp() * f.tangential_n);
         load.torque_n_m -= f.tangential_n * arm_m;
         load.elastic_j += share * tally.elastic_j;
@@ -303,11 +303,3 @@ fn held_load(i: usize, particles: &Particles, inputs: &SleepInputs<'_>) -> HeldL
     load
 }
 
-/// The force of a contact that does not move, from a copy of its spring.
-fn static_force(law: &ContactLaw, options: ContactOptions, contact: &ContactState, mut spring_m: f64, tally: &mut ContactTally) -> ContactForce {
-    if law.has_friction() {
-        law.force::<true>(options, contact, &mut spring_m, 0.0, tally)
-    } else {
-        law.force::<false>(options, contact, &mut spring_m, 0.0, tally)
-    }
-}

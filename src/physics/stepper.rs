@@ -291,7 +291,7 @@ impl Stepper {
         self.contact_forces.clear();
         if sink.wants_contact_forces(world.step + 1) {
             let ctx = self.config.force_context(dt);
-            contact_forces::collect(&world.particles, &world.contacts, &ctx, &mut self.contact_forces);
+            contact_forces::collect(&world.particles, &world.contacts, &ctx, self.sleeping(world), &mut self.contact_forces);
         }
         world.tally = if sink.wants_contact_events() {
             self.evaluate_forces::<true>(world, dt)

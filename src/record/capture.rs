@@ -144,7 +144,7 @@ pub struct ContactBatch {
 pub struct ContactForcesData {
     /// The step.
     pub header: RecordHeader,
-    /// The contacts, in the stepper's order.
+    /// The contacts, in pair-list order (bed pairs row by row, the projectile's, each wall's).
     pub forces: Vec<ContactForceRecord>,
 }
 

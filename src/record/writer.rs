@@ -87,11 +87,10 @@ impl WriterThread {
             let schema_id = writer.add_schema(info.name, SCHEMA_ENCODING, info.bfbs)?;
             ids.push((topic, writer.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())?));
         }
-        for (topic, info) in topics::OPTIONAL {
-            if topic == topics::CONTACT_FORCES && start.options.contact_forces {
-                let schema_id = writer.add_schema(info.name, SCHEMA_ENCODING, info.bfbs)?;
-                ids.push((topic, writer.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())?));
-            }
+        if start.options.contact_forces {
+            let (topic, info) = (topics::CONTACT_FORCES, &plunge_schemas::schema::CONTACT_FORCES);
+            let schema_id = writer.add_schema(info.name, SCHEMA_ENCODING, info.bfbs)?;
+            ids.push((topic, writer.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())?));
         }
         let mut channels = Channels { sequences: vec![0; ids.len()], ids };
         for (name, metadata) in &start.metadata {

@@ -60,7 +60,7 @@ use crate::topic_filter::{TopicFilter, TopicFilterError};
 pub const DEFAULT_CHUNK_SIZE: u64 = 4 * 1024 * 1024;
 
 /// The topics that [`SliceOptions::every`] decimates; other topics keep all their messages.
-pub const DECIMATED_TOPICS: [&str; 2] = [topics::PARTICLES_STATE, topics::PARTICLES_SCENE];
+pub const DECIMATED_TOPICS: [&str; 3] = [topics::PARTICLES_STATE, topics::PARTICLES_SCENE, topics::CONTACT_FORCES];
 
 /// Size of the opcode and length fields that start every MCAP record (bytes).
 const RECORD_PREFIX: usize = 1 + 8;

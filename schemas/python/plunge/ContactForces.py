@@ -7,8 +7,10 @@ import flatbuffers
 from flatbuffers.compat import import_numpy
 np = import_numpy()
 
-# Every touching contact at one step: the bed pairs in the stepper's order,
-# then the projectile's contacts, then each wall's.
+# Every touching contact at one step, in the stepper's pair-list order: the
+# bed pairs row by row, then the projectile's contacts, then each wall's.
+# With sleeping discs, contacts held asleep (between two sleeping particles,
+# or of a sleeping particle with a wall) are left out.
 class ContactForces(object):
     __slots__ = ['_tab']
 

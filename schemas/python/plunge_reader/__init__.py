@@ -41,7 +41,7 @@ FRAME_COLUMNS = ("id", "x_m", "y_m", "vx_m_per_s", "vy_m_per_s", "angle_rad", "o
 
 #: Per-contact columns of plunge.ContactForces (schemas/fbs/plunge/ContactForces.fbs): on
 #: `second` the force is normal_force_n * n + tangential_force_n * (-normal_y, normal_x), with
-#: n = (normal_x, normal_y) from `first` to `second`; `second` >= 2**32 - 1 - wall index is a wall.
+#: n = (normal_x, normal_y) from `first` to `second`; `second` = 2**32 - 1 - w stands for wall w.
 CONTACT_FORCE_COLUMNS = ("first", "second", "normal_x", "normal_y", "overlap_m", "normal_force_n", "tangential_force_n")
 
 #: The layout of a plunge.ContactForce struct in a FlatBuffers vector (little-endian, 48 bytes).

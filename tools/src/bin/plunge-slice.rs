@@ -53,8 +53,9 @@ struct Args {
     /// holds the state it starts from; `-l ''` keeps none.
     #[arg(short = 'l', long = "last-per-channel-topic-regex", value_name = "RE", default_values_t = [String::from("/tf"), String::from("/checkpoint")])]
     last_per_channel: Vec<String>,
-    /// Keep every N-th message of /particles/state and of /particles/scene (counted among the
-    /// messages the other filters keep; the first is kept). Other topics keep all.
+    /// Keep every N-th message of /particles/state, /particles/scene and /contacts/forces
+    /// (each counted among the messages the other filters keep; the first is kept). Other
+    /// topics keep all.
     #[arg(long, value_name = "N", default_value = "1")]
     every: NonZeroU64,
     /// Do not copy Metadata records (copied by default).

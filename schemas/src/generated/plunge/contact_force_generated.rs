@@ -6,11 +6,13 @@ use super::*;
 /// The force of one touching contact, as the step applied it (new positions,
 /// half-step velocities, the tangential spring before its update).
 ///
-/// Bodies are ordered as in plunge.ContactEvent: `first` is the smaller
+/// Bodies are numbered as in plunge.ContactEvent: `first` is the smaller
 /// particle index (the particle of a wall contact), `second` the other
 /// particle, or 4294967295 - wall_index for a wall. The force on `second` is
 /// normal_force_n * n + tangential_force_n * t with n = (normal_x, normal_y)
-/// and t = (-normal_y, normal_x); `first` gets the opposite force.
+/// and t = (-normal_y, normal_x); `first` gets the opposite force. For a wall
+/// contact n points from the particle into the wall (out of the box), unlike
+/// plunge.ContactEvent's wall normal, which points into the box.
 ///
 /// Fields are ordered largest first (5 doubles, 2 uint32): 48 bytes in all.
 // struct ContactForce, aligned to 8

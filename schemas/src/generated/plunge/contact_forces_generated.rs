@@ -6,8 +6,10 @@ use super::*;
 pub enum ContactForcesOffset {}
 #[derive(Copy, Clone, PartialEq)]
 
-/// Every touching contact at one step: the bed pairs in the stepper's order,
-/// then the projectile's contacts, then each wall's.
+/// Every touching contact at one step, in the stepper's pair-list order: the
+/// bed pairs row by row, then the projectile's contacts, then each wall's.
+/// With sleeping discs, contacts held asleep (between two sleeping particles,
+/// or of a sleeping particle with a wall) are left out.
 pub struct ContactForces<'a> {
   pub _tab: ::flatbuffers::Table<'a>,
 }
