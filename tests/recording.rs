@@ -392,6 +392,19 @@ impl StepSink for Tee {
     }
 }
 
+/// What the recorder of an impact on `scene` draws, and where it finds the projectile.
+fn impact_geometry(scene: &Scene, impact: &Impact) -> (ViewerGeometry, ProjectileContext) {
+    let walls = &scene.container.walls;
+    let geometry = ViewerGeometry {
+        width_m: scene.container.width_m,
+        height_m: scene.container.height_m,
+        walls: (walls.contains(&WallName::Bottom), walls.contains(&WallName::Left), walls.contains(&WallName::Right)),
+        projectile: Some(impact.projectile),
+        hot_speed_m_per_s: scene.projectile.impact_speed_m_per_s,
+    };
+    (geometry, ProjectileContext { index: impact.projectile, surface_m: impact.surface_m })
+}
+
 fn small_bed(scene: &Scene) -> BedState {
     prepare(scene, &Default::default(), |_, _| {}).unwrap_or_else(|e| panic!("preparing the small bed: {e}")).state()
 }
@@ -418,15 +431,7 @@ fn round_trip_every_message_equals_the_simulated_step() {
         checkpoint_interval_s: None,
         ..RecorderOptions::impact()
     };
-    let walls = &scene.container.walls;
-    let geometry = ViewerGeometry {
-        width_m: scene.container.width_m,
-        height_m: scene.container.height_m,
-        walls: (walls.contains(&WallName::Bottom), walls.contains(&WallName::Left), walls.contains(&WallName::Right)),
-        projectile: Some(impact.projectile),
-        hot_speed_m_per_s: scene.projectile.impact_speed_m_per_s,
-    };
-    let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
+    let (geometry, context) = impact_geometry(&scene, &impact);
     let scene_toml_bytes = toml::to_string(&scene.effective_file).expect("scene TOML").into_bytes();
     let test_metadata: BTreeMap<String, String> = [("purpose".to_string(), "round trip".to_string())].into();
     let path = dir.join("run.mcap");
@@ -1121,15 +1126,7 @@ fn recorded_contact_forces_add_up_to_every_discs_contact_force() {
         contact_forces: true,
         ..RecorderOptions::impact()
     };
-    let walls = &scene.container.walls;
-    let geometry = ViewerGeometry {
-        width_m: scene.container.width_m,
-        height_m: scene.container.height_m,
-        walls: (walls.contains(&WallName::Bottom), walls.contains(&WallName::Left), walls.contains(&WallName::Right)),
-        projectile: Some(impact.projectile),
-        hot_speed_m_per_s: scene.projectile.impact_speed_m_per_s,
-    };
-    let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
+    let (geometry, context) = impact_geometry(&scene, &impact);
     let path = dir.join("forces.mcap");
     let mut recorder =
         Recorder::create(&path, options, dt, geometry.clone(), Some(context), Vec::new(), Vec::new()).expect("recorder");
