@@ -5,13 +5,18 @@ use std::sync::OnceLock;
 
 use glam::DVec2;
 use plunge::bed::csv::{self, BedCsvError, HEADER};
+use plunge::bed::lattice::{jitter_radius_m, lattice_drop, sites, spacing_m};
 use plunge::bed::pour::pour;
-use plunge::bed::{prepare, SettledBed};
+use plunge::bed::{prepare, Protocol, SettledBed};
 use plunge::physics::DiscSpec;
 use plunge::scene::Scene;
 
+fn small_scene_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/small.toml")
+}
+
 fn small_scene() -> Scene {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/small.toml");
+    let path = small_scene_path();
     Scene::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -269,4 +274,114 @@ fn paper_pour_does_not_overlap_and_stays_in_the_box() {
             assert!(d2 >= min_d2, "discs {i} and {j} overlap on insertion: distance {} < 2r = {}", d2.sqrt(), 2.0 * r);
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// 6. Lattice drop (`settle.protocol = "lattice_drop"`).
+// ---------------------------------------------------------------------------------------
+
+/// The paper scene with its discs started on the jittered lattice.
+fn lattice_scene(base: &str, jitter: f64) -> Scene {
+    let text = format!("{base}\n[settle]\nprotocol = \"lattice_drop\"\nlattice_jitter = {jitter:?}\n");
+    Scene::from_toml(&text, "lattice.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Every pair's distance (m), smallest first.
+fn smallest_distance_m(discs: &[DiscSpec]) -> f64 {
+    let mut smallest = f64::INFINITY;
+    for i in 0..discs.len() {
+        for j in i + 1..discs.len() {
+            smallest = smallest.min((discs[i].position_m - discs[j].position_m).length());
+        }
+    }
+    smallest
+}
+
+#[test]
+fn an_unjittered_lattice_is_triangular_at_the_pour_fraction() {
+    let scene = lattice_scene("preset = \"paper\"", 0.0);
+    let discs = lattice_drop(&scene);
+    assert_eq!(discs.len(), scene.bed.count);
+    let r = scene.bed.radius_m;
+    let a = spacing_m(r, scene.settle.pour_packing_fraction);
+    // The spacing's area fraction is the one asked for.
+    let phi = std::f64::consts::PI * r * r / (a * a * 3f64.sqrt() / 2.0);
+    assert!((phi - scene.settle.pour_packing_fraction).abs() < 1e-12, "φ = {phi}");
+    assert!(a > 2.0 * r);
+    // Six neighbours at distance a inside the bed, none closer.
+    assert!((smallest_distance_m(&discs) - a).abs() < 1e-9 * a, "smallest distance {} ≠ a = {a}", smallest_distance_m(&discs));
+    let neighbours = |i: usize| discs.iter().filter(|d| ((d.position_m - discs[i].position_m).length() - a).abs() < 1e-9 * a).count();
+    let (middle_x, middle_y) = (scene.container.width_m / 2.0, discs[discs.len() / 2].position_m.y);
+    let interior = (0..discs.len())
+        .min_by(|&i, &j| {
+            let off = |k: usize| (discs[k].position_m - DVec2::new(middle_x, middle_y)).length();
+            off(i).total_cmp(&off(j))
+        })
+        .expect("discs");
+    assert_eq!(neighbours(interior), 6, "disc {interior} at {:?}", discs[interior].position_m);
+    // Rows start on the floor and stack at a √3/2.
+    let bottom = discs.iter().map(|d| d.position_m.y).fold(f64::INFINITY, f64::min);
+    assert_eq!(bottom, r);
+    for d in &discs {
+        let row = (d.position_m.y - r) / (a * 3f64.sqrt() / 2.0);
+        assert!((row - row.round()).abs() < 1e-9, "y = {} is not on a row", d.position_m.y);
+        assert!(d.position_m.x >= r && d.position_m.x <= scene.container.width_m - r);
+    }
+}
+
+#[test]
+fn a_jittered_lattice_moves_each_disc_within_its_jitter_radius_without_overlap() {
+    let scene = lattice_scene("preset = \"paper\"", 1.0);
+    let sites = sites(&scene);
+    let discs = lattice_drop(&scene);
+    let r = scene.bed.radius_m;
+    let jitter = jitter_radius_m(&scene);
+    assert!(jitter > 0.0 && jitter < r);
+    let moves: Vec<f64> = discs.iter().zip(&sites).map(|(d, &s)| (d.position_m - s).length()).collect();
+    let largest = moves.iter().cloned().fold(0.0, f64::max);
+    assert!(largest <= jitter * (1.0 + 1e-12), "a disc moved {largest} m > the jitter radius {jitter} m");
+    // Uniform in the circle: the mean move is 2/3 of the radius (±5 % over 2050 discs).
+    let mean = moves.iter().sum::<f64>() / moves.len() as f64;
+    assert!((mean / jitter - 2.0 / 3.0).abs() < 0.05, "mean move {mean} m over the jitter radius {jitter} m");
+    assert!(smallest_distance_m(&discs) >= 2.0 * r, "jittered discs overlap");
+    for d in &discs {
+        let p = d.position_m;
+        assert!(p.x >= r && p.x <= scene.container.width_m - r && p.y >= r, "disc at {p:?} outside the box");
+        assert_eq!((d.velocity_m_per_s, d.omega_rad_per_s, d.radius_m, d.mass_kg), (DVec2::ZERO, 0.0, r, scene.bed.mass_kg));
+    }
+    // Seeded: the same seed gives the same discs, another seed others.
+    assert_eq!(lattice_drop(&scene), discs);
+    let mut other = scene.clone();
+    other.seed += 1;
+    assert_ne!(lattice_drop(&other), discs);
+}
+
+#[test]
+fn a_dropped_lattice_settles() {
+    let scene = lattice_scene(&std::fs::read_to_string(small_scene_path()).expect("small.toml"), 1.0);
+    let bed = prepare_scene(&scene);
+    assert_eq!(bed.discs.len(), scene.bed.count);
+    assert!(bed.kinetic_energy_per_disc_j < scene.settle.kinetic_energy_per_disc_j);
+    let r = scene.bed.radius_m;
+    assert!(smallest_distance_m(&bed.discs) > 1.9 * r, "settled discs overlap by more than 5 % of a radius");
+    // They fell: the settled bed is lower than the lattice it started as.
+    let top = |discs: &[DiscSpec]| discs.iter().map(|d| d.position_m.y).fold(0.0, f64::max);
+    assert!(top(&bed.discs) < top(&lattice_drop(&scene)), "the bed did not fall");
+}
+
+#[test]
+fn a_lattice_denser_than_touching_discs_or_jittered_beyond_its_gap_is_refused() {
+    let refused = |settle: &str, field: &str| {
+        let text = format!("preset = \"paper\"\n[settle]\n{settle}\n");
+        let e = Scene::from_toml(&text, "bad.toml").expect_err(settle).to_string();
+        assert!(e.contains(field), "{settle}: {e}");
+    };
+    refused("protocol = \"lattice_drop\"\npour_packing_fraction = 0.95", "settle.pour_packing_fraction");
+    refused("protocol = \"lattice_drop\"\nlattice_jitter = 1.5", "settle.lattice_jitter");
+    refused("lattice_jitter = -0.1", "settle.lattice_jitter");
+    refused("pour_packing_fraction = 0.6", "settle.pour_packing_fraction");
+    refused("protocol = \"lattice\"", "protocol");
+    // A lattice may be denser than random insertion allows.
+    let dense = Scene::from_toml("preset = \"paper\"\n[settle]\nprotocol = \"lattice_drop\"\npour_packing_fraction = 0.8\n", "dense.toml");
+    assert_eq!(dense.expect("a lattice at φ = 0.8").settle.protocol, Protocol::LatticeDrop);
 }

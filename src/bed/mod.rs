@@ -3,8 +3,20 @@
 
 pub mod bounds;
 pub mod csv;
+pub mod lattice;
 pub mod overlap;
 pub mod pour;
 pub mod settle;
 
 pub use settle::{prepare, BedState, PrepareError, SettledBed};
+
+/// How the discs start before they settle under gravity (`settle.protocol`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Protocol {
+    /// At rest at random, non-overlapping positions (`bed::pour`; the default).
+    #[default]
+    Pour,
+    /// At rest on a jittered triangular lattice (`bed::lattice`).
+    LatticeDrop,
+}

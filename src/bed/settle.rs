@@ -6,7 +6,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::physics::{DiscSpec, Particles, SpringRecord, StepError, StepSink, Stepper, StepperConfig, World};
 use crate::scene::Scene;
 
+use super::lattice::lattice_drop;
 use super::pour::{pour, PourError};
+use super::Protocol;
 
 /// Steps between two checks of the settling criterion.
 const CHECK_EVERY_STEPS: u64 = 200;
@@ -91,9 +93,13 @@ pub fn stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
     }
 }
 
-/// The stepper and primed world at the start of the settling run of `scene`.
+/// The stepper and primed world at the start of the settling run of `scene`: the discs poured
+/// or on their jittered lattice, as `settle.protocol` says.
 pub fn pour_world(scene: &Scene) -> Result<(Stepper, World), PourError> {
-    let discs = pour(scene)?;
+    let discs = match scene.settle.protocol {
+        Protocol::Pour => pour(scene)?,
+        Protocol::LatticeDrop => lattice_drop(scene),
+    };
     let mut stepper = Stepper::new(stepper_config(scene, scene.settle.step.dt_s));
     let mut world = World::new(Particles::new(&discs, None));
     stepper.prime(&mut world);

@@ -66,7 +66,11 @@ pub fn is_csv(path: &Path) -> bool {
 pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbose: bool) -> anyhow::Result<SettledBed> {
     if verbose {
         eprintln!("{}", step_line("settle step", &scene.settle.step));
-        eprintln!("pouring {} discs (seed {})…", scene.bed.count, scene.seed);
+        let start = match scene.settle.protocol {
+            plunge::bed::Protocol::Pour => "pouring",
+            plunge::bed::Protocol::LatticeDrop => "dropping a jittered lattice of",
+        };
+        eprintln!("{start} {} discs (seed {})…", scene.bed.count, scene.seed);
     }
     let clock = std::time::Instant::now();
     let mut last_report = 0.0;

@@ -222,9 +222,17 @@ pub struct SettleFile {
     /// Give up settling after this much simulated time (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_time_s: Option<f64>,
+    /// How the discs start: `pour` (random positions) or `lattice_drop` (a jittered
+    /// triangular lattice).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub protocol: Option<crate::bed::Protocol>,
     /// Area fraction of the discs in the region they are inserted into before falling.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pour_packing_fraction: Option<f64>,
+    /// `lattice_drop` only: a disc's largest distance from its lattice site as a fraction of
+    /// the free gap (a − 2r)/2 between neighbours (dimensionless, 0–1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lattice_jitter: Option<f64>,
 }
 
 /// `[sleep]`: bed discs at rest stop being integrated until the force on them changes

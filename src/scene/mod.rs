@@ -106,8 +106,12 @@ pub struct SettleSpec {
     pub quiet_time_s: f64,
     /// Give up after this simulated time (s).
     pub max_time_s: f64,
-    /// Area fraction of the insertion region.
+    /// How the discs start.
+    pub protocol: crate::bed::Protocol,
+    /// Area fraction of the insertion region (random positions, or the lattice's).
     pub pour_packing_fraction: f64,
+    /// A lattice disc's largest distance from its site over the free gap (a − 2r)/2.
+    pub lattice_jitter: f64,
 }
 
 /// Stop rules and warnings of impact runs.
@@ -215,9 +219,13 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// Height of the region the bed is poured into (m): the bed's disc area spread at
-    /// `settle.pour_packing_fraction` over the box's width less one diameter, plus a diameter.
+    /// Height of the region the bed starts in (m). A pour: the bed's disc area spread at
+    /// `settle.pour_packing_fraction` over the box's width less one diameter, plus a diameter;
+    /// a lattice: the top of its highest row.
     pub fn pour_height_m(&self) -> f64 {
+        if self.settle.protocol == crate::bed::Protocol::LatticeDrop {
+            return crate::bed::lattice::column_height_m(self);
+        }
         let r = self.bed.radius_m;
         let area = self.bed.count as f64 * std::f64::consts::PI * r * r;
         area / (self.settle.pour_packing_fraction * (self.container.width_m - 2.0 * r)) + 2.0 * r

@@ -124,7 +124,9 @@ pub fn paper() -> SceneFile {
             kinetic_energy_per_disc_j: Some(1.0e-12),
             quiet_time_s: Some(0.05),
             max_time_s: Some(3.0),
+            protocol: Some(crate::bed::Protocol::Pour),
             pour_packing_fraction: Some(0.35),
+            lattice_jitter: Some(1.0),
         }),
         stop: Some(StopFile {
             time_cap_s: Some(0.01),

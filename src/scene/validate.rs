@@ -8,6 +8,7 @@ use super::error::{invalid, SceneError};
 use super::file::{LawFile, SceneFile};
 use super::preset::{preset, PRESET_NAMES};
 use super::{BedSpec, BoxSpec, DerivedPairs, ProjectileSpec, Scene, SettleSpec, SleepSpec, StepChoice, StopSpec, TimeStep};
+use crate::bed::Protocol;
 use crate::physics::{ContactLaw, ContactOptions, PairLaws};
 
 /// Densest random packing fraction of mono-sized discs, used to check that a bed fits.
@@ -292,13 +293,10 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     if !(fraction.is_finite() && fraction > 0.0 && fraction < 1.0) {
         return Err(invalid("stop.arrest_velocity_fraction", format!("must be in (0, 1) (got {fraction})")));
     }
+    let protocol = need(settle.protocol, "settle.protocol")?;
     let packing = need(settle.pour_packing_fraction, "settle.pour_packing_fraction")?;
-    if !(packing.is_finite() && packing > 0.0 && packing <= 0.5) {
-        return Err(invalid(
-            "settle.pour_packing_fraction",
-            format!("must be in (0, 0.5]: random insertion jams near 0.55 (got {packing})"),
-        ));
-    }
+    let jitter = need(settle.lattice_jitter, "settle.lattice_jitter")?;
+    check_insertion(protocol, packing, jitter, bed_radius, width)?;
 
     let scene = Scene {
         preset: name,
@@ -328,7 +326,9 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
             )?,
             quiet_time_s: non_negative(need(settle.quiet_time_s, "settle.quiet_time_s")?, "settle.quiet_time_s")?,
             max_time_s: positive(need(settle.max_time_s, "settle.max_time_s")?, "settle.max_time_s")?,
+            protocol,
             pour_packing_fraction: packing,
+            lattice_jitter: jitter,
         },
         stop: StopSpec {
             time_cap_s: positive(need(stop.time_cap_s, "stop.time_cap_s")?, "stop.time_cap_s")?,
@@ -350,4 +350,36 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     };
     super::cost::check(&scene)?;
     Ok(scene)
+}
+
+/// The insertion region's area fraction and the lattice's jitter suit the protocol, and a
+/// jittered lattice site fits across the box.
+fn check_insertion(protocol: Protocol, packing: f64, jitter: f64, radius_m: f64, width_m: f64) -> Result<(), SceneError> {
+    if !(jitter.is_finite() && (0.0..=1.0).contains(&jitter)) {
+        return Err(invalid("settle.lattice_jitter", format!("must be in [0, 1] (a fraction of the free gap between lattice neighbours; got {jitter})")));
+    }
+    match protocol {
+        Protocol::Pour if !(packing.is_finite() && packing > 0.0 && packing <= 0.5) => Err(invalid(
+            "settle.pour_packing_fraction",
+            format!("must be in (0, 0.5]: random insertion jams near 0.55 (got {packing})"),
+        )),
+        Protocol::LatticeDrop => {
+            let densest = std::f64::consts::PI / (2.0 * 3f64.sqrt());
+            if !(packing.is_finite() && packing > 0.0 && packing <= densest) {
+                return Err(invalid(
+                    "settle.pour_packing_fraction",
+                    format!("must be in (0, {densest:.4}] with settle.protocol = \"lattice_drop\": the triangular lattice of touching discs is the densest (got {packing})"),
+                ));
+            }
+            let jitter_m = jitter * (crate::bed::lattice::spacing_m(radius_m, packing) - 2.0 * radius_m) / 2.0;
+            if width_m < 2.0 * (radius_m + jitter_m) {
+                return Err(invalid(
+                    "settle.lattice_jitter",
+                    format!("a disc of radius {radius_m} m jittered by up to {jitter_m:e} m does not fit across the box's width {width_m} m"),
+                ));
+            }
+            Ok(())
+        }
+        Protocol::Pour => Ok(()),
+    }
 }

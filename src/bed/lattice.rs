@@ -1,0 +1,132 @@
+//! The other way to start a bed (`settle.protocol = "lattice_drop"`): discs at rest on a
+//! triangular lattice, each moved by a seeded random jitter, dropped under gravity.
+//!
+//! The lattice's spacing a gives it the area fraction `settle.pour_packing_fraction`
+//! (φ = π r² / (a² √3/2)); each disc is moved from its site to a point drawn uniformly in a
+//! circle of radius `settle.lattice_jitter` × (a − 2r)/2, so neighbours never overlap.
+//! Rows are centred in the box and start one jitter radius above the floor; the last row's
+//! sites are drawn at random. Where random insertion (`bed::pour`) starts the discs with no
+//! order, this start has the lattice's, less what the jitter and the fall destroy.
+
+use glam::DVec2;
+use rand::seq::index;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::physics::DiscSpec;
+use crate::scene::Scene;
+
+/// Spacing of the triangular lattice of discs of radius `radius_m` at area fraction
+/// `packing_fraction` (m).
+pub fn spacing_m(radius_m: f64, packing_fraction: f64) -> f64 {
+    (2.0 * std::f64::consts::PI * radius_m * radius_m / (3f64.sqrt() * packing_fraction)).sqrt()
+}
+
+/// Largest distance of a disc from its lattice site (m).
+pub fn jitter_radius_m(scene: &Scene) -> f64 {
+    let r = scene.bed.radius_m;
+    scene.settle.lattice_jitter * (spacing_m(r, scene.settle.pour_packing_fraction) - 2.0 * r) / 2.0
+}
+
+/// The lattice of a scene: its spacing, jitter and sites.
+struct Lattice {
+    /// Spacing (m).
+    a: f64,
+    /// Largest move from a site (m).
+    jitter: f64,
+    /// Lowest and highest centre x wherever the jitter moves a disc (m); also the bottom row's y.
+    low: f64,
+    high: f64,
+    /// Sites of an even row.
+    per_even_row: usize,
+    /// x of an even row's first site (m).
+    first_x: f64,
+}
+
+impl Lattice {
+    fn new(scene: &Scene) -> Lattice {
+        let r = scene.bed.radius_m;
+        let a = spacing_m(r, scene.settle.pour_packing_fraction);
+        let jitter = jitter_radius_m(scene);
+        let (low, high) = (r + jitter, scene.container.width_m - r - jitter);
+        let per_even_row = ((high - low) / a).floor() as usize + 1;
+        let first_x = low + (high - low - (per_even_row - 1) as f64 * a) / 2.0;
+        Lattice { a, jitter, low, high, per_even_row, first_x }
+    }
+
+    /// x of the sites of row `row` (odd rows are shifted by half a spacing).
+    fn row_sites(&self, row: usize) -> Vec<f64> {
+        let start = if row % 2 == 0 { self.first_x } else { self.first_x + self.a / 2.0 };
+        (0..self.per_even_row).map(|k| start + k as f64 * self.a).filter(|&x| x <= self.high).collect()
+    }
+
+    /// y of row `row`'s sites (m).
+    fn row_y(&self, row: usize) -> f64 {
+        self.low + row as f64 * self.a * 3f64.sqrt() / 2.0
+    }
+
+    /// Rows needed for `count` discs.
+    fn rows(&self, count: usize) -> usize {
+        let (mut placed, mut row) = (0, 0);
+        while placed < count {
+            placed += self.row_sites(row).len();
+            row += 1;
+        }
+        row
+    }
+}
+
+/// Height of the lattice column of `scene`: the highest a disc's top can start (m).
+pub fn column_height_m(scene: &Scene) -> f64 {
+    let lattice = Lattice::new(scene);
+    lattice.row_y(lattice.rows(scene.bed.count).saturating_sub(1)) + lattice.jitter + scene.bed.radius_m
+}
+
+/// The lattice sites of `scene`'s discs, row by row from the floor up and by x within a row;
+/// the last row's sites are drawn with the seed (as [`lattice_drop`] draws them).
+pub fn sites(scene: &Scene) -> Vec<DVec2> {
+    draw_sites(scene, &Lattice::new(scene), &mut ChaCha8Rng::seed_from_u64(scene.seed))
+}
+
+fn draw_sites(scene: &Scene, lattice: &Lattice, rng: &mut ChaCha8Rng) -> Vec<DVec2> {
+    let mut sites: Vec<DVec2> = Vec::with_capacity(scene.bed.count);
+    let mut row = 0;
+    while sites.len() < scene.bed.count {
+        let (xs, y) = (lattice.row_sites(row), lattice.row_y(row));
+        let wanted = scene.bed.count - sites.len();
+        if xs.len() <= wanted {
+            sites.extend(xs.iter().map(|&x| DVec2::new(x, y)));
+        } else {
+            let mut chosen = index::sample(rng, xs.len(), wanted).into_vec();
+            chosen.sort_unstable();
+            sites.extend(chosen.into_iter().map(|k| DVec2::new(xs[k], y)));
+        }
+        row += 1;
+    }
+    sites
+}
+
+/// Places `scene.bed.count` discs at rest on the jittered lattice, in the order of [`sites`]
+/// (neighbours in space are neighbours in memory). The same scene and seed give the same
+/// discs, bit for bit. Scene validation guarantees that a site fits across the box
+/// (`scene::validate`).
+pub fn lattice_drop(scene: &Scene) -> Vec<DiscSpec> {
+    let lattice = Lattice::new(scene);
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
+    draw_sites(scene, &lattice, &mut rng)
+        .into_iter()
+        .map(|site| {
+            // Uniform in the circle: the radius goes as √u.
+            let (u, turn): (f64, f64) = (rng.random(), rng.random());
+            let offset = lattice.jitter * u.sqrt() * DVec2::from_angle(std::f64::consts::TAU * turn);
+            DiscSpec {
+                position_m: site + offset,
+                velocity_m_per_s: DVec2::ZERO,
+                angle_rad: 0.0,
+                omega_rad_per_s: 0.0,
+                radius_m: scene.bed.radius_m,
+                mass_kg: scene.bed.mass_kg,
+            }
+        })
+        .collect()
+}
