@@ -17,7 +17,7 @@ scenes=$root/benches/scenes
 [[ -f $cache/bed-paper.mcap ]] || "$plunge" --threads 2 prepare -o "$cache/bed-paper.mcap" >/dev/null 2>&1
 [[ -f $cache/bed-wide.mcap ]] || { echo "preparing the wide bed (once)…" >&2; "$plunge" --threads 2 prepare --scene "$scenes/wide.toml" -o "$cache/bed-wide.mcap" >/dev/null; }
 
-rate() { sed -n 's/^repeat=0 recording=off plunge_steps_per_s=\([0-9.]*\).*/\1/p'; }
+rate() { sed -n 's/^repeat=0 recording=off .*plunge_steps_per_s=\([0-9.]*\).*/\1/p'; }
 declare -A rates
 measure() {  # measure NAME THREADS STEPS [plunge bench args…]
   local name=$1 threads=$2 steps=$3; shift 3

@@ -385,3 +385,12 @@ fn a_lattice_denser_than_touching_discs_or_jittered_beyond_its_gap_is_refused() 
     let dense = Scene::from_toml("preset = \"paper\"\n[settle]\nprotocol = \"lattice_drop\"\npour_packing_fraction = 0.8\n", "dense.toml");
     assert_eq!(dense.expect("a lattice at φ = 0.8").settle.protocol, Protocol::LatticeDrop);
 }
+
+#[test]
+fn a_lattice_column_is_as_high_as_its_top_disc_can_start() {
+    for count in [1, 30, 31, 61, 62, 2050] {
+        let scene = lattice_scene(&format!("preset = \"paper\"\n[bed]\ncount = {count}"), 1.0);
+        let top = sites(&scene).iter().map(|p| p.y).fold(0.0, f64::max) + jitter_radius_m(&scene) + scene.bed.radius_m;
+        assert_eq!(scene.pour_height_m(), top, "{count} discs");
+    }
+}

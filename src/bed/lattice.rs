@@ -65,14 +65,11 @@ impl Lattice {
         self.low + row as f64 * self.a * 3f64.sqrt() / 2.0
     }
 
-    /// Rows needed for `count` discs.
+    /// Rows needed for `count` discs (every even row holds as many sites, every odd row too).
     fn rows(&self, count: usize) -> usize {
-        let (mut placed, mut row) = (0, 0);
-        while placed < count {
-            placed += self.row_sites(row).len();
-            row += 1;
-        }
-        row
+        let (even, odd) = (self.row_sites(0).len(), self.row_sites(1).len());
+        let (pairs, rest) = (count / (even + odd), count % (even + odd));
+        2 * pairs + usize::from(rest > 0) + usize::from(rest > even)
     }
 }
 
