@@ -5,7 +5,7 @@ use std::sync::OnceLock;
 
 use glam::DVec2;
 use plunge::bed::csv::{self, BedCsvError, HEADER};
-use plunge::bed::lattice::{jitter_radius_m, lattice_drop, sites, spacing_m};
+use plunge::bed::lattice::{jitter_radius_m, lattice_drop, sites, spacing_m, DENSEST_PACKING_FRACTION};
 use plunge::bed::pour::pour;
 use plunge::bed::{prepare, Protocol, SettledBed};
 use plunge::physics::DiscSpec;
@@ -286,7 +286,12 @@ fn lattice_scene(base: &str, jitter: f64) -> Scene {
     Scene::from_toml(&text, "lattice.toml").unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Every pair's distance (m), smallest first.
+/// The largest move of a disc of `scene` from its site (m).
+fn jitter_of(scene: &Scene) -> f64 {
+    jitter_radius_m(scene.bed.radius_m, scene.settle.pour_packing_fraction, scene.settle.lattice_jitter)
+}
+
+/// The smallest distance between two discs (m).
 fn smallest_distance_m(discs: &[DiscSpec]) -> f64 {
     let mut smallest = f64::INFINITY;
     for i in 0..discs.len() {
@@ -335,7 +340,7 @@ fn a_jittered_lattice_moves_each_disc_within_its_jitter_radius_without_overlap()
     let sites = sites(&scene);
     let discs = lattice_drop(&scene);
     let r = scene.bed.radius_m;
-    let jitter = jitter_radius_m(&scene);
+    let jitter = jitter_of(&scene);
     assert!(jitter > 0.0 && jitter < r);
     let moves: Vec<f64> = discs.iter().zip(&sites).map(|(d, &s)| (d.position_m - s).length()).collect();
     let largest = moves.iter().cloned().fold(0.0, f64::max);
@@ -381,6 +386,12 @@ fn a_lattice_denser_than_touching_discs_or_jittered_beyond_its_gap_is_refused() 
     refused("lattice_jitter = -0.1", "settle.lattice_jitter");
     refused("pour_packing_fraction = 0.6", "settle.pour_packing_fraction");
     refused("protocol = \"lattice\"", "protocol");
+    // A lattice so sparse that its spacing overflows, or a box too narrow for two sites a row.
+    refused("protocol = \"lattice_drop\"\npour_packing_fraction = 1e-320\nlattice_jitter = 0.0", "settle.pour_packing_fraction");
+    refused("protocol = \"lattice_drop\"\npour_packing_fraction = 1e-4\nlattice_jitter = 0.0", "settle.pour_packing_fraction");
+    let narrow = "preset = \"paper\"\n[bed]\ncount = 10\n[projectile]\ndiameter_m = 0.001\n[box]\nwidth_m = 0.0025\n[settle]\nprotocol = \"lattice_drop\"\n";
+    let e = Scene::from_toml(narrow, "narrow.toml").expect_err("two sites do not fit in 2.5 mm").to_string();
+    assert!(e.contains("settle.pour_packing_fraction") && e.contains("fewer than two sites"), "{e}");
     // A lattice may be denser than random insertion allows.
     let dense = Scene::from_toml("preset = \"paper\"\n[settle]\nprotocol = \"lattice_drop\"\npour_packing_fraction = 0.8\n", "dense.toml");
     assert_eq!(dense.expect("a lattice at φ = 0.8").settle.protocol, Protocol::LatticeDrop);
@@ -388,9 +399,35 @@ fn a_lattice_denser_than_touching_discs_or_jittered_beyond_its_gap_is_refused() 
 
 #[test]
 fn a_lattice_column_is_as_high_as_its_top_disc_can_start() {
-    for count in [1, 30, 31, 61, 62, 2050] {
-        let scene = lattice_scene(&format!("preset = \"paper\"\n[bed]\ncount = {count}"), 1.0);
-        let top = sites(&scene).iter().map(|p| p.y).fold(0.0, f64::max) + jitter_radius_m(&scene) + scene.bed.radius_m;
-        assert_eq!(scene.pour_height_m(), top, "{count} discs");
+    // The 50 mm box (30 and 29 sites a row) and a 4 mm one (2 and 1).
+    for (width_m, counts) in [(0.05, &[1, 29, 30, 31, 59, 60, 61, 2050][..]), (0.004, &[1, 2, 3, 4, 5, 6, 7][..])] {
+        for &count in counts {
+            let base = format!("preset = \"paper\"\n[bed]\ncount = {count}\n[projectile]\ndiameter_m = 0.001\n[box]\nwidth_m = {width_m}");
+            let scene = lattice_scene(&base, 1.0);
+            let sites = sites(&scene);
+            assert_eq!(sites.len(), count);
+            let top = sites.iter().map(|p| p.y).fold(0.0, f64::max) + jitter_of(&scene) + scene.bed.radius_m;
+            assert_eq!(scene.pour_height_m(), top, "{count} discs in a {width_m} m box");
+        }
     }
+}
+
+#[test]
+fn the_seed_draws_the_last_rows_sites() {
+    let scene = lattice_scene("preset = \"paper\"", 1.0);
+    let mut other = scene.clone();
+    other.seed += 1;
+    let (a, b) = (sites(&scene), sites(&other));
+    let top = a.iter().map(|p| p.y).fold(0.0, f64::max);
+    let below = |s: &[DVec2]| s.iter().filter(|p| p.y < top).copied().collect::<Vec<_>>();
+    let last = |s: &[DVec2]| s.iter().filter(|p| p.y == top).map(|p| p.x).collect::<Vec<_>>();
+    assert_eq!(below(&a), below(&b), "the full rows are the seed's no matter");
+    assert!(!last(&a).is_empty() && last(&a).len() < 30, "2050 discs leave the last row partly filled");
+    assert_ne!(last(&a), last(&b), "seeds {} and {} chose the same last-row sites", scene.seed, other.seed);
+}
+
+#[test]
+fn the_densest_lattice_constant_is_that_of_touching_discs() {
+    assert_eq!(DENSEST_PACKING_FRACTION, std::f64::consts::PI / (2.0 * 3f64.sqrt()));
+    assert!((spacing_m(0.5e-3, DENSEST_PACKING_FRACTION) - 1e-3).abs() < 1e-15);
 }

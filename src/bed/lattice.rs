@@ -22,10 +22,13 @@ pub fn spacing_m(radius_m: f64, packing_fraction: f64) -> f64 {
     (2.0 * std::f64::consts::PI * radius_m * radius_m / (3f64.sqrt() * packing_fraction)).sqrt()
 }
 
-/// Largest distance of a disc from its lattice site (m).
-pub fn jitter_radius_m(scene: &Scene) -> f64 {
-    let r = scene.bed.radius_m;
-    scene.settle.lattice_jitter * (spacing_m(r, scene.settle.pour_packing_fraction) - 2.0 * r) / 2.0
+/// Area fraction of the triangular lattice of touching discs, π / (2√3): the densest.
+pub const DENSEST_PACKING_FRACTION: f64 = 0.906_899_682_117_108_9;
+
+/// Largest distance of a disc of radius `radius_m` from its site (m): `jitter` (0–1) of the
+/// free gap (a − 2r)/2 of the lattice at area fraction `packing_fraction`.
+pub fn jitter_radius_m(radius_m: f64, packing_fraction: f64, jitter: f64) -> f64 {
+    jitter * (spacing_m(radius_m, packing_fraction) - 2.0 * radius_m) / 2.0
 }
 
 /// The lattice of a scene: its spacing, jitter and sites.
@@ -34,10 +37,11 @@ struct Lattice {
     a: f64,
     /// Largest move from a site (m).
     jitter: f64,
-    /// Lowest and highest centre x wherever the jitter moves a disc (m); also the bottom row's y.
+    /// Lowest centre x wherever the jitter moves a disc (m); also the bottom row's y.
     low: f64,
+    /// Highest centre x wherever the jitter moves a disc (m).
     high: f64,
-    /// Sites of an even row.
+    /// Candidate sites of a row (an odd row keeps those not beyond `high`).
     per_even_row: usize,
     /// x of an even row's first site (m).
     first_x: f64,
@@ -47,7 +51,7 @@ impl Lattice {
     fn new(scene: &Scene) -> Lattice {
         let r = scene.bed.radius_m;
         let a = spacing_m(r, scene.settle.pour_packing_fraction);
-        let jitter = jitter_radius_m(scene);
+        let jitter = jitter_radius_m(r, scene.settle.pour_packing_fraction, scene.settle.lattice_jitter);
         let (low, high) = (r + jitter, scene.container.width_m - r - jitter);
         let per_even_row = ((high - low) / a).floor() as usize + 1;
         let first_x = low + (high - low - (per_even_row - 1) as f64 * a) / 2.0;
@@ -56,7 +60,7 @@ impl Lattice {
 
     /// x of the sites of row `row` (odd rows are shifted by half a spacing).
     fn row_sites(&self, row: usize) -> Vec<f64> {
-        let start = if row % 2 == 0 { self.first_x } else { self.first_x + self.a / 2.0 };
+        let start = if row.is_multiple_of(2) { self.first_x } else { self.first_x + self.a / 2.0 };
         (0..self.per_even_row).map(|k| start + k as f64 * self.a).filter(|&x| x <= self.high).collect()
     }
 
@@ -68,6 +72,7 @@ impl Lattice {
     /// Rows needed for `count` discs (every even row holds as many sites, every odd row too).
     fn rows(&self, count: usize) -> usize {
         let (even, odd) = (self.row_sites(0).len(), self.row_sites(1).len());
+        assert!(even > 0 && odd > 0, "scene validation lets only lattices whose rows hold two sites through");
         let (pairs, rest) = (count / (even + odd), count % (even + odd));
         2 * pairs + usize::from(rest > 0) + usize::from(rest > even)
     }
@@ -105,7 +110,7 @@ fn draw_sites(scene: &Scene, lattice: &Lattice, rng: &mut ChaCha8Rng) -> Vec<DVe
 
 /// Places `scene.bed.count` discs at rest on the jittered lattice, in the order of [`sites`]
 /// (neighbours in space are neighbours in memory). The same scene and seed give the same
-/// discs, bit for bit. Scene validation guarantees that a site fits across the box
+/// discs, bit for bit. Scene validation guarantees that a row holds at least two sites
 /// (`scene::validate`).
 pub fn lattice_drop(scene: &Scene) -> Vec<DiscSpec> {
     let lattice = Lattice::new(scene);

@@ -20,3 +20,13 @@ pub enum Protocol {
     /// At rest on a jittered triangular lattice (`bed::lattice`).
     LatticeDrop,
 }
+
+impl Protocol {
+    /// Its name in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Protocol::Pour => "pour",
+            Protocol::LatticeDrop => "lattice_drop",
+        }
+    }
+}

@@ -52,9 +52,11 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
         return Err(invalid(
             "settle.pour_packing_fraction",
             format!(
-                "{} pours the bed {pour_height_m:.3e} m high: its top discs need {fall_s:.3e} s to fall to the floor, \
+                "{} starts the bed ({}) {pour_height_m:.3e} m high: its top discs need {fall_s:.3e} s to fall to the floor, \
                  more than settle.max_time_s = {} s, so the bed could never settle",
-                scene.settle.pour_packing_fraction, scene.settle.max_time_s
+                scene.settle.pour_packing_fraction,
+                scene.settle.protocol.name(),
+                scene.settle.max_time_s
             ),
         ));
     }

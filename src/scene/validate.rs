@@ -352,9 +352,10 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     Ok(scene)
 }
 
-/// The insertion region's area fraction and the lattice's jitter suit the protocol, and a
-/// jittered lattice site fits across the box.
+/// The insertion region's area fraction and the lattice's jitter suit the protocol, and a row
+/// of the jittered lattice holds at least two sites across the box.
 fn check_insertion(protocol: Protocol, packing: f64, jitter: f64, radius_m: f64, width_m: f64) -> Result<(), SceneError> {
+    use crate::bed::lattice::{jitter_radius_m, spacing_m, DENSEST_PACKING_FRACTION};
     if !(jitter.is_finite() && (0.0..=1.0).contains(&jitter)) {
         return Err(invalid("settle.lattice_jitter", format!("must be in [0, 1] (a fraction of the free gap between lattice neighbours; got {jitter})")));
     }
@@ -364,18 +365,22 @@ fn check_insertion(protocol: Protocol, packing: f64, jitter: f64, radius_m: f64,
             format!("must be in (0, 0.5]: random insertion jams near 0.55 (got {packing})"),
         )),
         Protocol::LatticeDrop => {
-            let densest = std::f64::consts::PI / (2.0 * 3f64.sqrt());
-            if !(packing.is_finite() && packing > 0.0 && packing <= densest) {
+            if !(packing.is_finite() && packing > 0.0 && packing <= DENSEST_PACKING_FRACTION) {
                 return Err(invalid(
                     "settle.pour_packing_fraction",
-                    format!("must be in (0, {densest:.4}] with settle.protocol = \"lattice_drop\": the triangular lattice of touching discs is the densest (got {packing})"),
+                    format!("must be in (0, {DENSEST_PACKING_FRACTION:.4}] with settle.protocol = \"lattice_drop\": the triangular lattice of touching discs is the densest (got {packing})"),
                 ));
             }
-            let jitter_m = jitter * (crate::bed::lattice::spacing_m(radius_m, packing) - 2.0 * radius_m) / 2.0;
-            if width_m < 2.0 * (radius_m + jitter_m) {
+            // A row must hold two sites, so that the odd rows (shifted by half a spacing) hold
+            // one and the lattice has the area fraction asked for.
+            let (spacing, jitter_m) = (spacing_m(radius_m, packing), jitter_radius_m(radius_m, packing, jitter));
+            if !(spacing.is_finite() && jitter_m.is_finite() && width_m - 2.0 * (radius_m + jitter_m) >= spacing) {
                 return Err(invalid(
-                    "settle.lattice_jitter",
-                    format!("a disc of radius {radius_m} m jittered by up to {jitter_m:e} m does not fit across the box's width {width_m} m"),
+                    "settle.pour_packing_fraction",
+                    format!(
+                        "{packing} sets a lattice spacing of {spacing:e} m; with discs of radius {radius_m} m moved by up to \
+                         {jitter_m:e} m (settle.lattice_jitter = {jitter}) a row of the box's width {width_m} m holds fewer than two sites"
+                    ),
                 ));
             }
             Ok(())

@@ -54,6 +54,21 @@ fn derived(key: &str) -> bool {
         || ["stability_limit_s", "steps_per_contact", "unstable"].iter().any(|k| key == format!("time.{k}") || key == format!("settle.step.{k}"))
 }
 
+/// Scene keys that recordings made before them lack, with the value they had then (a run
+/// recorded before bed protocols existed was poured).
+const ADDED_LATER: &[(&str, &str)] = &[("settle.protocol", "pour")];
+
+/// A scene key's value, with the value a recording made before the key existed had.
+fn scene_value<'a>(scene: &'a BTreeMap<String, String>, key: &str) -> Option<&'a str> {
+    scene.get(key).map(String::as_str).or_else(|| ADDED_LATER.iter().find(|(k, _)| *k == key).map(|(_, v)| *v))
+}
+
+/// Scene keys that do nothing in both scenes: the lattice's jitter when neither bed starts
+/// on a lattice.
+fn inert(key: &str, a: &BTreeMap<String, String>, b: &BTreeMap<String, String>) -> bool {
+    key == "settle.lattice_jitter" && [a, b].iter().all(|s| scene_value(s, "settle.protocol") == Some("pour"))
+}
+
 /// A difference between the scenes of two runs: the key and its two values.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SceneDifference {
@@ -85,14 +100,15 @@ pub fn scene_difference(first: &Metadata, second: &Metadata, allowed: &[String])
     let b = second.get(SCENE).unwrap_or(&empty);
     let auto = |step: &str| [a, b].iter().all(|s| s.get(&format!("{step}.choice")).is_some_and(|c| c == "auto"));
     let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
-    keys.sort();
+    // The bed protocol first: it is what makes the lattice's own keys matter.
+    keys.sort_by(|x, y| (*x != "settle.protocol").cmp(&(*y != "settle.protocol")).then(x.cmp(y)));
     keys.dedup();
     keys.into_iter()
-        .filter(|key| *key != SCENE_IMPACT_SPEED && *key != SCENE_SEED && !derived(key) && !allowed.contains(key))
+        .filter(|key| *key != SCENE_IMPACT_SPEED && *key != SCENE_SEED && !derived(key) && !allowed.contains(key) && !inert(key, a, b))
         .filter(|key| !(*key == "time.dt_s" && auto("time") || *key == "settle.step.dt_s" && auto("settle.step")))
-        .find(|key| a.get(*key) != b.get(*key))
+        .find(|key| scene_value(a, key) != scene_value(b, key))
         .map(|key| {
-            let value = |s: &BTreeMap<String, String>| s.get(key).cloned().unwrap_or_else(|| "absent".into());
+            let value = |s: &BTreeMap<String, String>| scene_value(s, key).unwrap_or("absent").to_string();
             SceneDifference { key: key.clone(), first: value(a), second: value(b) }
         })
 }
@@ -164,5 +180,19 @@ mod tests {
         let extra = with(&[("options.lever_arm", "contact_point")]);
         assert_eq!(scene_difference(&a, &extra, &[]).map(|d| (d.first, d.second)), Some(("absent".into(), "contact_point".into())));
         assert_eq!(keys_of_grouping("scene.contact.bed_bed.friction_coefficient"), vec!["contact.bed_bed.friction_coefficient".to_string()]);
+    }
+
+    #[test]
+    fn a_run_recorded_before_bed_protocols_was_poured_and_a_pours_jitter_does_nothing() {
+        let old = scene(&[("bed.count", "2050")]);
+        let poured = scene(&[("bed.count", "2050"), ("settle.protocol", "pour"), ("settle.lattice_jitter", "1.0")]);
+        assert_eq!(scene_difference(&old, &poured, &[]), None);
+        let jittered_less = scene(&[("bed.count", "2050"), ("settle.protocol", "pour"), ("settle.lattice_jitter", "0.5")]);
+        assert_eq!(scene_difference(&poured, &jittered_less, &[]), None);
+        let lattice = scene(&[("bed.count", "2050"), ("settle.protocol", "lattice_drop"), ("settle.lattice_jitter", "1.0")]);
+        let difference = scene_difference(&old, &lattice, &[]).expect("another protocol");
+        assert_eq!((difference.key.as_str(), difference.first.as_str(), difference.second.as_str()), ("settle.protocol", "pour", "lattice_drop"));
+        let lattice_less = scene(&[("bed.count", "2050"), ("settle.protocol", "lattice_drop"), ("settle.lattice_jitter", "0.5")]);
+        assert_eq!(scene_difference(&lattice, &lattice_less, &[]).map(|d| d.key), Some("settle.lattice_jitter".into()));
     }
 }
