@@ -22,6 +22,8 @@ import json
 import statistics
 import sys
 
+from stats_cells import group_cells
+
 LOWEST_SPEED_M_PER_S = 20.0
 
 
@@ -57,13 +59,7 @@ def main() -> None:
         s = list(beds.values())
         structure = [mean_sd([b[k] for b in s]) for k in ("packing_fraction", "coordination_number", "mean_psi6", "crystalline_fraction")]
         for g in stats["groups"]:
-            points = {p["impact_speed_m_per_s"]: p for p in g["points"] if p["impact_speed_m_per_s"] >= LOWEST_SPEED_M_PER_S}
-            n = sum(p["runs"] for p in points.values())
-            not_arrested = sum(p["not_arrested"] for p in points.values())
-            depth = lambda v: "n/a" if points.get(v, {}).get("mean_max_depth_m") is None else f"{points[v]['mean_max_depth_m'] * 1e3:.2f}"
-            f = g["fit"]
-            b = "n/a" if f is None else f"{f['exponent']:.3f}" + ("" if f["exponent_ci95"] is None else f" [{f['exponent_ci95'][0]:.3f}, {f['exponent_ci95'][1]:.3f}]")
-            print(f"| {name} | {len(beds)} | " + " | ".join(structure) + f" | {float(g['group']) * 1e3:g} | {n} ({not_arrested}) | {depth(20.0)} | {depth(35.0)} | {depth(65.0)} | {b} |")
+            print(f"| {name} | {len(beds)} | " + " | ".join(structure + group_cells(g, LOWEST_SPEED_M_PER_S)) + " |")
 
     reference_name, (reference_beds, _, reference_runs) = ensembles[0]
     cells = collections.defaultdict(list)

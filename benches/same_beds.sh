@@ -37,19 +37,14 @@ SWEEP
   "$bin/plunge-stats" "$out/$name/runs/"*.mcap --json --fit-min-speed-m-per-s 20 >"$out/$name.stats.json"
 done
 
-python3 - "$out" "${names[@]}" <<'PY'
+python3 - "$root/benches" "$out" "${names[@]}" <<'PY'
 import json, sys
-out, names = sys.argv[1], sys.argv[2:]
+sys.path.insert(0, sys.argv[1])
+from stats_cells import group_cells
+out, names = sys.argv[2], sys.argv[3:]
 print("| scene | D (mm) | n (not arrested) | depth 20 m/s (mm) | depth 35 m/s (mm) | depth 65 m/s (mm) | b, 20–65 m/s [95 % CI] |")
 print("|---|---|---|---|---|---|---|")
 for name in names:
-    stats = json.load(open(f"{out}/{name}.stats.json"))
-    for g in stats["groups"]:
-        pts = {p["impact_speed_m_per_s"]: p for p in g["points"]}
-        n = sum(p["runs"] for p in g["points"])
-        na = sum(p["not_arrested"] for p in g["points"])
-        depth = lambda v: "n/a" if pts.get(v, {}).get("mean_max_depth_m") is None else f"{pts[v]['mean_max_depth_m'] * 1e3:.2f}"
-        f = g["fit"]
-        b = "n/a" if f is None else f"{f['exponent']:.3f}" + ("" if f["exponent_ci95"] is None else f" [{f['exponent_ci95'][0]:.3f}, {f['exponent_ci95'][1]:.3f}]")
-        print(f"| {name} | {float(g['group']) * 1e3:g} | {n} ({na}) | {depth(20.0)} | {depth(35.0)} | {depth(65.0)} | {b} |")
+    for g in json.load(open(f"{out}/{name}.stats.json"))["groups"]:
+        print(f"| {name} | " + " | ".join(group_cells(g)) + " |")
 PY
