@@ -6,7 +6,9 @@
 //! unchecked access asserts its bound. (On a CPU without AVX2 the SIMD case runs the scalar
 //! unchecked path, and says so through `kernel_in_use`.)
 
+use plunge::physics::contacts::{ContactEvent, ContactEventKind};
 use plunge::physics::kernel::Kernel;
+use plunge::physics::sink::{StepSink, StepView};
 use plunge::physics::World;
 use plunge::run::Impact;
 use plunge::scene::Scene;
@@ -78,19 +80,45 @@ fn state_bits(world: &World) -> Vec<(&'static str, usize, u64)> {
     out
 }
 
-/// The world after `steps` steps of the impact with `kernel`, and the most bed discs the
-/// projectile touched at once.
-fn run(scene: &Scene, bed: &plunge::bed::BedState, kernel: Kernel, steps: u64) -> (World, u32) {
+/// A sink that asks for contact events and keeps each as (step, its numbers' bits), with the
+/// peak normal force of every pair after the last step (the memory the events are found from).
+#[derive(Default)]
+struct EventLog(Vec<(u64, [u64; 9])>);
+
+impl StepSink for EventLog {
+    type Error = std::convert::Infallible;
+
+    fn wants_contact_events(&self) -> bool {
+        true
+    }
+
+    fn end_step(&mut self, view: &StepView<'_>) -> Result<(), Self::Error> {
+        self.0.extend(view.contact_events.iter().map(|e: &ContactEvent| {
+            let kind = u64::from(e.kind == ContactEventKind::Begin);
+            (view.step, [kind, u64::from(e.first), u64::from(e.second), e.point_m.x.to_bits(), e.point_m.y.to_bits(), e.normal.x.to_bits(), e.normal.y.to_bits(), e.overlap_m.to_bits(), e.peak_normal_force_n.to_bits()])
+        }));
+        Ok(())
+    }
+}
+
+/// The world after `steps` steps of the impact with `kernel` showing each step to `sink`, and
+/// the most bed discs the projectile touched at once.
+fn run<S: StepSink>(scene: &Scene, bed: &plunge::bed::BedState, kernel: Kernel, steps: u64, sink: &mut S) -> (World, u32) {
     let mut impact = Impact::launch(scene, bed);
     impact.stepper.set_kernel(kernel);
     let mut most_touched = 0;
     for _ in 0..steps {
-        impact.stepper.step(&mut impact.world, &mut ()).expect("step");
+        impact.stepper.step(&mut impact.world, sink).expect("step");
         most_touched = most_touched.max(impact.world.tally.projectile_contact_count);
         let expected = if kernel == Kernel::Simd && !plunge::physics::kernel::simd_available() { Kernel::Unchecked } else { kernel };
         assert_eq!(impact.stepper.kernel_in_use(&impact.world), expected, "the path asked for is the path taken");
     }
     (impact.world, most_touched)
+}
+
+/// The peak normal force of every bed pair (bits), which contact events keep.
+fn peak_bits(world: &World) -> Vec<u64> {
+    world.contacts.bed.memory.iter().map(|m| m.peak_normal_n.to_bits()).collect()
 }
 
 #[test]
@@ -106,14 +134,39 @@ fn checked_unchecked_and_simd_kernels_give_the_same_bits() {
     ];
     for (what, text) in cases {
         let scene = Scene::from_toml(&text, what).expect("scene");
-        let (checked, touched) = run(&scene, &bed, Kernel::Checked, steps);
+        let (checked, touched) = run(&scene, &bed, Kernel::Checked, steps, &mut ());
         assert!(touched >= 3, "{what}: the projectile went into the bed ({touched} discs at most)");
         let a = state_bits(&checked);
         for kernel in [Kernel::Unchecked, Kernel::Simd] {
-            let b = state_bits(&run(&scene, &bed, kernel, steps).0);
+            let b = state_bits(&run(&scene, &bed, kernel, steps, &mut ()).0);
             assert_eq!(a.len(), b.len(), "{what}: as many springs with {kernel:?}");
             let differing: Vec<_> = a.iter().zip(&b).filter(|(x, y)| x != y).take(5).collect();
             assert!(differing.is_empty(), "{what}: after {steps} steps {kernel:?} differs from the checked kernel: {differing:?}");
+        }
+    }
+}
+
+/// With contact events asked for, the three kernels find the same events (every number, in
+/// the same order, at the same steps) and keep the same peak forces, with friction and with
+/// LAMMPS's conventions (where a pulling contact's force can be below the peak's floor).
+#[test]
+fn the_kernels_find_the_same_contact_events() {
+    let scene = Scene::from_toml(SCENE, "kernel test").expect("scene");
+    let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state();
+    let steps = if cfg!(debug_assertions) { 600 } else { 3000 };
+    for (what, text) in [("with friction", SCENE.to_string()), ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}"))] {
+        let scene = Scene::from_toml(&text, what).expect("scene");
+        let mut reference = EventLog::default();
+        let checked = run(&scene, &bed, Kernel::Checked, steps, &mut reference).0;
+        let ends = reference.0.iter().filter(|(_, e)| e[0] == 0).count();
+        assert!(ends >= 10 && reference.0.len() - ends >= 10, "{what}: contacts began and ended ({} events, {ends} ends)", reference.0.len());
+        for kernel in [Kernel::Unchecked, Kernel::Simd] {
+            let mut log = EventLog::default();
+            let world = run(&scene, &bed, kernel, steps, &mut log).0;
+            let first_difference = reference.0.iter().zip(&log.0).position(|(a, b)| a != b);
+            assert!(first_difference.is_none() && reference.0.len() == log.0.len(), "{what}: {kernel:?} finds other contact events than the checked kernel (first difference at event {first_difference:?}; {} against {} events)", log.0.len(), reference.0.len());
+            assert!(peak_bits(&world) == peak_bits(&checked), "{what}: {kernel:?} keeps other peak forces");
+            assert!(state_bits(&world) == state_bits(&checked), "{what}: with events, {kernel:?} ends in another state");
         }
     }
 }
