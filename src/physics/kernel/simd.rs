@@ -3,11 +3,11 @@
 //!
 //! A block's near pairs are taken in chunks of [`CHUNK`]. Pass A computes each pair's result
 //! in 4-wide lanes — geometry, the contact law with its clamp, Coulomb cap and spring release
-//! as blends, force components, torques, every energy term and the contact events' peaks and
-//! begin/end masks — into a chunk of scratch on the stack, and stores the springs and peaks
-//! four pairs at a time. Pass B then walks the chunk's pairs in their canonical order and adds
-//! the results into the discs' accumulators and the tally exactly where and in the order the
-//! scalar loop does, then emits the chunk's contact events in pair order. Each lane performs
+//! as blends, force components, torques, every energy term and the contact events' peaks —
+//! into a chunk of scratch on the stack, stores the springs and peaks four pairs at a time and
+//! emits the few contact events, in pair order. Pass B then walks the chunk's pairs in their
+//! canonical order and adds the results into the discs' accumulators and the tally exactly
+//! where and in the order the scalar loop does. Each lane performs
 //! the scalar code's IEEE operations in its order (`law.rs`, `forces.rs`: no fused
 //! multiply–add, the same association), so every lane's numbers are the scalar ones; pass B's
 //! sums are the scalar sums. Where the scalar code skips an addition (a pair not touching), pass B adds +0, which
@@ -48,12 +48,6 @@ struct Scratch {
     dissipated_normal_j: [f64; CHUNK],
     dissipated_friction_j: [f64; CHUNK],
     lever_arm_work_j: [f64; CHUNK],
-    /// The normal force of a contact event: at a begin the step's, at an end the peak.
-    event_normal_n: [f64; CHUNK],
-    /// Bit p: pair p of the chunk touches.
-    touching: u64,
-    /// Bit p: pair p of the chunk begins or ends a contact (with contact events).
-    begins_or_ends: u64,
 }
 
 /// The read-only inputs of one block.
@@ -95,36 +89,24 @@ pub(crate) fn near_pairs<const EVENTS: bool, const FRICTION: bool, const CONTACT
         dissipated_normal_j: [0.0; CHUNK],
         dissipated_friction_j: [0.0; CHUNK],
         lever_arm_work_j: [0.0; CHUNK],
-        event_normal_n: [0.0; CHUNK],
-        touching: 0,
-        begins_or_ends: 0,
     };
     let base = block.pairs.start;
     let mut start = base;
     while start < block.pairs.end {
         let chunk = start..(start + CHUNK).min(block.pairs.end);
         // SAFETY: AVX2 is present (asserted above).
-        let (count, max_ratio) = unsafe { compute::<EVENTS, FRICTION, CONTACT_POINT>(block, chunk.clone(), &mut memory[chunk.start - base..chunk.end - base], &mut scratch) };
+        let (count, max_ratio) = unsafe { compute::<EVENTS, FRICTION, CONTACT_POINT>(block, chunk.clone(), &mut memory[chunk.start - base..chunk.end - base], &mut scratch, events) };
         tally.contact_count += count;
         tally.max_overlap_ratio = tally.max_overlap_ratio.max(max_ratio);
-        accumulate::<EVENTS, FRICTION, CONTACT_POINT>(token, block, acc, chunk.clone(), &scratch, tally, events);
+        accumulate::<FRICTION, CONTACT_POINT>(token, block, acc, chunk.clone(), &scratch, tally);
         start = chunk.end;
     }
 }
 
 /// Pass B: the results of `chunk` into the accumulators and tally, pair by pair in the
-/// canonical order (the far pairs skipped, as the scalar loop skips them), then its events.
+/// canonical order (the far pairs skipped, as the scalar loop skips them).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn accumulate<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
-    l: Unchecked,
-    block: &Block<'_>,
-    acc: &mut Accumulators<'_>,
-    chunk: Range<usize>,
-    s: &Scratch,
-    tally: &mut ContactTally,
-    events: &mut Vec<ContactEvent>,
-) {
+fn accumulate<const FRICTION: bool, const CONTACT_POINT: bool>(l: Unchecked, block: &Block<'_>, acc: &mut Accumulators<'_>, chunk: Range<usize>, s: &Scratch, tally: &mut ContactTally) {
     for (p, k) in chunk.clone().enumerate() {
         let (i, j) = (l.at(block.row, k) as usize, l.at(block.second, k) as usize);
         if j - i > block.span {
@@ -145,18 +127,18 @@ fn accumulate<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: boo
             tally.lever_arm_work_j += l.at(&s.lever_arm_work_j, p);
         }
     }
-    if EVENTS {
-        // What `forces::touched` and `forces::parted` emit, found branch-free in pass A: the
-        // chunk's few begins and ends, in pair order.
-        let mut bits = s.begins_or_ends;
-        while bits != 0 {
-            let p = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            let k = chunk.start + p;
-            let (i, j) = (l.at(block.row, k) as usize, l.at(block.second, k) as usize);
-            let kind = if s.touching >> p & 1 == 1 { ContactEventKind::Begin } else { ContactEventKind::End };
-            events.push(disc_event(block.kinematics, kind, i, j, l.at(&s.event_normal_n, p)));
-        }
+}
+
+/// The contact events of a group of four pairs (`changed`: the lanes that begin or end a
+/// contact; `touch`: the lanes that touch), in lane order, as `forces::touched` (a begin reports
+/// the step's normal force) and `forces::parted` (an end reports the peak) emit them. Rare:
+/// kept out of the hot loop.
+#[cold]
+#[inline(never)]
+fn group_events(block: &Block<'_>, (i, j): ([u32; 4], [u32; 4]), changed: i32, touch: i32, normal_n: [f64; 4], peak_before_n: [f64; 4], events: &mut Vec<ContactEvent>) {
+    for lane in (0..4).filter(|lane| changed >> lane & 1 == 1) {
+        let (kind, force_n) = if touch >> lane & 1 == 1 { (ContactEventKind::Begin, normal_n[lane]) } else { (ContactEventKind::End, peak_before_n[lane]) };
+        events.push(disc_event(block.kinematics, kind, i[lane] as usize, j[lane] as usize, force_n));
     }
 }
 
@@ -275,12 +257,12 @@ fn store(out: &mut [f64; CHUNK], o: usize, v: __m256d) {
 }
 
 /// Pass A over `chunk` (pairs of the list; `memory` their memories, whose springs and peaks
-/// it updates): every pair's result into `s`; returns the touching count and the largest
-/// overlap ratio.
+/// it updates): every pair's result into `s` and its contact events into `events`; returns
+/// the touching count and the largest overlap ratio.
 ///
 /// Callable only where the CPU has AVX2.
 #[target_feature(enable = "avx2")]
-fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(block: &Block<'_>, chunk: Range<usize>, memory: &mut [ContactMemory], s: &mut Scratch) -> (u32, f64) {
+fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(block: &Block<'_>, chunk: Range<usize>, memory: &mut [ContactMemory], s: &mut Scratch, events: &mut Vec<ContactEvent>) -> (u32, f64) {
     let l = Unchecked::for_validated_pair_list();
     let p = block.kinematics;
     let law = block.law;
@@ -298,8 +280,6 @@ fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
     let span = _mm_set1_epi32(block.span.min(i32::MAX as usize) as i32);
     let mut count = 0;
     let mut max_ratio = zero;
-    s.touching = 0;
-    s.begins_or_ends = 0;
     let min_positive = splat(f64::MIN_POSITIVE);
     for (g, k) in chunk.clone().step_by(4).enumerate() {
         let (i, j) = (lanes(l, block.row, k, chunk.end), lanes(l, block.second, k, chunk.end));
@@ -390,28 +370,34 @@ fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
         store(&mut s.elastic_j, o, _mm256_and_pd(elastic, touch));
         store(&mut s.dissipated_normal_j, o, _mm256_and_pd(normal_loss, touch));
         store(&mut s.dissipated_friction_j, o, friction_loss);
+        let touch_bits = _mm256_movemask_pd(touch);
         if EVENTS {
-            // forces::touched: the peak grows to max(F_n, MIN_POSITIVE) (so a clamped contact
-            // still counts as open), a contact begins where the peak was 0; forces::parted: an
-            // open contact that no longer touches ends and forgets its peak.
+            // forces::touched: a touching pair's peak grows to max(F_n, MIN_POSITIVE) (so a
+            // clamped contact still counts as open) — `_mm256_max_pd(a, b)` is a > b ? a : b, the
+            // scalar test — and a contact begins where the peak was 0; forces::parted: an open
+            // contact that no longer touches ends and forgets its peak. Far lanes keep theirs.
             let force_n = _mm256_max_pd(normal_n, min_positive);
-            let grows = _mm256_and_pd(touch, _mm256_cmp_pd::<_CMP_GT_OQ>(force_n, peak_before_n));
             let open = _mm256_cmp_pd::<_CMP_NEQ_UQ>(peak_before_n, zero);
-            let ends = _mm256_andnot_pd(touch, _mm256_and_pd(valid, open));
-            let begins = _mm256_andnot_pd(open, touch);
-            let peak_n = _mm256_blendv_pd(_mm256_blendv_pd(peak_before_n, zero, ends), force_n, grows);
-            // The force a begin reports, the peak an end reports.
-            store(&mut s.event_normal_n, o, _mm256_blendv_pd(peak_before_n, normal_n, touch));
-            s.begins_or_ends |= u64::from(_mm256_movemask_pd(_mm256_or_pd(begins, ends)) as u32) << o;
+            let ends = _mm256_and_pd(_mm256_andnot_pd(touch, valid), open);
+            let peak_n = _mm256_blendv_pd(_mm256_andnot_pd(ends, peak_before_n), _mm256_max_pd(force_n, peak_before_n), touch);
+            // Begins (touching, not open) and ends (open, not touching) of the near lanes.
+            let changed = _mm256_movemask_pd(_mm256_and_pd(valid, _mm256_xor_pd(touch, open)));
+            if changed != 0 {
+                let (mut normal, mut peak) = ([0.0; 4], [0.0; 4]);
+                // SAFETY: each array is four f64, the width of its store.
+                unsafe {
+                    _mm256_storeu_pd(normal.as_mut_ptr(), normal_n);
+                    _mm256_storeu_pd(peak.as_mut_ptr(), peak_before_n);
+                }
+                group_events(block, (i.0, j.0), changed, touch_bits, normal, peak, events);
+            }
             store_memory(memory, k - chunk.start, spring_out, peak_n);
         } else {
             store_memory(memory, k - chunk.start, spring_out, peak_before_n);
         }
         let ratio = _mm256_mul_pd(overlap, inv_smaller);
         max_ratio = _mm256_max_pd(_mm256_and_pd(ratio, touch), max_ratio);
-        let bits = _mm256_movemask_pd(touch) as u32;
-        count += bits.count_ones();
-        s.touching |= u64::from(bits) << o;
+        count += touch_bits.count_ones();
     }
     let mut lanes = [0.0; 4];
     // SAFETY: `lanes` is four f64, the width of the store.
