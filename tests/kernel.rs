@@ -2,7 +2,8 @@
 //! bits: a 65 m/s impact with the paper's contacts, a frictionless one and one with LAMMPS's
 //! conventions (contact-point lever arm, pulling contacts with a Coulomb cap), stepped through
 //! each path, end with every disc's position, velocity, angle, ω, force and torque, every
-//! spring and the ledger equal bit for bit. Also run in debug by tests/run.sh, where every
+//! spring, the ledger and the overlap monitor equal bit for bit; so does a bed of two disc
+//! sizes. Also run in debug by tests/run.sh, where every
 //! unchecked access asserts its bound. (On a CPU without AVX2 the SIMD case runs the scalar
 //! unchecked path, and says so through `kernel_in_use`.)
 
@@ -74,7 +75,15 @@ fn state_bits(world: &World) -> Vec<(&'static str, usize, u64)> {
         out.push(("spring", k, spring.to_bits()));
     }
     let l = &world.ledger;
-    for (name, v) in [("kinetic", l.kinetic_j), ("elastic", l.elastic_j), ("normal loss", l.dissipated_normal_j), ("friction loss", l.dissipated_friction_j), ("lever-arm work", l.lever_arm_work_j)] {
+    let t = &world.tally;
+    for (name, v) in [
+        ("kinetic", l.kinetic_j),
+        ("elastic", l.elastic_j),
+        ("normal loss", l.dissipated_normal_j),
+        ("friction loss", l.dissipated_friction_j),
+        ("lever-arm work", l.lever_arm_work_j),
+        ("max overlap ratio", t.max_overlap_ratio),
+    ] {
         out.push((name, 0, v.to_bits()));
     }
     out
@@ -126,19 +135,26 @@ fn checked_unchecked_and_simd_kernels_give_the_same_bits() {
     let scene = Scene::from_toml(SCENE, "kernel test").expect("scene");
     let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state();
     let steps = if cfg!(debug_assertions) { 600 } else { 3000 };
+    // A bed of two sizes (every other disc 10 % smaller), whose pairs' smaller radius is
+    // sometimes the first disc's and sometimes the second's (the overlap monitor's 1/r).
+    let two_sizes = plunge::bed::BedState {
+        discs: bed.discs.iter().enumerate().map(|(i, d)| plunge::physics::DiscSpec { radius_m: if i % 2 == 1 { 0.9 * d.radius_m } else { d.radius_m }, ..*d }).collect(),
+        springs: Vec::new(),
+    };
     let cases = [
-        ("with friction", SCENE.to_string()),
-        ("frictionless", format!("{SCENE}{FRICTIONLESS}")),
-        ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}")),
-        ("elastic Coulomb cap", format!("{SCENE}{ELASTIC_CAP}")),
+        ("with friction", SCENE.to_string(), &bed),
+        ("frictionless", format!("{SCENE}{FRICTIONLESS}"), &bed),
+        ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}"), &bed),
+        ("elastic Coulomb cap", format!("{SCENE}{ELASTIC_CAP}"), &bed),
+        ("two disc sizes", SCENE.to_string(), &two_sizes),
     ];
-    for (what, text) in cases {
+    for (what, text, bed) in cases {
         let scene = Scene::from_toml(&text, what).expect("scene");
-        let (checked, touched) = run(&scene, &bed, Kernel::Checked, steps, &mut ());
+        let (checked, touched) = run(&scene, bed, Kernel::Checked, steps, &mut ());
         assert!(touched >= 3, "{what}: the projectile went into the bed ({touched} discs at most)");
         let a = state_bits(&checked);
         for kernel in [Kernel::Unchecked, Kernel::Simd] {
-            let b = state_bits(&run(&scene, &bed, kernel, steps, &mut ()).0);
+            let b = state_bits(&run(&scene, bed, kernel, steps, &mut ()).0);
             assert_eq!(a.len(), b.len(), "{what}: as many springs with {kernel:?}");
             let differing: Vec<_> = a.iter().zip(&b).filter(|(x, y)| x != y).take(5).collect();
             assert!(differing.is_empty(), "{what}: after {steps} steps {kernel:?} differs from the checked kernel: {differing:?}");

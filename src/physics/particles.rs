@@ -49,7 +49,8 @@ pub struct Particles {
     pub inv_mass_per_kg: Vec<f64>,
     /// 1 / moment of inertia (1/(kg·m²)).
     pub inv_inertia: Vec<f64>,
-    /// 1 / radius (1/m), used by the overlap monitor.
+    /// 1 / radius (1/m), used by the overlap monitor (exactly `1.0 / radius_m`: the AVX2
+    /// kernel computes the same numbers from the radii).
     pub inv_radius_per_m: Vec<f64>,
     /// Net contact force of the last force evaluation (N); gravity is not included.
     pub contact_force_n: Vec<DVec2>,

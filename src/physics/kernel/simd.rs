@@ -306,7 +306,10 @@ fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
             _mm256_add_pd(_mm256_mul_pd(rvx, neg_ny), _mm256_mul_pd(rvy, nx)),
             _mm256_add_pd(_mm256_mul_pd(wi, ri), _mm256_mul_pd(wj, rj)),
         );
-        let inv_smaller = _mm256_max_pd(gather(p.inv_radius_per_m, i), gather(p.inv_radius_per_m, j));
+        // max(1/r_i, 1/r_j) of the scalar code, as 1/min(r_i, r_j): the same bits (the
+        // discs' inverse radii are 1/r, and rounding a division of 1 by a positive radius is
+        // monotonic), a division the divider has time for instead of eight loads.
+        let inv_smaller = _mm256_div_pd(splat(1.0), _mm256_min_pd(ri, rj));
         // The law (law::ContactLaw::force).
         let elastic_n = _mm256_mul_pd(kn, overlap);
         let mut normal_n = _mm256_sub_pd(elastic_n, _mm256_mul_pd(cn, vn));
