@@ -76,14 +76,8 @@ fn state_bits(world: &World) -> Vec<(&'static str, usize, u64)> {
     }
     let l = &world.ledger;
     let t = &world.tally;
-    for (name, v) in [
-        ("kinetic", l.kinetic_j),
-        ("elastic", l.elastic_j),
-        ("normal loss", l.dissipated_normal_j),
-        ("friction loss", l.dissipated_friction_j),
-        ("lever-arm work", l.lever_arm_work_j),
-        ("max overlap ratio", t.max_overlap_ratio),
-    ] {
+    let monitors = [("kinetic", l.kinetic_j), ("elastic", l.elastic_j), ("normal loss", l.dissipated_normal_j), ("friction loss", l.dissipated_friction_j), ("lever-arm work", l.lever_arm_work_j), ("max overlap ratio", t.max_overlap_ratio)];
+    for (name, v) in monitors {
         out.push((name, 0, v.to_bits()));
     }
     out
