@@ -83,8 +83,7 @@ fn state_bits(world: &World) -> Vec<(&'static str, usize, u64)> {
     out
 }
 
-/// A sink that asks for contact events and keeps each as (step, its numbers' bits), with the
-/// peak normal force of every pair after the last step (the memory the events are found from).
+/// A sink that asks for contact events and keeps each as (step, its numbers' bits).
 #[derive(Default)]
 struct EventLog(Vec<(u64, [u64; 9])>);
 
