@@ -7,6 +7,9 @@
 //! unchecked access asserts its bound. (On a CPU without AVX2 the SIMD case runs the scalar
 //! unchecked path, and says so through `kernel_in_use`.)
 
+use std::sync::OnceLock;
+
+use plunge::bed::BedState;
 use plunge::physics::contacts::{ContactEvent, ContactEventKind};
 use plunge::physics::kernel::Kernel;
 use plunge::physics::sink::{StepSink, StepView};
@@ -50,6 +53,15 @@ const ELASTIC_CAP: &str = r#"
 [model]
 coulomb_limit = "elastic"
 "#;
+
+/// The settled bed of `SCENE`, prepared once for all the tests of this file.
+fn settled_bed() -> &'static BedState {
+    static BED: OnceLock<BedState> = OnceLock::new();
+    BED.get_or_init(|| {
+        let scene = Scene::from_toml(SCENE, "kernel test").expect("scene");
+        plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state()
+    })
+}
 
 /// Every number of the state, as bits.
 fn state_bits(world: &World) -> Vec<(&'static str, usize, u64)> {
@@ -105,7 +117,7 @@ impl StepSink for EventLog {
 
 /// The world after `steps` steps of the impact with `kernel` showing each step to `sink`, and
 /// the most bed discs the projectile touched at once.
-fn run<S: StepSink>(scene: &Scene, bed: &plunge::bed::BedState, kernel: Kernel, steps: u64, sink: &mut S) -> (World, u32) {
+fn run<S: StepSink>(scene: &Scene, bed: &BedState, kernel: Kernel, steps: u64, sink: &mut S) -> (World, u32) {
     let mut impact = Impact::launch(scene, bed);
     impact.stepper.set_kernel(kernel);
     let mut most_touched = 0;
@@ -125,20 +137,19 @@ fn peak_bits(world: &World) -> Vec<u64> {
 
 #[test]
 fn checked_unchecked_and_simd_kernels_give_the_same_bits() {
-    let scene = Scene::from_toml(SCENE, "kernel test").expect("scene");
-    let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state();
+    let bed = settled_bed();
     let steps = if cfg!(debug_assertions) { 600 } else { 3000 };
     // A bed of two sizes (every other disc 10 % smaller), whose pairs' smaller radius is
     // sometimes the first disc's and sometimes the second's (the overlap monitor's 1/r).
-    let two_sizes = plunge::bed::BedState {
+    let two_sizes = BedState {
         discs: bed.discs.iter().enumerate().map(|(i, d)| plunge::physics::DiscSpec { radius_m: if i % 2 == 1 { 0.9 * d.radius_m } else { d.radius_m }, ..*d }).collect(),
         springs: Vec::new(),
     };
     let cases = [
-        ("with friction", SCENE.to_string(), &bed),
-        ("frictionless", format!("{SCENE}{FRICTIONLESS}"), &bed),
-        ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}"), &bed),
-        ("elastic Coulomb cap", format!("{SCENE}{ELASTIC_CAP}"), &bed),
+        ("with friction", SCENE.to_string(), bed),
+        ("frictionless", format!("{SCENE}{FRICTIONLESS}"), bed),
+        ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}"), bed),
+        ("elastic Coulomb cap", format!("{SCENE}{ELASTIC_CAP}"), bed),
         ("two disc sizes", SCENE.to_string(), &two_sizes),
     ];
     for (what, text, bed) in cases {
@@ -160,18 +171,17 @@ fn checked_unchecked_and_simd_kernels_give_the_same_bits() {
 /// LAMMPS's conventions (where a pulling contact's force can be below the peak's floor).
 #[test]
 fn the_kernels_find_the_same_contact_events() {
-    let scene = Scene::from_toml(SCENE, "kernel test").expect("scene");
-    let bed = plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state();
+    let bed = settled_bed();
     let steps = if cfg!(debug_assertions) { 600 } else { 3000 };
     for (what, text) in [("with friction", SCENE.to_string()), ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}"))] {
         let scene = Scene::from_toml(&text, what).expect("scene");
         let mut reference = EventLog::default();
-        let checked = run(&scene, &bed, Kernel::Checked, steps, &mut reference).0;
+        let checked = run(&scene, bed, Kernel::Checked, steps, &mut reference).0;
         let ends = reference.0.iter().filter(|(_, e)| e[0] == 0).count();
         assert!(ends >= 10 && reference.0.len() - ends >= 10, "{what}: contacts began and ended ({} events, {ends} ends)", reference.0.len());
         for kernel in [Kernel::Unchecked, Kernel::Simd] {
             let mut log = EventLog::default();
-            let world = run(&scene, &bed, kernel, steps, &mut log).0;
+            let world = run(&scene, bed, kernel, steps, &mut log).0;
             let first_difference = reference.0.iter().zip(&log.0).position(|(a, b)| a != b);
             assert!(first_difference.is_none() && reference.0.len() == log.0.len(), "{what}: {kernel:?} finds other contact events than the checked kernel (first difference at event {first_difference:?}; {} against {} events)", log.0.len(), reference.0.len());
             assert!(peak_bits(&world) == peak_bits(&checked), "{what}: {kernel:?} keeps other peak forces");

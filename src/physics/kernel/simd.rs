@@ -224,13 +224,8 @@ fn store_memory(memory: &mut [ContactMemory], m: usize, springs: __m256d, peaks:
             _mm256_storeu_pd(p.add(2 * m + 4), second);
         }
     } else {
-        let mut lanes = [0.0; 8];
-        // SAFETY: `lanes` is eight f64, the width of the two stores.
-        unsafe {
-            _mm256_storeu_pd(lanes.as_mut_ptr(), first);
-            _mm256_storeu_pd(lanes.as_mut_ptr().add(4), second);
-        }
-        for (k, pair) in lanes.chunks_exact(2).enumerate().take(memory.len() - m) {
+        let lanes = [to_array(first), to_array(second)];
+        for (k, pair) in lanes.as_flattened().chunks_exact(2).enumerate().take(memory.len() - m) {
             memory[m + k] = ContactMemory { spring_m: pair[0], peak_normal_n: pair[1] };
         }
     }
@@ -244,6 +239,16 @@ fn near_lanes(i: __m128i, j: __m128i, span: __m128i, k: usize, end: usize) -> __
     let far = _mm_cmpgt_epi32(_mm_sub_epi32(j, i), span);
     let past_end = _mm_cmpgt_epi32(_mm_setr_epi32(0, 1, 2, 3), _mm_set1_epi32((end - k - 1).min(3) as i32));
     _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm_xor_si128(_mm_or_si128(far, past_end), _mm_set1_epi32(-1))))
+}
+
+/// The four lanes of `v`, lane 0 first.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn to_array(v: __m256d) -> [f64; 4] {
+    let mut lanes = [0.0; 4];
+    // SAFETY: `lanes` is four f64, the width of the store (its type, so nothing to assert).
+    unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), v) };
+    lanes
 }
 
 /// Stores four lanes at `out[o..o + 4]`.
@@ -386,13 +391,7 @@ fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
             // Begins (touching, not open) and ends (open, not touching) of the near lanes.
             let changed = _mm256_movemask_pd(_mm256_and_pd(valid, _mm256_xor_pd(touch, open)));
             if changed != 0 {
-                let (mut normal, mut peak) = ([0.0; 4], [0.0; 4]);
-                // SAFETY: each array is four f64, the width of its store.
-                unsafe {
-                    _mm256_storeu_pd(normal.as_mut_ptr(), normal_n);
-                    _mm256_storeu_pd(peak.as_mut_ptr(), peak_before_n);
-                }
-                group_events(block, (i.0, j.0), changed, touch_bits, normal, peak, events);
+                group_events(block, (i.0, j.0), changed, touch_bits, to_array(normal_n), to_array(peak_before_n), events);
             }
             store_memory(memory, k - chunk.start, spring_out, peak_n);
         } else {
@@ -402,8 +401,5 @@ fn compute<const EVENTS: bool, const FRICTION: bool, const CONTACT_POINT: bool>(
         max_ratio = _mm256_max_pd(_mm256_and_pd(ratio, touch), max_ratio);
         count += touch_bits.count_ones();
     }
-    let mut lanes = [0.0; 4];
-    // SAFETY: `lanes` is four f64, the width of the store.
-    unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), max_ratio) };
-    (count, lanes.iter().fold(0.0, |m, &r| f64::max(m, r)))
+    (count, to_array(max_ratio).iter().fold(0.0, |m, &r| f64::max(m, r)))
 }
