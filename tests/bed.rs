@@ -6,9 +6,11 @@ use std::sync::OnceLock;
 use glam::DVec2;
 use plunge::bed::csv::{self, BedCsvError, HEADER};
 use plunge::bed::lattice::{jitter_radius_m, lattice_drop, sites, spacing_m, DENSEST_PACKING_FRACTION};
+use plunge::bed::order::row_major;
 use plunge::bed::pour::pour;
-use plunge::bed::{prepare, Protocol, SettledBed};
+use plunge::bed::{prepare, BedState, Protocol, SettledBed};
 use plunge::physics::DiscSpec;
+use plunge::run::Impact;
 use plunge::scene::Scene;
 
 fn small_scene_path() -> PathBuf {
@@ -430,4 +432,58 @@ fn the_seed_draws_the_last_rows_sites() {
 fn the_densest_lattice_constant_is_that_of_touching_discs() {
     assert_eq!(DENSEST_PACKING_FRACTION, std::f64::consts::PI / (2.0 * 3f64.sqrt()));
     assert!((spacing_m(0.5e-3, DENSEST_PACKING_FRACTION) - 1e-3).abs() < 1e-15);
+}
+
+/// The largest index distance between two touching discs of `bed`, and its 99th percentile.
+fn touching_index_spans(bed: &BedState) -> (usize, usize) {
+    let d = &bed.discs;
+    let mut spans: Vec<usize> = (0..d.len())
+        .flat_map(|i| (i + 1..d.len()).map(move |j| (i, j)))
+        .filter(|&(i, j)| (d[i].position_m - d[j].position_m).length() < d[i].radius_m + d[j].radius_m)
+        .map(|(i, j)| j - i)
+        .collect();
+    spans.sort_unstable();
+    (spans[spans.len() - 1], spans[spans.len() * 99 / 100])
+}
+
+/// An impact numbers its bed row by row of the settled positions (`BedState::numbered_by_rows`):
+/// the same discs and springs, touching discs close in index where settling had interleaved
+/// the pour's rows, and a bed in that order is left as it is.
+#[test]
+fn an_impact_numbers_its_settled_bed_row_by_row() {
+    // 1500 discs in a 150 mm box: rows of about 150 discs.
+    let text = "preset = \"paper\"\n[bed]\ncount = 1500\n[box]\nwidth_m = 0.15\n[settle]\nsteps_per_contact = 10\nkinetic_energy_per_disc_j = 1e-10\nquiet_time_s = 0.005";
+    let scene = Scene::from_toml(text, "wide bed").expect("scene");
+    let settled = prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state();
+    let renumbered = settled.numbered_by_rows();
+
+    let bits = |d: &DiscSpec| [d.position_m.x, d.position_m.y, d.velocity_m_per_s.x, d.velocity_m_per_s.y, d.angle_rad, d.omega_rad_per_s, d.radius_m, d.mass_kg].map(f64::to_bits);
+    let sorted = |bed: &BedState| {
+        let mut all: Vec<_> = bed.discs.iter().map(bits).collect();
+        all.sort_unstable();
+        all
+    };
+    assert_eq!(sorted(&settled), sorted(&renumbered), "the same discs, bit for bit");
+    // Each spring between the same two discs (named by their positions' bits), or the same wall.
+    let named = |bed: &BedState| {
+        let name = |k: u32| bed.discs.get(k as usize).map_or([u64::MAX, k as u64], |d| [d.position_m.x.to_bits(), d.position_m.y.to_bits()]);
+        let mut all: Vec<_> = bed.springs.iter().map(|&(a, b, s)| { let (a, b) = (name(a), name(b)); (a.min(b), a.max(b), s.to_bits()) }).collect();
+        all.sort_unstable();
+        all
+    };
+    assert!(settled.springs.len() > 1000, "a settled bed has springs ({})", settled.springs.len());
+    assert_eq!(named(&settled), named(&renumbered), "every spring follows its discs");
+    assert!(renumbered.springs.iter().all(|&(a, b, _)| a < b), "a bed pair's first disc comes first");
+
+    let row_height_m = 2.0 * scene.bed.radius_m;
+    assert!(renumbered.discs.windows(2).all(|w| row_major(w[0].position_m, w[1].position_m, row_height_m).is_le()), "row by row, each by x");
+    let (before, after) = (touching_index_spans(&settled), touching_index_spans(&renumbered));
+    // (Largest and 99th-percentile index distance of touching discs; rows of 150 discs.)
+    assert!(after.0 <= 2 * 150, "touching discs at most two rows apart in index ({after:?})");
+    assert!(before.0 > after.0 && before.1 > after.1, "settling had interleaved the pour's rows ({before:?} against {after:?})");
+    assert!(renumbered.numbered_by_rows() == renumbered, "a bed in row order stays as it is");
+
+    let impact = Impact::launch(&scene, &settled);
+    let launched: Vec<_> = (0..renumbered.discs.len()).map(|i| bits(&impact.world.particles.disc(i))).collect();
+    assert_eq!(launched, renumbered.discs.iter().map(bits).collect::<Vec<_>>(), "the impact's world is the renumbered bed");
 }

@@ -4,6 +4,7 @@
 pub mod bounds;
 pub mod csv;
 pub mod lattice;
+pub mod order;
 pub mod overlap;
 pub mod pour;
 pub mod settle;

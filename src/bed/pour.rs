@@ -9,6 +9,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::physics::DiscSpec;
 use crate::scene::Scene;
 
+use super::order::row_major;
+
 /// Insertion attempts allowed per disc before the pour gives up.
 const ATTEMPTS_PER_DISC: usize = 10_000;
 
@@ -60,8 +62,9 @@ pub fn pour(scene: &Scene) -> Result<Vec<DiscSpec>, PourError> {
     }
     // Rows one diameter high, bottom to top, each by x: neighbours in space become
     // neighbours in memory, which keeps the contact kernel's accesses local (the discs fall
-    // mostly straight down, so the order survives settling).
-    placed.sort_by(|a, b| (a.y / cell).floor().total_cmp(&(b.y / cell).floor()).then(a.x.total_cmp(&b.x)));
+    // mostly straight down, so the order roughly survives settling; an impact numbers its
+    // bed afresh: bed::order).
+    placed.sort_by(|&a, &b| row_major(a, b, cell));
     Ok(placed
         .into_iter()
         .map(|position_m| DiscSpec {

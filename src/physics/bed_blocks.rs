@@ -1,7 +1,7 @@
 //! The canonical order of the bed–bed force loop, the same serial or parallel, so that a run
 //! is bit for bit the same on any number of threads.
 //!
-//! Bed discs are indexed roughly row by row (the pour sorts them), so a pair (i, j > i) spans
+//! Bed discs are indexed roughly row by row (`bed::order`), so a pair (i, j > i) spans
 //! few indices. The rows are cut into blocks of B rows, B at least the span of nearly every
 //! pair; a block's pairs then only touch the discs of that block and the next. So all even
 //! blocks can add their forces side by side, then all odd blocks; the few pairs that span more

@@ -68,8 +68,11 @@ pub fn impact_stepper_config(scene: &Scene) -> StepperConfig {
 
 impl Impact {
     /// Places the projectile over `bed` and launches it as the scene says; the bed's
-    /// springs are kept.
+    /// springs are kept. The world numbers the bed's discs row by row of their positions
+    /// ([`BedState::numbered_by_rows`]), which is the numbering its recording reports; the
+    /// projectile comes after them.
     pub fn launch(scene: &Scene, bed: &BedState) -> Self {
+        let bed = &bed.numbered_by_rows();
         let p = &scene.projectile;
         let surface_m = surface_height_m(&bed.discs, p.impact_x_m, p.radius_m, 2.0 * scene.bed.radius_m);
         let lowest_m = highest_top_under_m(&bed.discs, p.impact_x_m, p.radius_m) + p.start_gap_m;

@@ -46,8 +46,11 @@ pub struct BedStructure {
 /// The structure of the discs `(x_m[i], y_m[i], radius_m[i])` for the `i` with `counts(i)`,
 /// in a box from x = 0 to `width_m` with its floor at y = 0; `None` if the window holds no disc.
 pub fn bed_structure(x_m: &[f32], y_m: &[f32], radius_m: &[f32], width_m: f64, counts: impl Fn(usize) -> bool) -> Option<BedStructure> {
-    let discs: Vec<(f64, f64, f64)> =
+    let mut discs: Vec<(f64, f64, f64)> =
         (0..x_m.len()).filter(|&i| counts(i)).map(|i| (f64::from(x_m[i]), f64::from(y_m[i]), f64::from(radius_m[i]))).collect();
+    // Summed in an order of their own (by x, then y, then r), so that how the discs are
+    // numbered (a bed file's and an impact's numbering differ) cannot change a last bit.
+    discs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.total_cmp(&b.2)));
     if discs.is_empty() {
         return None;
     }
@@ -179,6 +182,20 @@ mod tests {
         assert_eq!(b.coordination_number, 4.0);
         // The four bonds at 0°, 90°, 180°, 270°: exp(6iθ) = 1, −1, 1, −1, which cancel.
         assert!(b.mean_psi6 < 1e-9 && b.crystalline_fraction == 0.0, "{b:?}");
+    }
+
+    #[test]
+    fn the_numbering_of_the_discs_does_not_change_a_bit() {
+        let (r, s) = (0.0005, 0.000999);
+        let (x, y, rs) = lattice(r, s, s * 3f64.sqrt() / 2.0, s / 2.0, 0.05, 30);
+        // Jittered (so that the sums have rounding to differ in), then numbered backwards.
+        let jitter = |v: &[f32], k: f32| v.iter().enumerate().map(|(i, a)| a + k * ((i * 7919 % 13) as f32 - 6.0) * 1e-6).collect::<Vec<_>>();
+        let (x, y) = (jitter(&x, 3.0), jitter(&y, 2.0));
+        let reversed = |v: &[f32]| v.iter().rev().copied().collect::<Vec<_>>();
+        let forward = bed_structure(&x, &y, &rs, 0.05, |_| true).expect("structure");
+        let backward = bed_structure(&reversed(&x), &reversed(&y), &reversed(&rs), 0.05, |_| true).expect("structure");
+        assert_eq!(format!("{forward:?}"), format!("{backward:?}"));
+        assert!(forward.mean_psi6 < 0.999 && forward.coordination_number > 0.0, "{forward:?}");
     }
 
     #[test]
