@@ -337,6 +337,9 @@ impl Stepper {
         let rotation = self.config.laws.exert_torque();
         let Particles { position_m, velocity_m_per_s, omega_rad_per_s, angle_rad, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, asleep, .. } = p;
         let chunk = |c: usize, (x, (v, (w, a))): (&mut [DVec2], (&mut [DVec2], (&mut [f64], &mut [f64])))| {
+            // The loop invariants as the chunk's own copies: read through the closure's
+            // captures, they were reloaded every disc (the stores might alias them).
+            let (half_dt, dt, g, trigger_m2, rotation) = (half_dt, dt, g, trigger_m2, rotation);
             let mut gravitational_j = 0.0;
             let mut moved_far = false;
             // Every slice cut to the chunk's length, so that the loop needs no bounds checks.
@@ -382,6 +385,8 @@ impl Stepper {
         let rotation = self.config.laws.exert_torque();
         let Particles { velocity_m_per_s, omega_rad_per_s, contact_force_n, contact_torque_n_m, inv_mass_per_kg, inv_inertia, mass_kg, asleep, .. } = p;
         let chunk = |c: usize, (v, w): (&mut [DVec2], &mut [f64])| {
+            // Copies of the loop invariants, as in `kick_and_drift`.
+            let (half_dt, g, rotation) = (half_dt, g, rotation);
             let mut kinetic2 = 0.0;
             let mut rotational2 = 0.0;
             let (n, start) = (v.len(), c * DISCS_PER_CHUNK);
