@@ -47,6 +47,11 @@ fn small_bed() -> &'static Bed {
     BED.get_or_init(|| prepare_scene(&small_scene()))
 }
 
+/// Every pair of indices i < j below n, i first.
+fn index_pairs(n: usize) -> impl Iterator<Item = (usize, usize)> {
+    (0..n).flat_map(move |i| (i + 1..n).map(move |j| (i, j)))
+}
+
 fn csv_bytes(discs: &[DiscSpec]) -> Vec<u8> {
     let mut out = Vec::new();
     csv::write(&mut out, discs).expect("writing to memory");
@@ -96,13 +101,11 @@ fn prepared_small_bed_is_inside_settled_and_not_overlapping() {
     }
 
     let mut worst = 0.0_f64;
-    for i in 0..bed.discs.len() {
-        for j in i + 1..bed.discs.len() {
-            let (a, b) = (&bed.discs[i], &bed.discs[j]);
-            let overlap = a.radius_m + b.radius_m - (a.position_m - b.position_m).length();
-            worst = worst.max(overlap);
-            assert!(overlap <= tol, "discs {i} and {j} overlap by {overlap:e} m > 1% of r = {tol:e} m");
-        }
+    for (i, j) in index_pairs(bed.discs.len()) {
+        let (a, b) = (&bed.discs[i], &bed.discs[j]);
+        let overlap = a.radius_m + b.radius_m - (a.position_m - b.position_m).length();
+        worst = worst.max(overlap);
+        assert!(overlap <= tol, "discs {i} and {j} overlap by {overlap:e} m > 1% of r = {tol:e} m");
     }
     // A settled bed has contacts: its discs touch within rounding of the gravity overlap.
     assert!(worst > 0.0, "no disc touches another: the bed did not settle");
@@ -270,11 +273,9 @@ fn paper_pour_does_not_overlap_and_stays_in_the_box() {
         assert_eq!(d.mass_kg, scene.bed.mass_kg);
     }
     let min_d2 = (2.0 * r) * (2.0 * r);
-    for i in 0..discs.len() {
-        for j in i + 1..discs.len() {
-            let d2 = (discs[i].position_m - discs[j].position_m).length_squared();
-            assert!(d2 >= min_d2, "discs {i} and {j} overlap on insertion: distance {} < 2r = {}", d2.sqrt(), 2.0 * r);
-        }
+    for (i, j) in index_pairs(discs.len()) {
+        let d2 = (discs[i].position_m - discs[j].position_m).length_squared();
+        assert!(d2 >= min_d2, "discs {i} and {j} overlap on insertion: distance {} < 2r = {}", d2.sqrt(), 2.0 * r);
     }
 }
 
@@ -295,13 +296,7 @@ fn jitter_of(scene: &Scene) -> f64 {
 
 /// The smallest distance between two discs (m).
 fn smallest_distance_m(discs: &[DiscSpec]) -> f64 {
-    let mut smallest = f64::INFINITY;
-    for i in 0..discs.len() {
-        for j in i + 1..discs.len() {
-            smallest = smallest.min((discs[i].position_m - discs[j].position_m).length());
-        }
-    }
-    smallest
+    index_pairs(discs.len()).map(|(i, j)| (discs[i].position_m - discs[j].position_m).length()).fold(f64::INFINITY, f64::min)
 }
 
 #[test]
@@ -437,8 +432,7 @@ fn the_densest_lattice_constant_is_that_of_touching_discs() {
 /// The largest index distance between two touching discs of `bed`, and its 99th percentile.
 fn touching_index_spans(bed: &BedState) -> (usize, usize) {
     let d = &bed.discs;
-    let mut spans: Vec<usize> = (0..d.len())
-        .flat_map(|i| (i + 1..d.len()).map(move |j| (i, j)))
+    let mut spans: Vec<usize> = index_pairs(d.len())
         .filter(|&(i, j)| (d[i].position_m - d[j].position_m).length() < d[i].radius_m + d[j].radius_m)
         .map(|(i, j)| j - i)
         .collect();
