@@ -10,18 +10,13 @@
 #   apt-get install -y --no-install-recommends lammps
 set -euo pipefail
 steps=${1:-20000} speed=${2:-35} pairs=${3:-5}
-root=$(cd "$(dirname "$0")/.." && pwd)
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cargo build --release --quiet --manifest-path "$root/Cargo.toml"
-plunge="$root/target/release/plunge"
-"$plunge" prepare -o "$work/bed.csv" >/dev/null 2>&1
+source "$(dirname "$0")/reference_bed.sh" bed.csv
 # The second repetition of each mode: the first mode of a process also pays its warm-up.
 rate() { sed -n "s/^repeat=1 recording=$1 .*plunge_steps_per_s=\([0-9.]*\).*/\1/p"; }
 : >"$work/pairs"
 for k in $(seq 1 "$pairs"); do
-    ours=$("$plunge" bench --bed "$work/bed.csv" --steps "$steps" --impact-speed-m-per-s "$speed" --recording off,default --repeat 2)
-    theirs=$("$root/benches/lammps/run_lammps.sh" "$work/bed.csv" "$steps" "$speed")
+    ours=$("$plunge" bench --bed "$bed" --steps "$steps" --impact-speed-m-per-s "$speed" --recording off,default --repeat 2)
+    theirs=$("$root/benches/lammps/run_lammps.sh" "$bed" "$steps" "$speed")
     off=$(echo "$ours" | rate off)
     default=$(echo "$ours" | rate default)
     lammps=$(echo "$theirs" | sed -n 's/^lammps_steps_per_s=//p')

@@ -12,15 +12,10 @@
 #   apt-get install -y --no-install-recommends valgrind
 set -euo pipefail
 steps=${1:-1000} recording=${2:-off}
-root=$(cd "$(dirname "$0")/.." && pwd)
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cargo build --release --quiet --manifest-path "$root/Cargo.toml"
-plunge="$root/target/release/plunge"
-"$plunge" prepare -o "$work/bed.mcap" >/dev/null 2>&1
+source "$(dirname "$0")/reference_bed.sh" bed.mcap
 for s in "$steps" $((2 * steps)); do
     valgrind --tool=callgrind --callgrind-out-file="$work/callgrind-$s.out" \
-        "$plunge" bench --bed "$work/bed.mcap" --steps "$s" --recording "$recording" >"$work/bench-$s.txt" 2>/dev/null
+        "$plunge" bench --bed "$bed" --steps "$s" --recording "$recording" >"$work/bench-$s.txt" 2>/dev/null
     callgrind_annotate --threshold=100 --auto=no "$work/callgrind-$s.out" >"$work/annotate-$s.txt"
 done
 python3 - "$work" "$steps" "$recording" <<'EOF'
