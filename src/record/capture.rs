@@ -172,3 +172,11 @@ pub(crate) enum Packet {
     Metadata { name: String, metadata: std::collections::BTreeMap<String, String> },
     Finish,
 }
+
+impl Packet {
+    /// Whether the packet is large (a frame, contact events or forces, a checkpoint): sent
+    /// to the writer at once rather than batched with small ones.
+    pub(crate) fn is_bulk(&self) -> bool {
+        matches!(self, Self::Frame { .. } | Self::Contacts(_) | Self::ContactForces(_) | Self::Checkpoint(_))
+    }
+}

@@ -17,8 +17,15 @@ use super::encode::{self, ViewerGeometry};
 use super::error::RecordError;
 use super::options::RecorderOptions;
 
-/// Packets that may wait for the writer before the stepper blocks.
+/// Batches that may wait for the writer before the stepper blocks.
 const QUEUE_DEPTH: usize = 64;
+
+/// Small packets (samples, logs, metadata) held on the stepper's side and sent together:
+/// each send may wake the writer thread, and sent one by one (a projectile and an energy
+/// sample every second step at N = 200) the wake-ups and context switches took about an
+/// eighth of a sweep's CPU time (BENCHMARKS.md, Recording cost). A bulk packet (a frame,
+/// contact events or forces, a checkpoint) goes at once, with the small ones before it.
+const SMALL_PACKETS_PER_BATCH: usize = 64;
 
 /// What a recording starts with.
 #[derive(Clone, Debug)]
@@ -62,7 +69,9 @@ impl Channels {
 
 /// Handle of a running writer thread.
 pub(crate) struct WriterThread {
-    sender: Option<SyncSender<Packet>>,
+    sender: Option<SyncSender<Vec<Packet>>>,
+    /// Packets not yet sent, in order (see [`SMALL_PACKETS_PER_BATCH`]).
+    pending: Vec<Packet>,
     handle: Option<JoinHandle<Result<WriteStats, RecordError>>>,
     /// The file being written, renamed onto its destination once finished.
     file: Option<PartialFile>,
@@ -113,12 +122,23 @@ impl WriterThread {
             .name("plunge-recorder".into())
             .spawn(move || write_loop(writer, channels, receiver, start.options, start.geometry, fbb))
             .map_err(io)?;
-        Ok(Self { sender: Some(sender), handle: Some(handle), file: Some(partial) })
+        Ok(Self { sender: Some(sender), pending: Vec::new(), handle: Some(handle), file: Some(partial) })
     }
 
-    /// Queues a packet; blocks only when the queue is full.
-    pub fn send(&self, packet: Packet) -> Result<(), RecordError> {
-        self.sender.as_ref().ok_or(RecordError::WriterGone)?.send(packet).map_err(|_| RecordError::WriterGone)
+    /// Queues a packet (a small one waits for its batch); blocks only when the queue is full.
+    pub fn send(&mut self, packet: Packet) -> Result<(), RecordError> {
+        let bulk = packet.is_bulk();
+        self.pending.push(packet);
+        if bulk || self.pending.len() >= SMALL_PACKETS_PER_BATCH {
+            self.send_pending()
+        } else {
+            Ok(())
+        }
+    }
+
+    fn send_pending(&mut self) -> Result<(), RecordError> {
+        let batch = std::mem::take(&mut self.pending);
+        self.sender.as_ref().ok_or(RecordError::WriterGone)?.send(batch).map_err(|_| RecordError::WriterGone)
     }
 
     /// Leaves the file under its temporary name when finished (for a file that must not
@@ -134,9 +154,11 @@ impl WriterThread {
     /// [`unpublish`](Self::unpublish)ed) and reports what was written. A file whose writing
     /// failed keeps its temporary name (the error names it).
     pub fn finish(&mut self) -> Result<WriteStats, RecordError> {
-        if let Some(sender) = self.sender.take() {
+        if self.sender.is_some() {
             // A writer that already stopped has its error waiting in the join below.
-            let _ = sender.send(Packet::Finish);
+            self.pending.push(Packet::Finish);
+            let _ = self.send_pending();
+            self.sender = None;
         }
         // Taken first: whatever happens below, the file is renamed at most once, and only
         // after a writer that finished it without error.
@@ -163,7 +185,7 @@ impl Drop for WriterThread {
 fn write_loop(
     mut writer: mcap::Writer<BufWriter<File>>,
     mut channels: Channels,
-    receiver: Receiver<Packet>,
+    receiver: Receiver<Vec<Packet>>,
     options: RecorderOptions,
     geometry: ViewerGeometry,
     mut fbb: FlatBufferBuilder<'static>,
@@ -177,7 +199,7 @@ fn write_loop(
         writer.write_to_known_channel(&channels.header(topic, t), bytes)
     };
     // A disconnected sender (the stepper thread died) finishes the file like `Finish`.
-    while let Ok(packet) = receiver.recv() {
+    for packet in receiver.iter().flatten() {
         match packet {
             Packet::Frame { frame, particles, scene } => {
                 let t = log_time(frame.header.time_s);
