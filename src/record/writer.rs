@@ -122,7 +122,7 @@ impl WriterThread {
             .name("plunge-recorder".into())
             .spawn(move || write_loop(writer, channels, receiver, start.options, start.geometry, fbb))
             .map_err(io)?;
-        Ok(Self { sender: Some(sender), pending: Vec::new(), handle: Some(handle), file: Some(partial) })
+        Ok(Self { sender: Some(sender), pending: Vec::with_capacity(SMALL_PACKETS_PER_BATCH), handle: Some(handle), file: Some(partial) })
     }
 
     /// Queues a packet (a small one waits for its batch); blocks only when the queue is full.
@@ -137,7 +137,8 @@ impl WriterThread {
     }
 
     fn send_pending(&mut self) -> Result<(), RecordError> {
-        let batch = std::mem::take(&mut self.pending);
+        // The next batch gets a buffer of its full size at once, not one regrown from empty.
+        let batch = std::mem::replace(&mut self.pending, Vec::with_capacity(SMALL_PACKETS_PER_BATCH));
         self.sender.as_ref().ok_or(RecordError::WriterGone)?.send(batch).map_err(|_| RecordError::WriterGone)
     }
 
