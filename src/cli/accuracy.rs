@@ -272,7 +272,7 @@ impl AccuracyCmd {
             }
         }
         let bed_items: Vec<(usize, u64)> = (0..tags.len()).flat_map(|t| self.seeds.iter().map(move |&seed| (t, seed))).collect();
-        eprintln!("preparing or loading {} beds…", bed_items.len());
+        plunge_tools::stderrln!("preparing or loading {} beds…", bed_items.len());
         let beds = run_pool(&bed_items, workers, |&(t, seed)| -> anyhow::Result<_> {
             let mut f = tags[t].file.clone();
             f.seed = Some(seed);
@@ -415,7 +415,7 @@ impl AccuracyCmd {
         }
         let md_path = self.out.join("accuracy.md");
         PartialFile::write(&md_path, md.as_bytes())?;
-        print!("{md}");
+        plunge_tools::stdout!("{md}");
         // Error against wall time, one curve per speed over the time-step settings, and each
         // speed's reference CI as a level.
         let mut curves = Vec::new();
@@ -433,7 +433,7 @@ impl AccuracyCmd {
         }
         let plot_path = self.out.join("accuracy-error-vs-time.svg");
         loglog_curves(&plot_path, "Max-depth error vs wall time per run", "wall time per run (s)", "|error of the ensemble-mean max depth| (%)", &curves)?;
-        eprintln!("wrote {}, {}, {}", json_path.display(), md_path.display(), plot_path.display());
+        plunge_tools::stderrln!("wrote {}, {}, {}", json_path.display(), md_path.display(), plot_path.display());
         Ok(())
     }
 }

@@ -29,8 +29,9 @@ pub struct PrepareCmd {
 impl PrepareCmd {
     pub fn run(self) -> anyhow::Result<()> {
         let scene = self.scene.load()?;
+        PartialFile::check_destination(&self.output)?;
         let bed = prepare_and_write(&scene, &self.output, &self.record, true)?;
-        println!(
+        plunge_tools::stdoutln!(
             "settled {} discs in {:.4} s simulated ({} steps), kinetic energy per disc {:.3e} J -> {}",
             bed.world.particles.len(),
             bed.time_s,
@@ -65,19 +66,19 @@ pub fn is_csv(path: &Path) -> bool {
 /// Prepares the bed of `scene` (progress on stderr when `verbose`) and writes it to `path`.
 pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbose: bool) -> anyhow::Result<SettledBed> {
     if verbose {
-        eprintln!("{}", step_line("settle step", &scene.settle.step));
+        plunge_tools::stderrln!("{}", step_line("settle step", &scene.settle.step));
         let start = match scene.settle.protocol {
             plunge::bed::Protocol::Pour => "pouring",
             plunge::bed::Protocol::LatticeDrop => "dropping a jittered lattice of",
         };
-        eprintln!("{start} {} discs (seed {})…", scene.bed.count, scene.seed);
+        plunge_tools::stderrln!("{start} {} discs (seed {})…", scene.bed.count, scene.seed);
     }
     let clock = std::time::Instant::now();
     let mut last_report = 0.0;
     let progress = |t: f64, ke: f64| {
         if verbose && t - last_report >= 0.05 {
             last_report = t;
-            eprintln!("  t = {t:.3} s, kinetic energy per disc {ke:.3e} J");
+            plunge_tools::stderrln!("  t = {t:.3} s, kinetic energy per disc {ke:.3e} J");
         }
     };
     let (mut stepper, world) = pour_world(scene)?;
@@ -123,7 +124,7 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbos
         }
     };
     if verbose {
-        eprintln!("settled in {:.1} s wall time", clock.elapsed().as_secs_f64());
+        plunge_tools::stderrln!("settled in {:.1} s wall time", clock.elapsed().as_secs_f64());
     }
     Ok(bed)
 }

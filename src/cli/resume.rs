@@ -41,6 +41,7 @@ pub struct ResumeCmd {
 impl ResumeCmd {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
         refuse_same_file(&self.recording, "recording to resume", &self.output)?;
+        plunge_tools::output::PartialFile::check_destination(&self.output)?;
         let recording = Recording::open_with(&self.recording, self.allow_unfinished)?;
         let toml = recording.attachment("scene.toml")?.context("the recording has no scene.toml attachment")?;
         let scene = Scene::from_toml(std::str::from_utf8(&toml)?, &format!("scene.toml attached to {}", self.recording.display()))?;
@@ -51,7 +52,7 @@ impl ResumeCmd {
             .with_context(|| format!("{}: its run metadata has no surface height (not an impact recording?)", self.recording.display()))?
             .parse()?;
         let checkpoint = checkpoint_of(&recording, self.step)?;
-        eprintln!("resuming from step {} (t = {} s)", checkpoint.header.step, number(checkpoint.header.time_s));
+        plunge_tools::stderrln!("resuming from step {} (t = {} s)", checkpoint.header.step, number(checkpoint.header.time_s));
         let world = checkpoint.into_world(scene.walls().len());
         let impact = Impact::resume(&scene, world, surface_m).context("the checkpoint has no projectile")?;
         record_impact(&scene, impact, &self.output, &self.record, &self.recording, self.json, self.progress.interval()?)

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use plunge::bed::BedState;
-use plunge_tools::output::refuse_same_file;
+use plunge_tools::output::{refuse_same_file, PartialFile};
 use plunge::record::metadata::flatten;
 use plunge::record::read::read_bed;
 use plunge::record::{LogLevel, ProjectileContext, RecorderOptions};
@@ -89,7 +89,11 @@ impl RunCmd {
         let path = self.out_dir.join(self.output.clone().unwrap_or_else(|| {
             PathBuf::from(impact_file_name(scene.seed, None, None, scene.projectile.impact_speed_m_per_s))
         }));
+        if self.bed.is_none() {
+            PartialFile::check_destination(&default_bed_path(&self.out_dir, &scene))?;
+        }
         if !self.no_record {
+            PartialFile::check_destination(&path)?;
             match &self.bed {
                 Some(bed) => refuse_same_file(bed, "bed", &path)?,
                 None => anyhow::ensure!(
@@ -104,8 +108,8 @@ impl RunCmd {
             // The bed just prepared may be the output under another spelling.
             refuse_same_file(&bed_path, "bed", &path)?;
         }
-        eprintln!("{}", step_line("impact step", &scene.time));
-        eprintln!(
+        plunge_tools::stderrln!("{}", step_line("impact step", &scene.time));
+        plunge_tools::stderrln!(
             "impact at {} m/s on {} discs, time cap {} s…",
             scene.projectile.impact_speed_m_per_s,
             bed.discs.len(),
@@ -140,14 +144,14 @@ pub fn record_impact(
     progress: Option<Duration>,
 ) -> anyhow::Result<std::process::ExitCode> {
     let (online, stats) = record_and_analyse(scene, impact, path, record, bed_path, progress)?;
-    eprintln!("wrote {}", path.display());
+    plunge_tools::stderrln!("wrote {}", path.display());
     if stats.overlap_beyond_validity {
-        eprintln!("warning: {}", overlap_warning(stats.max_overlap_ratio, scene));
+        plunge_tools::stderrln!("warning: {}", overlap_warning(stats.max_overlap_ratio, scene));
     }
     if json {
-        println!("{}", serde_json::json!({ "analysis": stats, "timing": timing(&online) }));
+        plunge_tools::stdoutln!("{}", serde_json::json!({ "analysis": stats, "timing": timing(&online) }));
     } else {
-        print!("{}", stats.report());
+        plunge_tools::stdout!("{}", stats.report());
         print_timing(&online);
     }
     Ok(exit_status(&online))
@@ -224,13 +228,13 @@ fn timing(s: &RunSummary) -> serde_json::Value {
 }
 
 fn print_timing(s: &RunSummary) {
-    println!("steps                 {} (dt = {:.4e} s, N = {:.1})", s.steps, s.dt_s, s.steps_per_contact);
-    println!("wall time             {:.2} s ({:.0} steps/s)", s.wall_time_s, s.steps_per_s);
+    plunge_tools::stdoutln!("steps                 {} (dt = {:.4e} s, N = {:.1})", s.steps, s.dt_s, s.steps_per_contact);
+    plunge_tools::stdoutln!("wall time             {:.2} s ({:.0} steps/s)", s.wall_time_s, s.steps_per_s);
 }
 
 fn exit_status(s: &RunSummary) -> std::process::ExitCode {
     if s.stop_reason == StopReason::Interrupted {
-        eprintln!("interrupted by {}: the recording is complete up to step {}", signals::name(), s.steps);
+        plunge_tools::stderrln!("interrupted by {}: the recording is complete up to step {}", signals::name(), s.steps);
         std::process::ExitCode::from(signals::exit_status().unwrap_or(130))
     } else {
         std::process::ExitCode::SUCCESS
@@ -240,10 +244,10 @@ fn exit_status(s: &RunSummary) -> std::process::ExitCode {
 /// Prints the online summary of an unrecorded run; the exit status says how it ended.
 fn report(summary: &RunSummary, scene: &Scene, json: bool) -> anyhow::Result<std::process::ExitCode> {
     if summary.overlap_beyond_validity {
-        eprintln!("warning: {}", overlap_warning(summary.max_overlap_ratio, scene));
+        plunge_tools::stderrln!("warning: {}", overlap_warning(summary.max_overlap_ratio, scene));
     }
     if json {
-        println!("{}", serde_json::to_string(summary)?);
+        plunge_tools::stdoutln!("{}", serde_json::to_string(summary)?);
     } else {
         print_summary(summary, scene);
     }
@@ -292,18 +296,18 @@ pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, record: &Reco
 }
 
 fn print_summary(s: &RunSummary, scene: &Scene) {
-    println!("impact speed          {} m/s", s.impact_speed_m_per_s);
-    println!(
+    plunge_tools::stdoutln!("impact speed          {} m/s", s.impact_speed_m_per_s);
+    plunge_tools::stdoutln!(
         "max depth             {:.3} mm = {:.2} d (grain) = {:.2} D (projectile)",
         s.max_depth_m * 1e3,
         s.max_depth_over_grain_diameter,
         s.max_depth_m / s.projectile_diameter_m
     );
-    println!("time of max depth     {:.4} ms", s.time_of_max_depth_s * 1e3);
-    println!("final depth           {:.3} mm", s.final_depth_m * 1e3);
-    println!("stop                  {}", s.stop_reason.label());
-    println!("peak deceleration     {:.4e} m/s²", s.peak_deceleration_m_per_s2);
-    println!(
+    plunge_tools::stdoutln!("time of max depth     {:.4} ms", s.time_of_max_depth_s * 1e3);
+    plunge_tools::stdoutln!("final depth           {:.3} mm", s.final_depth_m * 1e3);
+    plunge_tools::stdoutln!("stop                  {}", s.stop_reason.label());
+    plunge_tools::stdoutln!("peak deceleration     {:.4e} m/s²", s.peak_deceleration_m_per_s2);
+    plunge_tools::stdoutln!(
         "max overlap ratio     {:.3} (δ / smaller radius){}",
         s.max_overlap_ratio,
         if s.overlap_beyond_validity {
@@ -312,6 +316,6 @@ fn print_summary(s: &RunSummary, scene: &Scene) {
             String::new()
         }
     );
-    println!("energy-balance error  {:.3e} (of the launch kinetic energy)", s.energy_balance_error);
+    plunge_tools::stdoutln!("energy-balance error  {:.3e} (of the launch kinetic energy)", s.energy_balance_error);
     print_timing(s);
 }

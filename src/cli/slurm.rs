@@ -141,22 +141,22 @@ impl SlurmArgs {
                 continue;
             }
             PartialFile::write(&path, self.script(array, out, &plunge).as_bytes())?;
-            println!("wrote {} ({} task{})", path.display(), array.tasks.len(), if array.tasks.len() == 1 { "" } else { "s" });
+            plunge_tools::stdoutln!("wrote {} ({} task{})", path.display(), array.tasks.len(), if array.tasks.len() == 1 { "" } else { "s" });
             scripts.push((array.name, path));
         }
         if scripts.is_empty() {
-            println!("nothing to run: every run of the sweep is done");
+            plunge_tools::stdoutln!("nothing to run: every run of the sweep is done");
             return Ok(());
         }
         if !self.submit {
-            println!("submit with:");
+            plunge_tools::stdoutln!("submit with:");
             match scripts.as_slice() {
-                [(_, beds), (_, impacts)] => println!(
+                [(_, beds), (_, impacts)] => plunge_tools::stdoutln!(
                     "  sbatch --dependency=afterok:$(sbatch --parsable {}) {}",
                     beds.display(),
                     impacts.display()
                 ),
-                _ => scripts.iter().for_each(|(_, p)| println!("  sbatch {}", p.display())),
+                _ => scripts.iter().for_each(|(_, p)| plunge_tools::stdoutln!("  sbatch {}", p.display())),
             }
             return Ok(());
         }
@@ -179,7 +179,7 @@ impl SlurmArgs {
             let text = String::from_utf8_lossy(&output.stdout);
             let id = text.trim().split(';').next().unwrap_or_default().to_string();
             anyhow::ensure!(!id.is_empty(), "sbatch {} printed no job id", path.display());
-            println!("submitted {name}: job {id}");
+            plunge_tools::stdoutln!("submitted {name}: job {id}");
             after = Some(id);
         }
         Ok(())

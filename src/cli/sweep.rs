@@ -2,7 +2,6 @@
 //! `--bed-task`), reusing one bed per seed, skipping jobs already done, reporting failures
 //! without stopping the others; `--status` reports a sweep folder, `--slurm` writes batch arrays.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -128,7 +127,7 @@ fn run_job_noting_failure(job: &SweepJob) -> anyhow::Result<bool> {
                 let _ = std::fs::create_dir_all(dir);
             }
             if let Err(write) = PartialFile::write(&note, format!("{e:#}\n").as_bytes()) {
-                eprintln!("warning: cannot write {}: {write}", note.display());
+                plunge_tools::stderrln!("warning: cannot write {}: {write}", note.display());
             }
             Err(e)
         }
@@ -171,14 +170,14 @@ impl SweepCmd {
         if let Some(task) = self.task {
             let job = jobs.get(task).with_context(|| format!("--task {task}: the manifest has {} lines", jobs.len()))?;
             let ran = run_job_noting_failure(job).with_context(|| format!("task {task} ({})", job.output.display()))?;
-            eprintln!("task {task}: {} {}", if ran { "done" } else { "already done" }, job.output.display());
+            plunge_tools::stderrln!("task {task}: {} {}", if ran { "done" } else { "already done" }, job.output.display());
             return Ok(());
         }
         let beds = distinct_beds(&jobs);
         if let Some(k) = self.bed_task {
             let job = beds.get(k).with_context(|| format!("--bed-task {k}: the manifest has {} distinct beds", beds.len()))?;
             ensure_bed(job).with_context(|| format!("bed task {k} ({})", job.bed.display()))?;
-            eprintln!("bed task {k}: done {}", job.bed.display());
+            plunge_tools::stderrln!("bed task {k}: done {}", job.bed.display());
             return Ok(());
         }
         if self.status || self.slurm.slurm {
@@ -194,7 +193,7 @@ impl SweepCmd {
                 };
                 return self.slurm.write_and_submit(&out, &bed_tasks, &run_tasks);
             }
-            print!("{}", status.report(&jobs));
+            plunge_tools::stdout!("{}", status.report(&jobs));
             anyhow::ensure!(status.complete(), "the sweep is not complete ({} runs to do)", status.not_done().len());
             return Ok(());
         }
@@ -204,7 +203,7 @@ impl SweepCmd {
     /// Runs every job on a pool of local workers, the beds first (see [`Task`]).
     fn run_locally(&self, jobs: &[SweepJob], beds: &[&SweepJob], out: &Path) -> anyhow::Result<()> {
         let workers = self.jobs.unwrap_or_else(default_workers).max(1);
-        eprintln!("{} jobs on {workers} workers; manifest {}", jobs.len(), Manifest::path(out).display());
+        plunge_tools::stderrln!("{} jobs on {workers} workers; manifest {}", jobs.len(), Manifest::path(out).display());
         let bar = indicatif::ProgressBar::new((beds.len() + jobs.len()) as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}")
@@ -214,7 +213,7 @@ impl SweepCmd {
             bar.inc(1);
             result.map_err(|e| {
                 // Printed whether or not stderr is a terminal (a hidden bar drops println).
-                bar.suspend(|| eprintln!("failed: task {} ({}): {e:#}", job.task, job.output.display()));
+                bar.suspend(|| plunge_tools::stderrln!("failed: task {} ({}): {e:#}", job.task, job.output.display()));
                 job.task
             })
         };
@@ -241,9 +240,8 @@ impl SweepCmd {
         let mut failures: Vec<usize> = results.into_iter().filter_map(Result::err).collect();
         failures.sort_unstable();
         failures.dedup();
-        let mut stderr = std::io::stderr();
         if failures.is_empty() {
-            writeln!(stderr, "all {} jobs done; analyse with: plunge-stats {}/runs/*.mcap", jobs.len(), out.display())?;
+            plunge_tools::stderrln!("all {} jobs done; analyse with: plunge-stats {}/runs/*.mcap", jobs.len(), out.display());
             Ok(())
         } else {
             anyhow::bail!("{} of {} jobs failed (tasks {:?}); rerun the sweep to retry them", failures.len(), jobs.len(), failures)

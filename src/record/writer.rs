@@ -178,7 +178,12 @@ impl WriterThread {
 
 impl Drop for WriterThread {
     fn drop(&mut self) {
-        // Best effort: a recording dropped during a panic still gets its summary.
+        // A recording dropped while a panic unwinds is cut where the panic struck: it is
+        // finished (summary, indexes) for `plunge-slice --recover` but keeps its temporary
+        // name, so that it never replaces a whole file under the destination's name.
+        if std::thread::panicking() {
+            self.unpublish();
+        }
         let _ = self.finish();
     }
 }

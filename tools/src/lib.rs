@@ -16,6 +16,7 @@
 
 pub mod analysis;
 pub mod command_line;
+pub mod console;
 pub mod figure_file;
 pub mod number;
 pub mod output;

@@ -37,9 +37,36 @@ impl PartialFile {
         Self { partial: destination.with_file_name(name), destination: destination.to_path_buf(), publish: true }
     }
 
-    /// Creates the temporary file, refusing one that exists (another writer's).
+    /// Creates the temporary file, refusing one that exists (another writer's) and a
+    /// destination that [`check_destination`](Self::check_destination) refuses.
     pub fn create(&self) -> std::io::Result<std::fs::File> {
+        Self::check_destination(&self.destination)?;
         std::fs::OpenOptions::new().write(true).create_new(true).open(&self.partial)
+    }
+
+    /// Refuses a destination that exists and is not a regular file (a folder, a device node
+    /// such as `/dev/null`, a named pipe, a socket): the rename would replace it by a regular
+    /// file. Such sinks are not written (write to a regular file and copy it there). Commands
+    /// call this before their work, so that a wrong `-o` costs nothing; [`create`](Self::create)
+    /// calls it again.
+    pub fn check_destination(destination: &Path) -> std::io::Result<()> {
+        match std::fs::metadata(destination) {
+            Ok(m) if !m.is_file() => {
+                let kind = if m.is_dir() { "a folder" } else { "not a regular file (a device, pipe or socket)" };
+                Err(std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    format!("output {} exists and is {kind}: refusing to replace it (name a regular file)", destination.display()),
+                ))
+            }
+            Ok(_) => Ok(()),
+            Err(_) => match destination.parent().filter(|d| !d.as_os_str().is_empty()) {
+                Some(folder) if !folder.is_dir() => Err(std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    format!("cannot write {}: the folder {} does not exist", destination.display(), folder.display()),
+                )),
+                _ => Ok(()),
+            },
+        }
     }
 
     /// Keeps the file under its temporary name at [`commit`](Self::commit).

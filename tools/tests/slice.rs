@@ -671,4 +671,12 @@ fn the_binary_slices_a_file_end_to_end() {
     let same = std::process::Command::new(bin).arg(&in_path).arg("-o").arg(&in_path).output().expect("run");
     assert_eq!(same.status.code(), Some(1));
     assert_eq!(std::fs::read(&in_path).expect("input"), input);
+    // Nor a folder or a device node (/dev/null): refused, and left as they are.
+    std::fs::create_dir_all(dir.join("folder.mcap")).expect("mkdir");
+    for (target, words) in [(dir.join("folder.mcap"), "is a folder"), ("/dev/null".into(), "not a regular file")] {
+        let refused = std::process::Command::new(bin).arg(&in_path).arg("-o").arg(&target).output().expect("run");
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(refused.status.code() == Some(1) && stderr.contains(words), "{stderr}");
+        assert!(!std::fs::metadata(&target).expect("still there").is_file(), "{}", target.display());
+    }
 }

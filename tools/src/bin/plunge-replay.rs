@@ -144,14 +144,15 @@ fn main() -> ExitCode {
         Ok(args) => args,
         Err(code) => return code,
     };
-    match run(&args) {
+    let code = match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("plunge-replay: error: {}", describe(&e));
+            plunge_tools::stderrln!("plunge-replay: error: {}", describe(&e));
             ExitCode::FAILURE
         }
-    }
+    };
+    plunge_tools::console::exit_status(code)
 }
 
 /// The error and its causes, skipping a cause its parent's message already quotes.
@@ -177,12 +178,12 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 fn run(args: &Args) -> anyhow::Result<()> {
     let file = McapFile::open_with(&args.file, args.allow_unfinished)?;
     for note in file.notes() {
-        eprintln!("plunge-replay: {}: {note}", file.name());
+        plunge_tools::stderrln!("plunge-replay: {}: {note}", file.name());
     }
     let mut out = BufWriter::new(std::io::stdout().lock());
     if let Some(t) = args.at {
         let frame = bed_state_at(&file, t)?;
-        eprintln!(
+        plunge_tools::stderrln!(
             "plunge-replay: bed at t = {} s: frame at t = {} s (step {}, sequence {}, {} discs)",
             number(t),
             number(frame.frame.time_s),
@@ -202,10 +203,10 @@ fn run(args: &Args) -> anyhow::Result<()> {
         };
         let report = draw_picture(&file, path, &options)?;
         for w in &report.warnings {
-            eprintln!("plunge-replay: warning: {w}");
+            plunge_tools::stderrln!("plunge-replay: warning: {w}");
         }
         for p in &report.panels {
-            eprintln!(
+            plunge_tools::stderrln!(
                 "plunge-replay: panel t = {} s: frame at t = {} s (step {}, {} discs)",
                 number(p.requested_s),
                 number(p.frame_time_s),
@@ -213,7 +214,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
                 p.discs
             );
         }
-        eprintln!(
+        plunge_tools::stderrln!(
             "plunge-replay: wrote {} ({}×{} px; colour scale {}–{:.3e} m/s, fastest bed disc {:.3e} m/s; projectile: {})",
             path.display(),
             report.width_px,
@@ -257,7 +258,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         anyhow::bail!("no message matches the selection (-y/-n, whole topics, and the time range); the file's topics: {topics}");
     }
     if args.verbose {
-        eprintln!(
+        plunge_tools::stderrln!(
             "plunge-replay: {} messages; {} of {} chunks decompressed",
             report.messages, report.chunks_read, report.chunks_in_file
         );

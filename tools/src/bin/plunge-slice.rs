@@ -137,14 +137,15 @@ fn main() -> ExitCode {
         Ok(args) => args,
         Err(code) => return code,
     };
-    match run(&args) {
+    let code = match run(&args) {
         Ok(report) => {
-            eprintln!("plunge-slice: {}: {report}", args.output.display());
+            plunge_tools::stderrln!("plunge-slice: {}: {report}", args.output.display());
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("plunge-slice: error: {e:#}");
+            plunge_tools::stderrln!("plunge-slice: error: {e:#}");
             ExitCode::FAILURE
         }
-    }
+    };
+    plunge_tools::console::exit_status(code)
 }

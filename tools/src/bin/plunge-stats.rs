@@ -3,7 +3,6 @@
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -230,12 +229,13 @@ fn create_plot_folder(flag: &str, dir: &std::path::Path) -> anyhow::Result<()> {
 /// Writes the report to stdout; false (after saying why) if that failed. A reader that closed
 /// stdout early (`| head`) is not an error: the rest is dropped quietly.
 fn print_report(out: &str) -> bool {
-    match std::io::stdout().lock().write_all(out.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            eprintln!("error: cannot write the report: {e}");
+    plunge_tools::stdout!("{out}");
+    match plunge_tools::console::stdout_failure() {
+        Some(e) => {
+            plunge_tools::stderrln!("error: cannot write the report: {e}");
             false
         }
-        _ => true,
+        None => true,
     }
 }
 
@@ -250,7 +250,7 @@ fn report_bed_structures(args: &Args) -> ExitCode {
         }) {
             Ok((seed, b)) => rows.push((file.display().to_string(), seed, b)),
             Err(e) => {
-                eprintln!("error: {}: {e:#}", file.display());
+                plunge_tools::stderrln!("error: {}: {e:#}", file.display());
                 failed += 1;
             }
         }
@@ -273,7 +273,7 @@ fn report_bed_structures(args: &Args) -> ExitCode {
         return ExitCode::FAILURE;
     }
     if failed > 0 {
-        eprintln!("{failed} of {} recordings could not be analysed", args.files.len());
+        plunge_tools::stderrln!("{failed} of {} recordings could not be analysed", args.files.len());
         return ExitCode::FAILURE;
     }
     ExitCode::SUCCESS
@@ -291,7 +291,7 @@ fn main() -> ExitCode {
     let mut failed = 0;
     if let Some(dir) = &args.run_plots {
         if let Err(e) = create_plot_folder("--run-plots", dir) {
-            eprintln!("error: {e:#}");
+            plunge_tools::stderrln!("error: {e:#}");
             return ExitCode::FAILURE;
         }
     }
@@ -317,7 +317,7 @@ fn main() -> ExitCode {
         });
         match outcome {
             Ok((_, stats, _, Some(why))) => {
-                eprintln!("left out: {}: {why}", stats.file);
+                plunge_tools::stderrln!("left out: {}: {why}", stats.file);
                 left_out.push((stats.file, why));
             }
             Ok((group, stats, metadata, None)) => {
@@ -325,7 +325,7 @@ fn main() -> ExitCode {
                 scenes.push(metadata);
             }
             Err(e) => {
-                eprintln!("error: {e:#}");
+                plunge_tools::stderrln!("error: {e:#}");
                 failed += 1;
             }
         }
@@ -336,7 +336,7 @@ fn main() -> ExitCode {
             provenance::scene_difference(&scenes[0], scene, &allowed).map(|d| (run, d))
         });
         if let Some((run, d)) = mixed {
-            eprintln!(
+            plunge_tools::stderrln!(
                 "error: {} and {} differ in scene.{} ({} vs {}), not only in --group-by {}, the impact speed and the seed: \
                  their statistics would mix two experiments (--allow-mixed analyses them together anyway)",
                 runs[0].1.file, run.file, d.key, d.first, d.second, args.group_by
@@ -383,13 +383,13 @@ fn main() -> ExitCode {
             Ok(())
         });
         if let Err(e) = result {
-            eprintln!("error: {e:#}");
+            plunge_tools::stderrln!("error: {e:#}");
             return ExitCode::FAILURE;
         }
-        eprintln!("wrote {}/{fig2} and {fig3}", dir.display());
+        plunge_tools::stderrln!("wrote {}/{fig2} and {fig3}", dir.display());
     }
     if failed > 0 {
-        eprintln!("{failed} of {} recordings could not be analysed", args.files.len());
+        plunge_tools::stderrln!("{failed} of {} recordings could not be analysed", args.files.len());
         return ExitCode::FAILURE;
     }
     ExitCode::SUCCESS
