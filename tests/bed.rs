@@ -1,5 +1,8 @@
 //! Bed preparation (pour + settle) and bed CSV files.
 
+mod common;
+
+use common::index_pairs;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -8,6 +11,7 @@ use plunge::bed::csv::{self, BedCsvError, HEADER};
 use plunge::bed::lattice::{jitter_radius_m, lattice_drop, sites, spacing_m, DENSEST_PACKING_FRACTION};
 use plunge::bed::order::row_major;
 use plunge::bed::pour::pour;
+use plunge::bed::sizes::radii;
 use plunge::bed::{prepare, BedState, Protocol, SettledBed};
 use plunge::physics::DiscSpec;
 use plunge::run::Impact;
@@ -47,11 +51,6 @@ fn small_bed() -> &'static Bed {
     BED.get_or_init(|| prepare_scene(&small_scene()))
 }
 
-/// Every pair of indices i < j below n, i first.
-fn index_pairs(n: usize) -> impl Iterator<Item = (usize, usize)> {
-    (0..n).flat_map(move |i| (i + 1..n).map(move |j| (i, j)))
-}
-
 fn csv_bytes(discs: &[DiscSpec]) -> Vec<u8> {
     let mut out = Vec::new();
     csv::write(&mut out, discs).expect("writing to memory");
@@ -75,7 +74,7 @@ fn same_seed_same_bytes_other_seed_other_bytes() {
     assert!(first != different, "seeds {} and {} gave the same bed", scene.seed, other.seed);
 
     // The pour alone is deterministic too.
-    assert_eq!(pour(&scene).expect("pour"), pour(&scene).expect("pour"));
+    assert_eq!(pour(&scene, &radii(&scene)).expect("pour"), pour(&scene, &radii(&scene)).expect("pour"));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -259,7 +258,7 @@ fn csv_empty_file_is_empty() {
 #[test]
 fn paper_pour_does_not_overlap_and_stays_in_the_box() {
     let scene = Scene::preset("paper").expect("paper preset");
-    let discs = pour(&scene).expect("the paper bed pours");
+    let discs = pour(&scene, &radii(&scene)).expect("the paper bed pours");
     assert_eq!(discs.len(), 2050);
     let r = scene.bed.radius_m;
     let w = scene.container.width_m;
@@ -302,7 +301,7 @@ fn smallest_distance_m(discs: &[DiscSpec]) -> f64 {
 #[test]
 fn an_unjittered_lattice_is_triangular_at_the_pour_fraction() {
     let scene = lattice_scene("preset = \"paper\"", 0.0);
-    let discs = lattice_drop(&scene);
+    let discs = lattice_drop(&scene, &radii(&scene));
     assert_eq!(discs.len(), scene.bed.count);
     let r = scene.bed.radius_m;
     let a = spacing_m(r, scene.settle.pour_packing_fraction);
@@ -335,7 +334,7 @@ fn an_unjittered_lattice_is_triangular_at_the_pour_fraction() {
 fn a_jittered_lattice_moves_each_disc_within_its_jitter_radius_without_overlap() {
     let scene = lattice_scene("preset = \"paper\"", 1.0);
     let sites = sites(&scene);
-    let discs = lattice_drop(&scene);
+    let discs = lattice_drop(&scene, &radii(&scene));
     let r = scene.bed.radius_m;
     let jitter = jitter_of(&scene);
     assert!(jitter > 0.0 && jitter < r);
@@ -352,10 +351,10 @@ fn a_jittered_lattice_moves_each_disc_within_its_jitter_radius_without_overlap()
         assert_eq!((d.velocity_m_per_s, d.omega_rad_per_s, d.radius_m, d.mass_kg), (DVec2::ZERO, 0.0, r, scene.bed.mass_kg));
     }
     // Seeded: the same seed gives the same discs, another seed others.
-    assert_eq!(lattice_drop(&scene), discs);
+    assert_eq!(lattice_drop(&scene, &radii(&scene)), discs);
     let mut other = scene.clone();
     other.seed += 1;
-    assert_ne!(lattice_drop(&other), discs);
+    assert_ne!(lattice_drop(&other, &radii(&other)), discs);
 }
 
 #[test]
@@ -368,7 +367,7 @@ fn a_dropped_lattice_settles() {
     assert!(smallest_distance_m(&bed.discs) > 1.9 * r, "settled discs overlap by more than 5 % of a radius");
     // They fell: the settled bed is lower than the lattice it started as.
     let top = |discs: &[DiscSpec]| discs.iter().map(|d| d.position_m.y).fold(0.0, f64::max);
-    assert!(top(&bed.discs) < top(&lattice_drop(&scene)), "the bed did not fall");
+    assert!(top(&bed.discs) < top(&lattice_drop(&scene, &radii(&scene))), "the bed did not fall");
 }
 
 #[test]

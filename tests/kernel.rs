@@ -3,7 +3,7 @@
 //! conventions (contact-point lever arm, pulling contacts with a Coulomb cap), stepped through
 //! each path, end with every disc's position, velocity, angle, ω, force and torque, every
 //! spring, the ledger and the overlap monitor equal bit for bit; so does a bed of two disc
-//! sizes. Also run in debug by tests/run.sh, where every
+//! sizes, and a polydisperse bed as `bed.diameter_spread` prepares it. Also run in debug by tests/run.sh, where every
 //! unchecked access asserts its bound. (On a CPU without AVX2 the SIMD case runs the scalar
 //! unchecked path, and says so through `kernel_in_use`.)
 
@@ -54,13 +54,16 @@ const ELASTIC_CAP: &str = r#"
 coulomb_limit = "elastic"
 "#;
 
+
 /// The settled bed of `SCENE`, prepared once for all the tests of this file.
 fn settled_bed() -> &'static BedState {
     static BED: OnceLock<BedState> = OnceLock::new();
-    BED.get_or_init(|| {
-        let scene = Scene::from_toml(SCENE, "kernel test").expect("scene");
-        plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state()
-    })
+    BED.get_or_init(|| prepare(SCENE))
+}
+
+fn prepare(text: &str) -> BedState {
+    let scene = Scene::from_toml(text, "kernel test").expect("scene");
+    plunge::bed::prepare(&scene, &Default::default(), |_, _| {}).expect("bed").state()
 }
 
 /// Every number of the state, as bits.
@@ -145,12 +148,16 @@ fn checked_unchecked_and_simd_kernels_give_the_same_bits() {
         discs: bed.discs.iter().enumerate().map(|(i, d)| plunge::physics::DiscSpec { radius_m: if i % 2 == 1 { 0.9 * d.radius_m } else { d.radius_m }, ..*d }).collect(),
         springs: Vec::new(),
     };
+    // The same scene on a polydisperse bed: diameters uniform in [0.8, 1.2] mm.
+    let polydisperse_scene = SCENE.replace("[bed]\n", "[bed]\ndiameter_spread = 0.2\n");
+    let polydisperse = prepare(&polydisperse_scene);
     let cases = [
         ("with friction", SCENE.to_string(), bed),
         ("frictionless", format!("{SCENE}{FRICTIONLESS}"), bed),
         ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}"), bed),
         ("elastic Coulomb cap", format!("{SCENE}{ELASTIC_CAP}"), bed),
         ("two disc sizes", SCENE.to_string(), &two_sizes),
+        ("a settled polydisperse bed", polydisperse_scene.clone(), &polydisperse),
     ];
     for (what, text, bed) in cases {
         let scene = Scene::from_toml(&text, what).expect("scene");

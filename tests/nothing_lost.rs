@@ -27,7 +27,7 @@ fn a_panic_while_recording_leaves_the_previous_file_byte_for_byte() {
     let path = dir.join("run.mcap");
     std::fs::write(&path, b"the previous, whole recording").expect("write");
     let scene = Scene::from_path(&common::small_scene_path()).expect("small scene");
-    let world = World::new(Particles::new(&plunge::bed::lattice::lattice_drop(&scene), None));
+    let world = World::new(Particles::new(&plunge::bed::settle::starting_discs(&scene).expect("discs"), None));
     let dt = scene.settle.step.dt_s;
     let geometry = ViewerGeometry {
         width_m: scene.container.width_m,

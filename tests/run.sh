@@ -31,6 +31,14 @@ replay=${CARGO_TARGET_DIR:-target}/release/plunge-replay
 "$replay" "$recordings/run.mcap" --at-s 2e-4 > "$recordings/bed-at.csv" 2>/dev/null
 "$venv/bin/python" tests/python/numpy_reader.py "$recordings/run.mcap" "$recordings/projectile.csv" \
   "$recordings/energy.csv" "$recordings/bed-at.csv" 2e-4
+# The same with log times stretched 1000-fold for viewing: frame_at still seeks simulated time.
+"$plunge" run --scene fixtures/scenes/small.toml --bed "$recordings/bed.mcap" --out-dir "$recordings" \
+  -o scaled.mcap --time-cap-s 5e-4 --viewer-time-scale 1000 >/dev/null
+"$replay" "$recordings/scaled.mcap" -y /projectile/state --format csv > "$recordings/scaled-projectile.csv"
+"$replay" "$recordings/scaled.mcap" -y /energy --format csv > "$recordings/scaled-energy.csv"
+"$replay" "$recordings/scaled.mcap" --at-s 2e-4 > "$recordings/scaled-bed-at.csv" 2>/dev/null
+"$venv/bin/python" tests/python/numpy_reader.py "$recordings/scaled.mcap" "$recordings/scaled-projectile.csv" \
+  "$recordings/scaled-energy.csv" "$recordings/scaled-bed-at.csv" 2e-4
 # /contacts/forces (recorded on request) through the package, against plunge-replay and against
 # the projectile's recorded contact force.
 "$plunge" run --scene fixtures/scenes/small.toml --bed "$recordings/bed.mcap" --out-dir "$recordings" \
@@ -38,6 +46,12 @@ replay=${CARGO_TARGET_DIR:-target}/release/plunge-replay
 "$venv/bin/python" tests/python/read_recording.py "$recordings/forces.mcap"
 "$replay" "$recordings/forces.mcap" -y '^/contacts/forces$' --format csv > "$recordings/forces.csv"
 "$venv/bin/python" tests/python/contact_forces.py "$recordings/forces.mcap" "$recordings/forces.csv"
+# The bed-structure metrics of plunge-stats against freud (neighbours, hexatic order) and a
+# sampled packing fraction, on the small bed (the CSV of the same scene and seed is the same bed).
+"$venv/bin/python" -m pip install --quiet 'freud-analysis==3.4.*'
+"$plunge" prepare --scene fixtures/scenes/small.toml -o "$recordings/bed.csv" >/dev/null
+"${CARGO_TARGET_DIR:-target}/release/plunge-stats" --bed-structure --json "$recordings/bed.mcap" > "$recordings/structure.json"
+"$venv/bin/python" tests/python/structure_freud.py "$recordings/bed.csv" "$recordings/structure.json" 0.01
 # A sliced recording (plunge-slice) is a valid MCAP for the independent reader too.
 "${CARGO_TARGET_DIR:-target}/release/plunge-slice" "$recordings/run.mcap" -o "$recordings/sliced.mcap" --every 2 -n '/contacts'
 "$venv/bin/python" - "$recordings/sliced.mcap" <<'PY'

@@ -321,6 +321,8 @@ fn overriding_one_field_keeps_the_rest_of_the_preset() {
     // Inside a nested table, the sibling fields survive too.
     let mut expected = paper();
     expected.laws.wall.friction_coefficient = 0.3;
+    // The preparation's wall friction follows the contact's when the scene does not set it.
+    expected.settle.wall_friction_coefficient = 0.3;
     let wall = expected.effective_file.contact.as_mut().and_then(|c| c.wall.as_mut()).expect("wall law");
     wall.friction_coefficient = Some(0.3);
     assert_eq!(scene("[contact.wall]\nfriction_coefficient = 0.3\n").expect("validates"), expected);

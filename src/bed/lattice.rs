@@ -49,7 +49,8 @@ struct Lattice {
 
 impl Lattice {
     fn new(scene: &Scene) -> Lattice {
-        let r = scene.bed.radius_m;
+        // Spaced for the largest disc, so that no two discs overlap whatever their sizes.
+        let r = scene.bed.largest_radius_m();
         let a = spacing_m(r, scene.settle.pour_packing_fraction);
         let jitter = jitter_radius_m(r, scene.settle.pour_packing_fraction, scene.settle.lattice_jitter);
         let (low, high) = (r + jitter, scene.container.width_m - r - jitter);
@@ -81,7 +82,7 @@ impl Lattice {
 /// Height of the lattice column of `scene`: the highest a disc's top can start (m).
 pub fn column_height_m(scene: &Scene) -> f64 {
     let lattice = Lattice::new(scene);
-    lattice.row_y(lattice.rows(scene.bed.count).saturating_sub(1)) + lattice.jitter + scene.bed.radius_m
+    lattice.row_y(lattice.rows(scene.bed.count).saturating_sub(1)) + lattice.jitter + scene.bed.largest_radius_m()
 }
 
 /// The lattice sites of `scene`'s discs, row by row from the floor up and by x within a row;
@@ -108,27 +109,21 @@ fn draw_sites(scene: &Scene, lattice: &Lattice, rng: &mut ChaCha8Rng) -> Vec<DVe
     sites
 }
 
-/// Places `scene.bed.count` discs at rest on the jittered lattice, in the order of [`sites`]
-/// (neighbours in space are neighbours in memory). The same scene and seed give the same
-/// discs, bit for bit. Scene validation guarantees that a row holds at least two sites
-/// (`scene::validate`).
-pub fn lattice_drop(scene: &Scene) -> Vec<DiscSpec> {
+/// Places `scene.bed.count` discs of the given `radii` (m, one a disc, `bed::sizes`) at rest
+/// on the jittered lattice, in the order of [`sites`] (neighbours in space are neighbours in
+/// memory). The same scene and seed give the same discs, bit for bit. Scene validation
+/// guarantees that a row holds at least two sites (`scene::validate`).
+pub fn lattice_drop(scene: &Scene, radii: &[f64]) -> Vec<DiscSpec> {
     let lattice = Lattice::new(scene);
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
     draw_sites(scene, &lattice, &mut rng)
         .into_iter()
-        .map(|site| {
+        .zip(radii)
+        .map(|(site, &radius_m)| {
             // Uniform in the circle: the radius goes as √u.
             let (u, turn): (f64, f64) = (rng.random(), rng.random());
             let offset = lattice.jitter * u.sqrt() * DVec2::from_angle(std::f64::consts::TAU * turn);
-            DiscSpec {
-                position_m: site + offset,
-                velocity_m_per_s: DVec2::ZERO,
-                angle_rad: 0.0,
-                omega_rad_per_s: 0.0,
-                radius_m: scene.bed.radius_m,
-                mass_kg: scene.bed.mass_kg,
-            }
+            DiscSpec::at_rest(site + offset, radius_m, scene.bed.mass_of_kg(radius_m))
         })
         .collect()
 }

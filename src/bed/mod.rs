@@ -1,6 +1,7 @@
 //! Beds: pouring discs into the box, settling them under gravity, bed files, and the bounds
 //! and overlap checks of a bed from a file.
 
+pub mod agitation;
 pub mod bounds;
 pub mod csv;
 pub mod lattice;
@@ -8,6 +9,8 @@ pub mod order;
 pub mod overlap;
 pub mod pour;
 pub mod settle;
+pub mod sizes;
+pub mod square_lattice;
 
 pub use settle::{prepare, BedState, PrepareError, SettledBed};
 
@@ -20,6 +23,8 @@ pub enum Protocol {
     Pour,
     /// At rest on a jittered triangular lattice (`bed::lattice`).
     LatticeDrop,
+    /// On a square lattice with random offsets (`bed::square_lattice`): the LAMMPS beds'.
+    SquareLatticeDrop,
 }
 
 impl Protocol {
@@ -28,6 +33,7 @@ impl Protocol {
         match self {
             Protocol::Pour => "pour",
             Protocol::LatticeDrop => "lattice_drop",
+            Protocol::SquareLatticeDrop => "square_lattice_drop",
         }
     }
 }

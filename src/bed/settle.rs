@@ -6,9 +6,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::physics::{DiscSpec, Particles, SpringRecord, StepError, StepSink, Stepper, StepperConfig, World};
 use crate::scene::Scene;
 
+use super::agitation::agitate;
 use super::lattice::lattice_drop;
 use super::pour::{pour, PourError};
-use super::Protocol;
+use super::square_lattice::square_lattice_drop;
+use super::{sizes, Protocol};
 
 /// Steps between two checks of the settling criterion.
 const CHECK_EVERY_STEPS: u64 = 200;
@@ -93,14 +95,34 @@ pub fn stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
     }
 }
 
-/// The stepper and primed world at the start of the settling run of `scene`: the discs poured
-/// or on their jittered lattice, as `settle.protocol` says.
-pub fn pour_world(scene: &Scene) -> Result<(Stepper, World), PourError> {
-    let discs = match scene.settle.protocol {
-        Protocol::Pour => pour(scene)?,
-        Protocol::LatticeDrop => lattice_drop(scene),
+/// The discs of `scene` as its settling run starts: their sizes (`bed::sizes`), placed as
+/// `settle.protocol` says, given their initial velocities (`bed::agitation`).
+pub fn starting_discs(scene: &Scene) -> Result<Vec<DiscSpec>, PourError> {
+    let radii = sizes::radii(scene);
+    let mut discs = match scene.settle.protocol {
+        Protocol::Pour => pour(scene, &radii)?,
+        Protocol::LatticeDrop => lattice_drop(scene, &radii),
+        Protocol::SquareLatticeDrop => square_lattice_drop(scene, &radii),
     };
-    let mut stepper = Stepper::new(stepper_config(scene, scene.settle.step.dt_s));
+    agitate(&mut discs, scene.settle.initial_velocity_rms_m_per_s, scene.seed);
+    Ok(discs)
+}
+
+/// The stepper configuration of `scene`'s settling run: its settling step, and the
+/// preparation's friction coefficients (`settle.bed_bed_friction_coefficient`,
+/// `settle.wall_friction_coefficient`) in place of the contacts' own.
+pub fn settling_stepper_config(scene: &Scene) -> StepperConfig {
+    let mut config = stepper_config(scene, scene.settle.step.dt_s);
+    config.laws.bed_bed.friction_coefficient = scene.settle.bed_bed_friction_coefficient;
+    config.laws.wall.friction_coefficient = scene.settle.wall_friction_coefficient;
+    config
+}
+
+/// The stepper and primed world at the start of the settling run of `scene`
+/// ([`starting_discs`], [`settling_stepper_config`]).
+pub fn pour_world(scene: &Scene) -> Result<(Stepper, World), PourError> {
+    let discs = starting_discs(scene)?;
+    let mut stepper = Stepper::new(settling_stepper_config(scene));
     let mut world = World::new(Particles::new(&discs, None));
     stepper.prime(&mut world);
     Ok((stepper, world))

@@ -70,6 +70,7 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbos
         let start = match scene.settle.protocol {
             plunge::bed::Protocol::Pour => "pouring",
             plunge::bed::Protocol::LatticeDrop => "dropping a jittered lattice of",
+            plunge::bed::Protocol::SquareLatticeDrop => "dropping an offset square lattice of",
         };
         plunge_tools::stderrln!("{start} {} discs (seed {})…", scene.bed.count, scene.seed);
     }

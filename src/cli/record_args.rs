@@ -70,10 +70,18 @@ impl RecordArgs {
         }
         if let Some(v) = self.viewer_time_scale {
             o.viewer_time_scale = check("viewer-time-scale", v, true)?;
+            anyhow::ensure!(
+                o.viewer_time_scale <= MAX_VIEWER_TIME_SCALE,
+                "--viewer-time-scale {v}: at most {MAX_VIEWER_TIME_SCALE:e} (log times are u64 nanoseconds; beyond it a long settling's would saturate)"
+            );
         }
         Ok(o)
     }
 }
+
+/// The largest `--viewer-time-scale`: a 1 ms impact then plays in 1000 s, and the log time of
+/// a settling at its longest (hours of simulated time) still fits in u64 nanoseconds.
+const MAX_VIEWER_TIME_SCALE: f64 = 1e6;
 
 /// The `run` metadata record: identity of the run.
 pub fn run_metadata(kind: &str, scene: &Scene, step: &TimeStep, bed: Option<&Path>, options: &RecorderOptions) -> BTreeMap<String, String> {

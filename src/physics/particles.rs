@@ -20,6 +20,11 @@ pub struct DiscSpec {
 }
 
 impl DiscSpec {
+    /// A disc at rest at `position_m` (no spin, angle 0).
+    pub fn at_rest(position_m: DVec2, radius_m: f64, mass_kg: f64) -> Self {
+        Self { position_m, velocity_m_per_s: DVec2::ZERO, angle_rad: 0.0, omega_rad_per_s: 0.0, radius_m, mass_kg }
+    }
+
     /// Moment of inertia of a uniform disc about its centre, I = m r² / 2 (kg·m²).
     pub fn inertia_kg_m2(&self) -> f64 {
         0.5 * self.mass_kg * self.radius_m * self.radius_m

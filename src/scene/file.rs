@@ -60,6 +60,10 @@ pub struct BedFile {
     /// Material density (kg/m³).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub density_kg_per_m3: Option<f64>,
+    /// Polydispersity: diameters drawn uniformly in [d(1 − s), d(1 + s)] around `diameter_m`
+    /// (dimensionless, 0 ≤ s < 1; 0: equal discs), masses from the density.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diameter_spread: Option<f64>,
 }
 
 /// `[projectile]`.
@@ -222,8 +226,8 @@ pub struct SettleFile {
     /// Give up settling after this much simulated time (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_time_s: Option<f64>,
-    /// How the discs start: `pour` (random positions) or `lattice_drop` (a jittered
-    /// triangular lattice).
+    /// How the discs start: `pour` (random positions), `lattice_drop` (a jittered
+    /// triangular lattice) or `square_lattice_drop` (an offset square lattice).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub protocol: Option<crate::bed::Protocol>,
     /// Area fraction of the discs in the region they are inserted into before falling.
@@ -233,6 +237,26 @@ pub struct SettleFile {
     /// the free gap (a − 2r)/2 between neighbours (dimensionless, 0–1).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lattice_jitter: Option<f64>,
+    /// `square_lattice_drop` only: spacing of the square lattice (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub square_lattice_spacing_m: Option<f64>,
+    /// `square_lattice_drop` only: largest random offset of a disc from its site along x and
+    /// along y, each drawn uniformly in [−offset, +offset] (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub square_lattice_offset_m: Option<f64>,
+    /// Random initial velocities before the drop (any protocol): the rms of each velocity
+    /// component, √T with T the granular temperature ⟨v_x²⟩ = ⟨v_y²⟩, after the mean
+    /// momentum is removed (m/s; 0: at rest).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_velocity_rms_m_per_s: Option<f64>,
+    /// Bed–bed friction coefficient μ during the pour and settling only (the impact keeps
+    /// `contact.bed_bed`'s); absent: `contact.bed_bed.friction_coefficient`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bed_bed_friction_coefficient: Option<f64>,
+    /// Disc–wall friction coefficient μ during the pour and settling only; absent:
+    /// `contact.wall.friction_coefficient`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wall_friction_coefficient: Option<f64>,
 }
 
 /// `[sleep]`: bed discs at rest stop being integrated until the force on them changes

@@ -17,17 +17,41 @@ pub use file::{SceneFile, WallName};
 
 use crate::physics::{ContactOptions, PairLaws, SleepConfig, Wall};
 
-/// Mono-sized bed discs.
+/// The bed discs: equal, or with radii spread uniformly around a mean.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BedSpec {
     /// Number of discs.
     pub count: usize,
-    /// Radius (m).
+    /// Radius (m); the mean radius of a polydisperse bed.
     pub radius_m: f64,
     /// Density (kg/m³).
     pub density_kg_per_m3: f64,
-    /// Mass of one disc, ρ·π·r²·thickness (kg).
+    /// Mass of a disc of radius `radius_m`, ρ·π·r²·thickness (kg).
     pub mass_kg: f64,
+    /// Diameters (and radii) uniform in [r(1 − s), r(1 + s)] (dimensionless; 0: equal discs).
+    pub diameter_spread: f64,
+}
+
+impl BedSpec {
+    /// The largest radius a bed disc can have (m).
+    pub fn largest_radius_m(&self) -> f64 {
+        self.radius_m * (1.0 + self.diameter_spread)
+    }
+
+    /// The smallest radius a bed disc can have (m).
+    pub fn smallest_radius_m(&self) -> f64 {
+        self.radius_m * (1.0 - self.diameter_spread)
+    }
+
+    /// Mass of a bed disc of radius `radius_m`, from the density (kg): `mass_kg` scaled by the
+    /// area, so that equal discs keep exactly `mass_kg`.
+    pub fn mass_of_kg(&self, radius_m: f64) -> f64 {
+        if radius_m == self.radius_m {
+            self.mass_kg
+        } else {
+            self.mass_kg * (radius_m / self.radius_m).powi(2)
+        }
+    }
 }
 
 /// The projectile and its launch.
@@ -112,6 +136,16 @@ pub struct SettleSpec {
     pub pour_packing_fraction: f64,
     /// A lattice disc's largest distance from its site over the free gap (a − 2r)/2.
     pub lattice_jitter: f64,
+    /// The square lattice's spacing (m).
+    pub square_lattice_spacing_m: f64,
+    /// A square-lattice disc's largest offset from its site along each axis (m).
+    pub square_lattice_offset_m: f64,
+    /// Rms of each initial velocity component (m/s; 0: the discs start at rest).
+    pub initial_velocity_rms_m_per_s: f64,
+    /// Bed–bed friction coefficient during the preparation.
+    pub bed_bed_friction_coefficient: f64,
+    /// Disc–wall friction coefficient during the preparation.
+    pub wall_friction_coefficient: f64,
 }
 
 /// Stop rules and warnings of impact runs.
@@ -221,14 +255,18 @@ pub struct Scene {
 impl Scene {
     /// Height of the region the bed starts in (m). A pour: the bed's disc area spread at
     /// `settle.pour_packing_fraction` over the box's width less one diameter, plus a diameter;
-    /// a lattice: the top of its highest row.
+    /// a lattice (triangular or square): the top of its highest row.
     pub fn pour_height_m(&self) -> f64 {
-        if self.settle.protocol == crate::bed::Protocol::LatticeDrop {
-            return crate::bed::lattice::column_height_m(self);
+        match self.settle.protocol {
+            crate::bed::Protocol::LatticeDrop => return crate::bed::lattice::column_height_m(self),
+            crate::bed::Protocol::SquareLatticeDrop => return crate::bed::square_lattice::column_height_m(self),
+            crate::bed::Protocol::Pour => {}
         }
-        let r = self.bed.radius_m;
-        let area = self.bed.count as f64 * std::f64::consts::PI * r * r;
-        area / (self.settle.pour_packing_fraction * (self.container.width_m - 2.0 * r)) + 2.0 * r
+        let (r, s) = (self.bed.radius_m, self.bed.diameter_spread);
+        // A radius uniform in [r(1 − s), r(1 + s)] has a mean square r²(1 + s²/3).
+        let area = self.bed.count as f64 * std::f64::consts::PI * r * r * (1.0 + s * s / 3.0);
+        let r_max = self.bed.largest_radius_m();
+        area / (self.settle.pour_packing_fraction * (self.container.width_m - 2.0 * r_max)) + 2.0 * r_max
     }
 
     /// Reads and validates a scene file.

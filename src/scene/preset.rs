@@ -87,6 +87,7 @@ pub fn paper() -> SceneFile {
             count: Some(BED_COUNT),
             diameter_m: Some(LENGTH_M),
             density_kg_per_m3: Some(DENSITY_KG_PER_M3),
+            diameter_spread: Some(0.0),
         }),
         projectile: Some(ProjectileFile {
             diameter_m: Some(PROJECTILE_DIAMETER * LENGTH_M),
@@ -127,6 +128,12 @@ pub fn paper() -> SceneFile {
             protocol: Some(crate::bed::Protocol::Pour),
             pour_packing_fraction: Some(0.35),
             lattice_jitter: Some(1.0),
+            // The LAMMPS beds' square lattice (issue 25): 1.195 d apart, offsets up to ±0.05 d.
+            square_lattice_spacing_m: Some(1.195 * LENGTH_M),
+            square_lattice_offset_m: Some(0.05 * LENGTH_M),
+            initial_velocity_rms_m_per_s: Some(0.0),
+            bed_bed_friction_coefficient: None,
+            wall_friction_coefficient: None,
         }),
         stop: Some(StopFile {
             time_cap_s: Some(0.01),

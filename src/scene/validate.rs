@@ -170,6 +170,11 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let count = count as usize;
     let bed_radius = 0.5 * positive(need(bed.diameter_m, "bed.diameter_m")?, "bed.diameter_m")?;
     let bed_density = positive(need(bed.density_kg_per_m3, "bed.density_kg_per_m3")?, "bed.density_kg_per_m3")?;
+    let spread = need(bed.diameter_spread, "bed.diameter_spread")?;
+    if !(spread.is_finite() && (0.0..1.0).contains(&spread)) {
+        return Err(invalid("bed.diameter_spread", format!("must be in [0, 1): diameters are uniform in [d(1 − s), d(1 + s)] (got {spread})")));
+    }
+    let (smallest_radius, largest_radius) = (bed_radius * (1.0 - spread), bed_radius * (1.0 + spread));
     let thickness = positive(model.thickness_m.unwrap_or(2.0 * bed_radius), "model.thickness_m")?;
     let disc_mass = |density: f64, radius: f64| density * std::f64::consts::PI * radius * radius * thickness;
 
@@ -178,8 +183,8 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let mut walls = need(container.walls, "box.walls")?;
     walls.sort();
     walls.dedup();
-    if 2.0 * bed_radius >= width {
-        return Err(invalid("bed.diameter_m", format!("{} m does not fit in box.width_m = {width} m", 2.0 * bed_radius)));
+    if 2.0 * largest_radius >= width {
+        return Err(invalid("bed.diameter_m", format!("{} m (the largest bed diameter) does not fit in box.width_m = {width} m", 2.0 * largest_radius)));
     }
     let bed_area = count as f64 * std::f64::consts::PI * bed_radius * bed_radius;
     let settled_height = bed_area / (RANDOM_CLOSE_PACKING_2D * width);
@@ -264,7 +269,9 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     }
     let bed_mass = usable_mass(disc_mass(bed_density, bed_radius), "bed.density_kg_per_m3")?;
     let p_mass = usable_mass(disc_mass(p_density, p_radius), "projectile.density_kg_per_m3")?;
-    let bed_body = (bed_mass, bed_radius);
+    // The shortest contacts and the smallest critical steps are those of the smallest discs.
+    let smallest_mass = usable_mass(disc_mass(bed_density, smallest_radius), "bed.diameter_spread")?;
+    let bed_body = (smallest_mass, smallest_radius);
     let p_body = (p_mass, p_radius);
     let att = options.attractive_normal;
     let derived = DerivedPairs {
@@ -284,7 +291,7 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let skin = positive(need(time.skin_m, "time.skin_m")?, "time.skin_m")?;
     // A disc that moves more than its radius in one step is caught when the lists are
     // rebuilt, which a move of half the skin forces: so the skin must stay below a diameter.
-    let smallest_radius = bed_radius.min(p_radius);
+    let smallest_radius = smallest_radius.min(p_radius);
     if skin >= 2.0 * smallest_radius {
         return Err(invalid("time.skin_m", format!("{skin} m is not below the smallest disc's diameter {} m", 2.0 * smallest_radius)));
     }
@@ -296,12 +303,24 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let protocol = need(settle.protocol, "settle.protocol")?;
     let packing = need(settle.pour_packing_fraction, "settle.pour_packing_fraction")?;
     let jitter = need(settle.lattice_jitter, "settle.lattice_jitter")?;
-    check_insertion(protocol, packing, jitter, bed_radius, width)?;
+    check_insertion(protocol, packing, jitter, largest_radius, width)?;
+    let square_spacing = need(settle.square_lattice_spacing_m, "settle.square_lattice_spacing_m")?;
+    let square_offset = need(settle.square_lattice_offset_m, "settle.square_lattice_offset_m")?;
+    if protocol == Protocol::SquareLatticeDrop {
+        check_square_lattice(square_spacing, square_offset, largest_radius, width)?;
+    }
+    let rms = non_negative(need(settle.initial_velocity_rms_m_per_s, "settle.initial_velocity_rms_m_per_s")?, "settle.initial_velocity_rms_m_per_s")?;
+    if rms > 0.0 && count < 2 {
+        return Err(invalid("settle.initial_velocity_rms_m_per_s", "needs at least two discs (their mean momentum is removed)"));
+    }
+    let preparation_friction = |given: Option<f64>, field: &str, contact: f64| given.map_or(Ok(contact), |mu| non_negative(mu, field));
+    let prep_bed_bed_mu = preparation_friction(settle.bed_bed_friction_coefficient, "settle.bed_bed_friction_coefficient", bed_bed.friction_coefficient)?;
+    let prep_wall_mu = preparation_friction(settle.wall_friction_coefficient, "settle.wall_friction_coefficient", wall.friction_coefficient)?;
 
     let scene = Scene {
         preset: name,
         seed: need(f.seed, "seed")?,
-        bed: BedSpec { count, radius_m: bed_radius, density_kg_per_m3: bed_density, mass_kg: bed_mass },
+        bed: BedSpec { count, radius_m: bed_radius, density_kg_per_m3: bed_density, mass_kg: bed_mass, diameter_spread: spread },
         projectile: ProjectileSpec {
             radius_m: p_radius,
             density_kg_per_m3: p_density,
@@ -329,6 +348,11 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
             protocol,
             pour_packing_fraction: packing,
             lattice_jitter: jitter,
+            square_lattice_spacing_m: square_spacing,
+            square_lattice_offset_m: square_offset,
+            initial_velocity_rms_m_per_s: rms,
+            bed_bed_friction_coefficient: prep_bed_bed_mu,
+            wall_friction_coefficient: prep_wall_mu,
         },
         stop: StopSpec {
             time_cap_s: positive(need(stop.time_cap_s, "stop.time_cap_s")?, "stop.time_cap_s")?,
@@ -385,6 +409,29 @@ fn check_insertion(protocol: Protocol, packing: f64, jitter: f64, radius_m: f64,
             }
             Ok(())
         }
-        Protocol::Pour => Ok(()),
+        Protocol::Pour | Protocol::SquareLatticeDrop => Ok(()),
     }
+}
+
+/// The square lattice keeps its discs apart whatever their offsets (spacing − 2 × offset ≥
+/// the largest diameter) and a row holds at least two sites across the box.
+fn check_square_lattice(spacing_m: f64, offset_m: f64, largest_radius_m: f64, width_m: f64) -> Result<(), SceneError> {
+    let spacing = positive(spacing_m, "settle.square_lattice_spacing_m")?;
+    let offset = non_negative(offset_m, "settle.square_lattice_offset_m")?;
+    if spacing - 2.0 * offset < 2.0 * largest_radius_m {
+        return Err(invalid(
+            "settle.square_lattice_spacing_m",
+            format!(
+                "{spacing} m less twice settle.square_lattice_offset_m = {offset} m is below the largest bed diameter {} m:                  neighbours could overlap",
+                2.0 * largest_radius_m
+            ),
+        ));
+    }
+    if crate::bed::square_lattice::sites_per_row(width_m, largest_radius_m + offset, spacing) < 2 {
+        return Err(invalid(
+            "settle.square_lattice_spacing_m",
+            format!("{spacing} m leaves fewer than two sites in a row of the box's width {width_m} m"),
+        ));
+    }
+    Ok(())
 }

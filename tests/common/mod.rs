@@ -101,3 +101,8 @@ pub fn section<'a>(t: &'a mut toml::Table, path: &str) -> &'a mut toml::Table {
 pub fn set(t: &mut toml::Table, table: &str, key: &str, value: impl Into<toml::Value>) {
     section(t, table).insert(key.to_string(), value.into());
 }
+
+/// Every pair of indices i < j below n, i first.
+pub fn index_pairs(n: usize) -> impl Iterator<Item = (usize, usize)> {
+    (0..n).flat_map(move |i| (i + 1..n).map(move |j| (i, j)))
+}

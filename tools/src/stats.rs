@@ -145,7 +145,8 @@ pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> Gro
                 mean_max_depth_m: mean,
                 std_max_depth_m: std,
                 ci95_max_depth_m: std.map(|s| t95(n - 1) * s / (n as f64).sqrt()),
-                in_fit: n > 0 && options.in_range(*v),
+                // A speed where most runs did not arrest says more about the cap than the law.
+                in_fit: n > 0 && options.in_range(*v) && (options.include_not_arrested || 2 * n >= all.len()),
             }
         })
         .collect();
@@ -195,8 +196,10 @@ fn bootstrap_exponent(speeds: &[(f64, Vec<&RunStats>)]) -> Option<(f64, f64)> {
         let means: Vec<(f64, f64)> = speeds
             .iter()
             .filter_map(|(v, rs)| {
+                // Every run of a drawn bed counts (several runs of one bed, as `--allow-mixed`
+                // lets in, all count in the means too).
                 let depths: Vec<f64> =
-                    draw.iter().filter_map(|s| rs.iter().find(|r| r.seed == *s)).map(|r| r.max_depth_m).collect();
+                    draw.iter().flat_map(|s| rs.iter().filter(move |r| r.seed == *s)).map(|r| r.max_depth_m).collect();
                 (!depths.is_empty()).then(|| (*v, depths.iter().sum::<f64>() / depths.len() as f64))
             })
             .collect();

@@ -1050,3 +1050,40 @@ fn figures_are_written_as_svg_or_png_with_units_in_the_labels() {
     assert_ne!(refused.status.code(), Some(0), "an unknown format is refused");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn every_run_of_a_bed_counts_in_the_bootstrap_and_mostly_unarrested_speeds_are_not_fitted() {
+    // A second run on every bed (as --allow-mixed lets in: the same beds under another scene)
+    // that is deeper at 40 m/s only: the means use both runs, and so must every resample. With
+    // the first run of each bed alone the bootstrap saw the exact law and a zero-width CI
+    // around 0.5, while the point estimate moved.
+    let runs = power_law_runs(0.0);
+    let mut both = runs.clone();
+    both.extend(runs.iter().map(|r| {
+        let mut r = r.clone();
+        if r.impact_speed_m_per_s == 40.0 {
+            r.max_depth_m *= 1.0 + 0.02 * (r.seed - 10) as f64;
+        }
+        r
+    }));
+    let refs: Vec<&RunStats> = both.iter().collect();
+    let fit = group_stats("mixed", &refs, &FitOptions::default()).fit.expect("fit");
+    let (lo, hi) = fit.exponent_ci95.expect("CI");
+    assert!(fit.exponent > EXPONENT + 0.01, "b = {}", fit.exponent);
+    assert!(lo <= fit.exponent && fit.exponent <= hi && hi - lo > 1e-3, "b = {} outside or at a point CI [{lo}, {hi}]", fit.exponent);
+
+    // At 5 m/s three of the five runs hit the time cap: the two that arrested are the
+    // shallow tail, not the ensemble, so the speed is shown but not fitted.
+    let mut capped = runs;
+    for r in capped.iter_mut().filter(|r| r.impact_speed_m_per_s == 5.0 && r.seed <= 13) {
+        r.stop_reason = StopReason::NotArrested;
+    }
+    let refs: Vec<&RunStats> = capped.iter().collect();
+    let g = group_stats("capped", &refs, &FitOptions::default());
+    let p5 = &g.points[0];
+    assert_eq!((p5.impact_speed_m_per_s, p5.runs, p5.not_arrested, p5.in_fit), (5.0, 2, 3, false));
+    assert_eq!(g.fit.expect("fit").points, 3);
+    // Averaged in on request, it is fitted again.
+    let g = group_stats("capped", &refs, &FitOptions { include_not_arrested: true, ..FitOptions::default() });
+    assert!(g.points[0].in_fit && g.fit.expect("fit").points == 4);
+}

@@ -109,7 +109,7 @@ class Recording:
                 raise ValueError(f"{self.path}: no summary (an unfinished file? `plunge-slice --recover` mends it)")
             self.topics: List[str] = sorted({c.topic for c in summary.channels.values()})
             self.metadata: Dict[str, Dict[str, str]] = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        self._frame_times: Optional[List[int]] = None
+        self._frame_times: Optional[List[float]] = None
 
     def _messages(self, topic: str):
         with open(self.path, "rb") as f:
@@ -146,17 +146,18 @@ class Recording:
             yield _contact_forces(message)
 
     def frame_at(self, time_s: float) -> Frame:
-        """The frame at or just before simulated time `time_s` (s)."""
+        """The frame at or just before simulated time `time_s` (s): the payloads' exact
+        simulated time, as `plunge-replay --at-s` looks it up, not the log time (which
+        `--viewer-time-scale` stretches)."""
         if self._frame_times is None:
-            self._frame_times = [m.log_time for m in self._messages("/particles/state")]
-        k = bisect_right(self._frame_times, round(time_s * 1e9)) - 1
+            self._frame_times = [ParticleFrame.GetRootAs(m.data, 0).TimeS() for m in self._messages("/particles/state")]
+        k = bisect_right(self._frame_times, time_s) - 1
         if k < 0:
             raise ValueError(f"{self.path}: no /particles/state frame at or before {time_s} s")
-        wanted = self._frame_times[k]
-        for message in self._messages("/particles/state"):
-            if message.log_time == wanted:
+        for index, message in enumerate(self._messages("/particles/state")):
+            if index == k:
                 return _frame(message)
-        raise ValueError(f"{self.path}: the frame at {wanted} ns vanished while reading")
+        raise ValueError(f"{self.path}: frame {k} vanished while reading")
 
 
 def _frame(message) -> Frame:

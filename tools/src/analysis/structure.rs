@@ -7,7 +7,7 @@
 //!   from the side walls, the floor and the bed's top (the highest disc top), so that the
 //!   walls' and the free surface's layering does not count;
 //! - **packing fraction** φ: the disc area inside the window over the window's area (each
-//!   disc cut by the window's edges, so a lattice gives its exact φ);
+//!   disc cut exactly by the window's edges and corners, so a lattice gives its exact φ);
 //! - **coordination number** Z: the mean number of discs each window disc overlaps
 //!   (centre distance below r_i + r_j); discs without a contact (rattlers) count with 0;
 //! - **crystallinity**: the bond-orientational order |ψ₆| = |⟨exp(6iθ)⟩| over the bonds to
@@ -65,13 +65,16 @@ pub fn bed_structure(x_m: &[f32], y_m: &[f32], radius_m: &[f32], width_m: f64, c
     if inside.is_empty() {
         return None;
     }
-    // Each disc's area inside the window: its area less the segments beyond each edge (exact
-    // but for a disc that crosses two edges at a corner, of which there are at most four).
+    // Each disc's area inside the window, exactly: its area less the parts beyond each edge,
+    // plus the parts beyond both edges of each corner (counted twice among the edges'). The
+    // window is wider and higher than a disc, so no part lies beyond two opposite edges.
     let area: f64 = discs
         .iter()
         .map(|&(x, y, r)| {
-            let beyond = outside_segment_m2(x - x0, r) + outside_segment_m2(x1 - x, r) + outside_segment_m2(y - y0, r) + outside_segment_m2(y1 - y, r);
-            (std::f64::consts::PI * r * r - beyond).max(0.0)
+            let (left, right, bottom, top) = (x - x0, x1 - x, y - y0, y1 - y);
+            let edges = [left, right, bottom, top].iter().map(|&d| beyond_m2(d, -r, r)).sum::<f64>();
+            let corners = [(left, bottom), (left, top), (right, bottom), (right, top)].iter().map(|&(a, b)| beyond_m2(a, b, r)).sum::<f64>();
+            (std::f64::consts::PI * r * r - edges + corners).max(0.0)
         })
         .sum();
     let (mut contacts, mut rattlers, mut psi6_sum, mut crystalline) = (0usize, 0usize, 0.0, 0usize);
@@ -132,11 +135,30 @@ pub fn of_recording(rec: &Recording) -> Result<BedStructure, RecordingError> {
         .ok_or_else(|| RecordingError::Missing { path: path.into(), what: "no disc far enough from the walls and the top".into() })
 }
 
-/// The area of a disc of radius `r` beyond a straight edge, its centre at signed distance
-/// `inside` from the edge (positive on the window's side): a circular segment.
-fn outside_segment_m2(inside: f64, r: f64) -> f64 {
-    let d = inside.clamp(-r, r);
-    r * r * (d / r).acos() - d * (r * r - d * d).sqrt()
+/// The area of a disc of radius `r` whose centre lies inside the window, beyond one edge or
+/// beyond the two edges of a corner: the part of the disc (centred at the origin) with x > a
+/// and y > b, where a and b are the centre's distances to the edges (positive inside the
+/// window; b = −r for one edge alone). Closed form: the chord's length in y at each x is 2h,
+/// h − b or 0 (h = √(r² − x²)) on pieces split at x = ±√(r² − b²), each integrated with
+/// ∫h dx = (x h + r² asin(x/r)) / 2.
+fn beyond_m2(a: f64, b: f64, r: f64) -> f64 {
+    let lo = a.max(-r);
+    if lo >= r || b >= r {
+        return 0.0;
+    }
+    let antiderivative = |x: f64| {
+        let x = x.clamp(-r, r);
+        0.5 * (x * (r * r - x * x).max(0.0).sqrt() + r * r * (x / r).clamp(-1.0, 1.0).asin())
+    };
+    let chord = |x0: f64, x1: f64| if x1 > x0 { antiderivative(x1) - antiderivative(x0) } else { 0.0 };
+    if b <= -r {
+        return 2.0 * chord(lo, r);
+    }
+    let c = (r * r - b * b).sqrt();
+    let (m0, m1) = (lo.max(-c), c);
+    let middle = if m1 > m0 { chord(m0, m1) - b * (m1 - m0) } else { 0.0 };
+    let outer = if b < 0.0 { 2.0 * (chord(lo, -c) + chord(lo.max(c), r)) } else { 0.0 };
+    middle + outer
 }
 
 #[cfg(test)]
@@ -170,6 +192,29 @@ mod tests {
         assert_eq!(b.coordination_number, 6.0);
         assert_eq!(b.rattler_fraction, 0.0);
         assert!(b.mean_psi6 > 0.999 && b.crystalline_fraction == 1.0, "{b:?}");
+    }
+
+    /// The part of a disc beyond an edge or a corner against counting the points of a fine
+    /// grid over the disc (errors of the count: ~1e-4 of the disc's area).
+    #[test]
+    fn the_area_beyond_an_edge_or_a_corner_is_exact() {
+        let (r, n) = (1.0, 1200);
+        let count = |a: f64, b: f64| {
+            let cell = 2.0 * r / n as f64;
+            let inside = (0..n * n)
+                .filter(|k| {
+                    let (x, y) = (-r + (k % n) as f64 * cell + cell / 2.0, -r + (k / n) as f64 * cell + cell / 2.0);
+                    x * x + y * y < r * r && x > a && y > b
+                })
+                .count();
+            inside as f64 * cell * cell
+        };
+        for (a, b) in [(-0.9, 0.8), (0.6, -0.6), (0.0, -0.1), (0.4, 0.7), (-1.0, -1.0), (0.8, -0.2), (0.3, -r), (-0.5, -r)] {
+            let (exact, counted) = (beyond_m2(a, b, r), count(a, b));
+            assert!((exact - counted).abs() < 2e-3, "x > {a}, y > {b}: {exact} against {counted}");
+        }
+        let pi = std::f64::consts::PI;
+        assert_eq!((beyond_m2(-2.0, -2.0, r), beyond_m2(0.0, -r, r), beyond_m2(0.0, 0.0, r), beyond_m2(r, 0.0, r)), (pi, pi / 2.0, pi / 4.0, 0.0));
     }
 
     #[test]

@@ -151,6 +151,15 @@ fn group_value(key: &str, stats: &RunStats, rec: &Recording) -> anyhow::Result<S
     value.get(key).map(|v| v.to_string()).ok_or_else(|| anyhow::anyhow!("--group-by: no column {key:?}"))
 }
 
+/// Below this many beds the bootstrap over beds has too few distinct resamples to give a
+/// 95 % interval (8 beds: 6,435).
+const FEW_BEDS: usize = 8;
+
+/// Distinct multisets of n beds drawn from n with replacement: C(2n − 1, n).
+fn distinct_resamples(n: usize) -> u64 {
+    (1..=n as u64).fold(1u64, |c, k| c.saturating_mul(n as u64 - 1 + k) / k)
+}
+
 /// The readable report: the per-run table, warnings, then each group's points and fit.
 fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &str) {
     outln!(out, 
@@ -195,6 +204,15 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
                 mm(p.ci95_max_depth_m, 4),
                 if p.in_fit { "yes" } else { "no" }
             );
+        }
+        let mostly_not_arrested: Vec<String> = g
+            .points
+            .iter()
+            .filter(|p| !p.in_fit && p.runs > 0 && p.runs < p.not_arrested)
+            .map(|p| p.impact_speed_m_per_s.to_string())
+            .collect();
+        if !mostly_not_arrested.is_empty() {
+            outln!(out, "  note: left out of the fit, most runs did not arrest: {} m/s (--include-not-arrested averages them in)", mostly_not_arrested.join(", "));
         }
         match &g.fit {
             Some(f) => {
@@ -351,6 +369,17 @@ fn main() -> ExitCode {
         .iter()
         .map(|label| {
             let members: Vec<&RunStats> = runs.iter().filter(|(g, _)| g == label).map(|(_, r)| r).collect();
+            let mut seeds: Vec<u64> = members.iter().map(|r| r.seed).collect();
+            seeds.sort_unstable();
+            seeds.dedup();
+            if (2..FEW_BEDS).contains(&seeds.len()) {
+                plunge_tools::stderrln!(
+                    "warning: {} = {label}: the exponent's bootstrap CI resamples only {} beds ({} distinct resamples): read it as a rough range, not a 95 % interval",
+                    args.group_by,
+                    seeds.len(),
+                    distinct_resamples(seeds.len())
+                );
+            }
             group_stats(label, &members, &args.fit_options())
         })
         .collect();
