@@ -104,13 +104,20 @@ def trend(points, surface):
     b = np.array([p[surface][0] for p in points])
     sd = np.array([(p[surface][1][1] - p[surface][1][0]) / (2 * 1.96) for p in points])
     slope, intercept = np.polyfit(phi, b, 1, w=1 / sd)
-    rng = np.random.default_rng(25)
-    crossings = []
-    for _ in range(4000):
-        s, i = np.polyfit(phi, b + rng.normal(0, sd), 1, w=1 / sd)
-        crossings.append((0.5 - i) / s)
-    lo, hi = np.percentile(crossings, [2.5, 97.5])
-    return slope, intercept, (0.5 - intercept) / slope, (lo, hi)
+    chi2 = float((((b - (slope * phi + intercept)) / sd) ** 2).sum())
+    dof = len(points) - 2
+
+    def interval(scale):
+        rng = np.random.default_rng(25)
+        crossings = []
+        for _ in range(4000):
+            s, i = np.polyfit(phi, b + rng.normal(0, scale * sd), 1, w=1 / sd)
+            crossings.append((0.5 - i) / s)
+        return tuple(np.percentile(crossings, [2.5, 97.5]))
+
+    # The points scatter about the line more than their CIs allow (b is not a function of φ
+    # alone): the second interval widens every CI by √(χ²/dof).
+    return slope, intercept, (0.5 - intercept) / slope, interval(1.0), interval(max(1.0, np.sqrt(chi2 / dof))), chi2, dof
 
 
 def figure(points, x_key, x_label, y_of, y_label, path, lines=None, half=False):
@@ -138,10 +145,10 @@ def figure(points, x_key, x_label, y_of, y_label, path, lines=None, half=False):
     ax.set_ylabel(y_label, fontsize=11)
     ax.tick_params(labelsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left", framealpha=0.9)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
     fig.tight_layout()
-    fig.savefig(path)
-    fig.savefig(path.replace(".svg", ".png"))  # the picture to look at
+    fig.savefig(path, bbox_inches="tight")
+    fig.savefig(path.replace(".svg", ".png"), bbox_inches="tight")  # the picture to look at
     plt.close(fig)
 
 
@@ -164,10 +171,14 @@ def main():
     if len(study) >= 3:
         print()
         for surface in ("column", "top"):
-            slope, intercept, crossing, (lo, hi) = trend(study, surface)
+            slope, intercept, crossing, (lo, hi), (wide_lo, wide_hi), chi2, dof = trend(study, surface)
             lines[surface] = (slope, intercept)
             name = "column-mean" if surface == "column" else "highest-top"
-            print(f"- trend ({name} surface): b = {intercept:.2f} + {slope:.2f} φ; b = ½ at φ = {crossing:.4f} [{lo:.4f}, {hi:.4f}]")
+            print(
+                f"- trend ({name} surface): b = {intercept:.2f} + {slope:.2f} φ, χ² = {chi2:.1f} for {dof} degrees of freedom; "
+                f"b = ½ at φ = {crossing:.4f}: [{lo:.4f}, {hi:.4f}] from the points' CIs, "
+                f"[{wide_lo:.4f}, {wide_hi:.4f}] with the scatter about the line"
+            )
     print("\n## The paper's readings (pour, 3 mm projectile, 20–65 m/s)\n")
     print(HEADER.replace("| beds |", "| reading |", 1))
     for name, label in READINGS.items():

@@ -137,3 +137,35 @@ fn an_output_that_is_a_folder_or_a_device_is_refused_before_any_work() {
     let after = std::fs::metadata("/dev/null").expect("/dev/null");
     assert!(!after.is_file() && std::os::unix::fs::MetadataExt::rdev(&after) == std::os::unix::fs::MetadataExt::rdev(&null));
 }
+
+#[test]
+fn two_sigints_in_quick_succession_are_one_stop_request_and_the_file_is_finished() {
+    // As coreutils `timeout -s INT` sends them: to the child, then to its group, at once.
+    let dir = TempDir::new("two-sigints");
+    let mut child = plunge_cmd(dir.path())
+        .args(["prepare", "-o", "bed.mcap"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    // Until the settling runs (its recording exists under its temporary name).
+    let started = std::time::Instant::now();
+    while plunge_tools::output::PartialFile::leftovers(&dir.join("bed.mcap")).is_empty() {
+        assert!(started.elapsed().as_secs() < 60, "the preparation did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    for _ in 0..2 {
+        run_ok("kill -INT", Command::new("kill").args(["-INT", &child.id().to_string()]));
+    }
+    let mut stderr = String::new();
+    child.stderr.take().expect("stderr").read_to_string(&mut stderr).expect("read");
+    let status = child.wait().expect("wait");
+    assert_eq!(status.code(), Some(130), "{stderr}");
+    assert!(!stderr.contains("second SIGINT"), "taken as a second request: {stderr}");
+    let kept = plunge_tools::output::PartialFile::leftovers(&dir.join("bed.mcap"));
+    assert_eq!(kept.len(), 1, "{stderr}");
+    let bytes = std::fs::read(&kept[0]).expect("kept");
+    mcap::Summary::read(&bytes).expect("a finished MCAP").expect("with a summary");
+    assert!(!dir.join("bed.mcap").exists(), "an unsettled bed is not published");
+}

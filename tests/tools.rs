@@ -272,3 +272,33 @@ fn a_sweep_recording_for_analysis_gives_the_statistics_of_the_full_recording() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A sweep's run is done only when its recording is of the job: after the scene file the sweep
+/// names changes, `--status` reports the runs as stale and a rerun redoes them.
+#[test]
+fn a_sweep_redoes_runs_whose_scene_changed() {
+    let dir = temp_dir("sweep-stale");
+    let scene = std::fs::read_to_string(fixture("scenes/small.toml")).expect("small scene");
+    std::fs::write(dir.join("scene.toml"), &scene).expect("scene");
+    std::fs::write(dir.join("sweep.toml"), "scene = \"scene.toml\"\nimpact_speeds_m_per_s = [30]\nseeds = [1]\n").expect("sweep");
+    let out = dir.join("out");
+    let sweep = |extra: &[&str]| {
+        let mut c = plunge();
+        c.arg("sweep").arg(dir.join("sweep.toml")).arg("--out").arg(&out).args(extra);
+        c.output().expect("spawn")
+    };
+    assert!(sweep(&[]).status.success());
+    assert!(sweep(&["--status"]).status.success(), "done");
+    let runs = out.join("runs");
+    let before = mtimes(&runs);
+    // Another time cap: the recording is of another job now.
+    std::fs::write(dir.join("scene.toml"), scene.replace("time_cap_s = 0.002", "time_cap_s = 0.0015")).expect("edit");
+    let status = sweep(&["--status"]);
+    let text = format!("{}{}", String::from_utf8_lossy(&status.stdout), String::from_utf8_lossy(&status.stderr));
+    assert!(!status.status.success() && text.contains("stale") && text.contains("stop.time_cap_s"), "{text}");
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    assert!(sweep(&[]).status.success());
+    assert_ne!(mtimes(&runs)[0].1, before[0].1, "the stale run was redone");
+    assert!(sweep(&["--status"]).status.success(), "done again");
+    std::fs::remove_dir_all(&dir).ok();
+}

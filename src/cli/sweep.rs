@@ -6,11 +6,8 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use anyhow::Context;
-use plunge::record::RecorderOptions;
-use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Manifest, SweepFile, SweepJob, SweepRecording};
+use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Manifest, SweepFile, SweepJob};
 use plunge::run::Impact;
-use plunge::scene::file::{ProjectileFile, SceneFile};
-use plunge::scene::{Scene, SceneError};
 use plunge_tools::output::PartialFile;
 
 use super::pool::{default_workers, run_pool};
@@ -18,7 +15,7 @@ use super::record_args::RecordArgs;
 use super::run::{load_bed, record_run};
 use super::signals;
 use super::slurm::SlurmArgs;
-use super::sweep_status::{bed_ready, run_state, RunState, SweepStatus};
+use super::sweep_status::{bed_ready, job_scene, run_state, RunState, SweepStatus};
 
 /// Run a sweep of impacts.
 #[derive(clap::Args, Debug)]
@@ -45,27 +42,6 @@ pub struct SweepCmd {
     status: bool,
     #[command(flatten)]
     slurm: SlurmArgs,
-}
-
-/// The scene of one job.
-fn job_scene(job: &SweepJob) -> anyhow::Result<Scene> {
-    let mut file: SceneFile = match &job.scene {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-            toml::from_str(&text).map_err(|e| SceneError::Parse { path: path.display().to_string(), message: e.to_string() })?
-        }
-        None => SceneFile::default(),
-    };
-    file.seed = Some(job.seed);
-    let p = file.projectile.get_or_insert_with(ProjectileFile::default);
-    p.impact_speed_m_per_s = Some(job.impact_speed_m_per_s);
-    if let Some(d) = job.projectile_diameter_m {
-        p.diameter_m = Some(d);
-    }
-    if let Some(rho) = job.projectile_density_kg_per_m3 {
-        p.density_kg_per_m3 = Some(rho);
-    }
-    Ok(Scene::try_from(file)?)
 }
 
 /// Prepares the bed of `job` unless it is there, settled; concurrent preparers each write a
@@ -103,11 +79,7 @@ fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
     }
     // No analysis here: plunge-stats reads the recordings afterwards.
     // No progress rows: a pool runs several jobs at once, and the manifest tracks them.
-    let options = match job.recording {
-        SweepRecording::Analysis => RecorderOptions::analysis(),
-        SweepRecording::Full => RecorderOptions::impact(),
-    };
-    record_run(&scene, Impact::launch(&scene, &bed), &job.output, options, &bed_path, None)?;
+    record_run(&scene, Impact::launch(&scene, &bed), &job.output, job.recording.options(), &bed_path, None)?;
     Ok(true)
 }
 

@@ -9,6 +9,11 @@ use plunge_tools::output::PartialFile;
 use plunge::record::metadata::{OUTCOME, STOP_REASON};
 use plunge::record::read::read_bed;
 use plunge::run::StopReason;
+use anyhow::Context;
+use plunge::record::metadata::flatten;
+use plunge::scene::{file::ProjectileFile, Scene, SceneError, SceneFile};
+use plunge_schemas::metadata::{RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED};
+use plunge_tools::provenance::{scene_difference, Metadata};
 use plunge_tools::recording::Recording;
 
 /// Where one run of a sweep stands.
@@ -22,14 +27,66 @@ pub enum RunState {
     Missing,
 }
 
+/// The scene of one job.
+pub fn job_scene(job: &SweepJob) -> anyhow::Result<Scene> {
+    let mut file: SceneFile = match &job.scene {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+            toml::from_str(&text).map_err(|e| SceneError::Parse { path: path.display().to_string(), message: e.to_string() })?
+        }
+        None => SceneFile::default(),
+    };
+    file.seed = Some(job.seed);
+    let p = file.projectile.get_or_insert_with(ProjectileFile::default);
+    p.impact_speed_m_per_s = Some(job.impact_speed_m_per_s);
+    if let Some(d) = job.projectile_diameter_m {
+        p.diameter_m = Some(d);
+    }
+    if let Some(rho) = job.projectile_density_kg_per_m3 {
+        p.density_kg_per_m3 = Some(rho);
+    }
+    Ok(Scene::try_from(file)?)
+}
+
 /// An impact recording that exists, was finished (it has its summary) and carries the outcome of
-/// a run that ended by a stop rule (a half-written or interrupted run is redone).
-fn finished(path: &Path) -> bool {
-    let Ok(rec) = Recording::open(path) else { return false };
+/// a run that ended by a stop rule (a half-written or interrupted run is redone); its metadata.
+fn finished(path: &Path) -> Option<Metadata> {
+    let rec = Recording::open(path).ok()?;
     let ended = |o: &std::collections::BTreeMap<String, String>| {
         o.get(STOP_REASON).and_then(|r| StopReason::parse(r)).is_some_and(|r| r != StopReason::Interrupted)
     };
-    rec.is_finished() && rec.metadata().is_ok_and(|m| m.get(OUTCOME).is_some_and(ended))
+    let metadata = rec.metadata().ok()?;
+    (rec.is_finished() && metadata.get(OUTCOME).is_some_and(ended)).then_some(metadata)
+}
+
+/// Why a finished recording is not `job`'s run (the sweep file or its scene changed since it
+/// was made): another scene value, speed or seed, or another recording choice; `None` when
+/// it is the job's.
+fn not_of_job(metadata: &Metadata, job: &SweepJob) -> Option<String> {
+    let scene = match job_scene(job) {
+        Ok(scene) => scene,
+        Err(e) => return Some(format!("the job's scene is not valid now: {e:#}")),
+    };
+    let wanted = flatten(&scene);
+    let recorded = metadata.get(SCENE)?;
+    for key in [SCENE_SEED, SCENE_IMPACT_SPEED] {
+        if recorded.get(key) != wanted.get(key) {
+            let show = |m: &std::collections::BTreeMap<String, String>| m.get(key).cloned().unwrap_or_else(|| "absent".into());
+            return Some(format!("scene.{key} is {} in the recording and {} in the job", show(recorded), show(&wanted)));
+        }
+    }
+    let job_metadata: Metadata = [(SCENE.to_string(), wanted)].into();
+    if let Some(d) = scene_difference(metadata, &job_metadata, &[]) {
+        return Some(format!("scene.{} is {} in the recording and {} in the sweep's scene now", d.key, d.first, d.second));
+    }
+    let options = job.recording.options();
+    let run = metadata.get(RUN)?;
+    for (key, value) in [("frame_interval_s", options.frame_interval_s), ("sample_interval_s", options.sample_interval_s)] {
+        if run.get(key).is_some_and(|v| *v != value.to_string()) {
+            return Some(format!("run.{key} is {} in the recording and {value} for the job's recording choice", run[key]));
+        }
+    }
+    None
 }
 
 /// A bed recording that is there and holds a settled bed (see [`read_bed`]).
@@ -39,8 +96,11 @@ pub fn bed_ready(path: &Path) -> bool {
 
 /// The state of `job`'s run.
 pub fn run_state(job: &SweepJob) -> RunState {
-    if finished(&job.output) {
-        return RunState::Done;
+    if let Some(metadata) = finished(&job.output) {
+        return match not_of_job(&metadata, job) {
+            None => RunState::Done,
+            Some(why) => RunState::Failed(format!("stale: the recording is of another job ({why}); the sweep redoes it")),
+        };
     }
     if let Ok(note) = std::fs::read_to_string(failure_note(job)) {
         return RunState::Failed(note.lines().next().unwrap_or("failed").to_string());

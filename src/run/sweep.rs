@@ -43,6 +43,14 @@ pub enum SweepRecording {
 }
 
 impl SweepRecording {
+    /// The recorder settings of the choice.
+    pub fn options(self) -> crate::record::RecorderOptions {
+        match self {
+            SweepRecording::Analysis => crate::record::RecorderOptions::analysis(),
+            SweepRecording::Full => crate::record::RecorderOptions::impact(),
+        }
+    }
+
     /// What a manifest line without the field meant: it was written before sweeps had a
     /// choice, when every run recorded in full.
     fn before_the_choice() -> Self {

@@ -34,7 +34,26 @@ pub fn incomplete(metadata: &Metadata, stop_reason: StopReason) -> Option<String
         let parent = get(RUN, "bed_file").map_or("its parent", String::as_str);
         return Some(format!("resumed from {parent} at step {step}: its samples start there"));
     }
+    if !metadata.contains_key(OUTCOME) {
+        return Some("no outcome record: the recording was cut before its end (a crash, a kill, a full disk), so it is not a whole run".into());
+    }
     None
+}
+
+/// Why the bed a recording holds is not a bed to describe (`plunge-stats --bed-structure`):
+/// a bed recording whose preparation did not settle (interrupted, failed, cut), or any
+/// recording that [`incomplete`] names; `None` for a settled bed or a whole impact's bed.
+pub fn unsettled_bed(metadata: &Metadata) -> Option<String> {
+    let kind = metadata.get(RUN).and_then(|m| m.get("kind")).map(String::as_str);
+    let stop = metadata.get(OUTCOME).and_then(|m| m.get("stop_reason")).map(String::as_str);
+    if let Some(why) = incomplete(metadata, StopReason::Arrested) {
+        return Some(why);
+    }
+    match (kind, stop) {
+        (Some("prepare"), Some("settled")) | (Some("impact"), _) => None,
+        (Some("prepare"), other) => Some(format!("a preparation that did not settle (outcome stop_reason = {})", other.unwrap_or("none"))),
+        _ => None,
+    }
 }
 
 /// What makes two recordings the same impact: the bed's SHA-256 and every scene value (the
@@ -55,18 +74,41 @@ fn derived(key: &str) -> bool {
 }
 
 /// Scene keys that recordings made before them lack, with the value they had then (a run
-/// recorded before bed protocols existed was poured).
-const ADDED_LATER: &[(&str, &str)] = &[("settle.protocol", "pour")];
+/// recorded before bed protocols existed was poured; before the preparation options of
+/// session 17, beds were of equal discs at rest, the square lattice's keys did nothing).
+const ADDED_LATER: &[(&str, &str)] = &[
+    ("settle.protocol", "pour"),
+    ("bed.diameter_spread", "0.0"),
+    ("settle.initial_velocity_rms_m_per_s", "0.0"),
+    ("settle.square_lattice_spacing_m", "0.001195"),
+    ("settle.square_lattice_offset_m", "0.00005"),
+];
+
+/// Scene keys that recordings made before them lack, with the key whose value they had then
+/// (the preparation used the contacts' friction).
+const ADDED_LATER_AS: &[(&str, &str)] = &[
+    ("settle.bed_bed_friction_coefficient", "contact.bed_bed.friction_coefficient"),
+    ("settle.wall_friction_coefficient", "contact.wall.friction_coefficient"),
+];
 
 /// A scene key's value, with the value a recording made before the key existed had.
 fn scene_value<'a>(scene: &'a BTreeMap<String, String>, key: &str) -> Option<&'a str> {
-    scene.get(key).map(String::as_str).or_else(|| ADDED_LATER.iter().find(|(k, _)| *k == key).map(|(_, v)| *v))
+    scene
+        .get(key)
+        .map(String::as_str)
+        .or_else(|| ADDED_LATER.iter().find(|(k, _)| *k == key).map(|(_, v)| *v))
+        .or_else(|| ADDED_LATER_AS.iter().find(|(k, _)| *k == key).and_then(|(_, from)| scene.get(*from).map(String::as_str)))
 }
 
-/// Scene keys that do nothing in both scenes: the lattice's jitter when neither bed starts
-/// on a lattice.
+/// Scene keys that do nothing in both scenes: a lattice's own keys when neither bed starts on
+/// that lattice.
 fn inert(key: &str, a: &BTreeMap<String, String>, b: &BTreeMap<String, String>) -> bool {
-    key == "settle.lattice_jitter" && [a, b].iter().all(|s| scene_value(s, "settle.protocol") == Some("pour"))
+    let protocol_of_key = match key {
+        "settle.lattice_jitter" => "lattice_drop",
+        "settle.square_lattice_spacing_m" | "settle.square_lattice_offset_m" => "square_lattice_drop",
+        _ => return false,
+    };
+    [a, b].iter().all(|s| scene_value(s, "settle.protocol") != Some(protocol_of_key))
 }
 
 /// A difference between the scenes of two runs: the key and its two values.
@@ -140,6 +182,16 @@ mod tests {
         assert!(reason(&recovered, StopReason::Arrested).starts_with("recovered"));
         let resumed = metadata(&[(RUN, &[(RESUMED_AT_STEP, "1200"), ("bed_file", "cut.mcap")])]);
         assert_eq!(reason(&resumed, StopReason::Arrested), "resumed from cut.mcap at step 1200: its samples start there");
+        // A recording cut before its end has no outcome record.
+        let cut = metadata(&[(RUN, &[("kind", "impact")])]);
+        assert!(reason(&cut, StopReason::NotArrested).starts_with("no outcome record"));
+        // A bed is described only when it settled.
+        let settled = metadata(&[(RUN, &[("kind", "prepare")]), (OUTCOME, &[("stop_reason", "settled")])]);
+        assert_eq!(unsettled_bed(&settled), None);
+        let stopped = metadata(&[(RUN, &[("kind", "prepare")]), (OUTCOME, &[("stop_reason", "interrupted")])]);
+        assert!(unsettled_bed(&stopped).expect("refused").contains("did not settle"));
+        assert!(unsettled_bed(&metadata(&[(RUN, &[("kind", "prepare")])])).expect("refused").starts_with("no outcome record"));
+        assert_eq!(unsettled_bed(&complete), None);
     }
 
     #[test]

@@ -969,7 +969,8 @@ fn depths_from_the_highest_top_surface_move_by_the_difference_of_the_surfaces() 
 #[test]
 fn runs_of_another_scene_are_refused_unless_allowed() {
     let file = |speed: f64, seed: u64, threshold: f64| {
-        let scene = Scene { overlap_threshold: threshold, ..Scene::new(speed, seed) };
+        // With the outcome record a finished run carries (plunge-stats leaves out runs without).
+        let scene = Scene { overlap_threshold: threshold, outcome: Some("arrested"), ..Scene::new(speed, seed) };
         poncelet_fixture(scene, DT, &mut |_| 1.0).0.write()
     };
     let (a, b, other) = (file(V0, 1, 0.05), file(2.0 * V0, 2, 0.05), file(V0, 3, 0.2));
@@ -1004,7 +1005,7 @@ fn runs_of_another_scene_are_refused_unless_allowed() {
 fn figures_are_written_as_svg_or_png_with_units_in_the_labels() {
     let files: Vec<TempFile> = [(V0, 1), (2.0 * V0, 1), (V0, 2), (2.0 * V0, 2)]
         .iter()
-        .map(|&(speed, seed)| poncelet_fixture(Scene::new(speed, seed), DT, &mut |_| 1.0).0.write())
+        .map(|&(speed, seed)| poncelet_fixture(Scene { outcome: Some("arrested"), ..Scene::new(speed, seed) }, DT, &mut |_| 1.0).0.write())
         .collect();
     let dir = unique_path();
     let plot = |extra: &[&str]| {

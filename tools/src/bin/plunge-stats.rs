@@ -263,7 +263,11 @@ fn report_bed_structures(args: &Args) -> ExitCode {
     let mut failed = 0;
     for file in &args.files {
         match Recording::open(file).map_err(anyhow::Error::from).and_then(|rec| {
-            let seed = rec.metadata()?.get("scene").and_then(|m| m.get("seed")).cloned().unwrap_or_default();
+            let metadata = rec.metadata()?;
+            if let Some(why) = provenance::unsettled_bed(&metadata) {
+                anyhow::bail!("not a settled bed: {why}");
+            }
+            let seed = metadata.get("scene").and_then(|m| m.get("seed")).cloned().unwrap_or_default();
             Ok((seed, structure::of_recording(&rec)?))
         }) {
             Ok((seed, b)) => rows.push((file.display().to_string(), seed, b)),
