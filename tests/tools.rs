@@ -302,3 +302,35 @@ fn a_sweep_redoes_runs_whose_scene_changed() {
     assert!(sweep(&["--status"]).status.success(), "done again");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// One physical impact is one impact whatever its bed file's bytes: a run that prepared its
+/// bed, and a run on that seed's bed file re-prepared by another run (whose metadata names
+/// another speed, so its bytes differ), are the same impact to plunge-stats. A sliced bed is
+/// refused.
+#[test]
+fn the_same_impact_on_the_same_bed_is_counted_once() {
+    let dir = temp_dir("same-impact");
+    let scene = fixture("scenes/small.toml");
+    let run = |args: &[&str]| run_ok(plunge().current_dir(&dir).arg("run").arg("--scene").arg(&scene).args(args));
+    run(&["-v", "20", "-o", "a.mcap"]);
+    let first_bed = std::fs::read(dir.join("bed-seed1.mcap")).expect("bed");
+    run(&["-v", "35", "-o", "c.mcap"]);
+    assert_ne!(std::fs::read(dir.join("bed-seed1.mcap")).expect("bed"), first_bed, "the bed file was rewritten with other bytes");
+    run(&["--bed", "bed-seed1.mcap", "-v", "20", "-o", "d.mcap"]);
+    let metadata = |name: &str| plunge_tools::recording::Recording::open(&dir.join(name)).expect("open").metadata().expect("metadata");
+    let (a, d) = (metadata("a.mcap"), metadata("d.mcap"));
+    assert_ne!(a["run"]["bed_sha256"], d["run"]["bed_sha256"], "other bed files");
+    assert_eq!(a["run"]["bed_content_sha256"], d["run"]["bed_content_sha256"], "one bed");
+    // plunge-stats counts recordings of one content key once.
+    let key = |m: &plunge_tools::provenance::Metadata| plunge_tools::provenance::content_key(m).expect("a key");
+    assert_eq!(key(&a), key(&d));
+    assert_ne!(key(&a), key(&metadata("c.mcap")));
+    // A slice of the bed is not a bed.
+    let bytes = std::fs::read(dir.join("bed-seed1.mcap")).expect("bed");
+    let mut sliced = std::io::Cursor::new(Vec::new());
+    plunge_tools::slice::slice(&bytes, &plunge_tools::slice::SliceOptions::default(), &mut sliced).expect("slice");
+    std::fs::write(dir.join("sliced.mcap"), sliced.into_inner()).expect("write");
+    let refused = plunge().current_dir(&dir).arg("run").arg("--scene").arg(&scene).args(["--bed", "sliced.mcap", "-o", "e.mcap"]).output().expect("spawn");
+    assert!(!refused.status.success() && String::from_utf8_lossy(&refused.stderr).contains("slice"), "{}", String::from_utf8_lossy(&refused.stderr));
+    std::fs::remove_dir_all(&dir).ok();
+}

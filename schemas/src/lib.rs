@@ -108,6 +108,9 @@ pub mod metadata {
     /// Key of [`RUN`]: the step a resumed run started from (its parent is `bed_file`, whose
     /// SHA-256 is `bed_sha256`); absent for a run from step 0.
     pub const RESUMED_AT_STEP: &str = "resumed_at_step";
+    /// Key of [`RUN`]: the SHA-256 of the bed at launch, discs and springs (what the impact
+    /// physically starts from, whatever the bed file's bytes).
+    pub const BED_CONTENT_SHA256: &str = "bed_content_sha256";
     /// The record of how a run ended (its summary, or `error`).
     pub const OUTCOME: &str = "outcome";
     /// Key of [`OUTCOME`] of a run that failed: the error.

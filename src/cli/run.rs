@@ -190,6 +190,8 @@ pub fn record_run(
     if impact.world.step > 0 {
         // Resumed: `bed_file` (and its SHA-256) is the parent recording.
         run.insert(plunge_schemas::metadata::RESUMED_AT_STEP.into(), impact.world.step.to_string());
+    } else {
+        run.insert(plunge_schemas::metadata::BED_CONTENT_SHA256.into(), plunge::run::identity::launch_bed_sha256(&impact.world, impact.projectile));
     }
     let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
     let mut recorder = create_recorder(path, scene, options, dt, Some(context), run)?;

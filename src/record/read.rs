@@ -30,6 +30,9 @@ pub fn read_bed(path: &Path) -> Result<CheckpointData, RecordError> {
         return Err(refuse("the file was not finished (no summary): cut short, or its `plunge prepare` was killed; prepare the bed again".into()));
     }
     let metadata = recording.metadata()?;
+    if metadata.contains_key(plunge_tools::slice::SLICE_METADATA) {
+        return Err(refuse("it is a slice of a recording (plunge-slice), not the recording `plunge prepare` wrote; give the original bed".into()));
+    }
     let outcome = metadata.get(OUTCOME);
     let settled_step = match outcome.and_then(|o| o.get(STOP_REASON)).map(String::as_str) {
         Some(SETTLED) => outcome.and_then(|o| o.get(SETTLED_STEP)).and_then(|s| s.parse::<u64>().ok()),

@@ -1,6 +1,7 @@
 //! Impact runs: place and launch the projectile over a settled bed, step until a stop rule
 //! fires, and summarise.
 
+pub mod identity;
 pub mod impact;
 pub mod names;
 pub mod summary;

@@ -5,7 +5,7 @@
 
 use std::collections::BTreeMap;
 
-use plunge_schemas::metadata::{ERROR, OUTCOME, RESUMED_AT_STEP, RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED};
+use plunge_schemas::metadata::{BED_CONTENT_SHA256, ERROR, OUTCOME, RESUMED_AT_STEP, RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED};
 
 use crate::analysis::descent::StopReason;
 use crate::slice::{SLICE_METADATA, SLICE_RECOVERED};
@@ -56,10 +56,12 @@ pub fn unsettled_bed(metadata: &Metadata) -> Option<String> {
     }
 }
 
-/// What makes two recordings the same impact: the bed's SHA-256 and every scene value (the
-/// speed and seed among them). `None` without a bed hash.
+/// What makes two recordings the same impact: the bed at launch (its content hash,
+/// `run.bed_content_sha256`; for recordings made before it, the bed file's SHA-256) and every
+/// scene value (the speed and seed among them). `None` without a bed hash.
 pub fn content_key(metadata: &Metadata) -> Option<String> {
-    let bed = metadata.get(RUN)?.get("bed_sha256")?;
+    let run = metadata.get(RUN)?;
+    let bed = run.get(BED_CONTENT_SHA256).or_else(|| run.get("bed_sha256"))?;
     let scene = metadata.get(SCENE).map(|s| s.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(";"));
     Some(format!("{bed}|{}", scene.unwrap_or_default()))
 }
