@@ -422,7 +422,8 @@ fn check_square_lattice(spacing_m: f64, offset_m: f64, largest_radius_m: f64, wi
         return Err(invalid(
             "settle.square_lattice_spacing_m",
             format!(
-                "{spacing} m less twice settle.square_lattice_offset_m = {offset} m is below the largest bed diameter {} m:                  neighbours could overlap",
+                "{spacing} m less twice settle.square_lattice_offset_m = {offset} m is below the largest bed diameter {} m: \
+                 neighbours could overlap",
                 2.0 * largest_radius_m
             ),
         ));
