@@ -5,16 +5,23 @@
 //! table and a log-log plot of error against wall time.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
 
 use anyhow::Context;
+use plunge::bed::BedState;
 use plunge::run::{Impact, RunSummary, StopReason};
 use plunge::scene::file::{LawFile, ProjectileFile, SceneFile, SleepFile, TimeFile};
 use plunge::scene::{Scene, SceneError};
 use plunge_tools::output::PartialFile;
 use plunge_tools::plot::{loglog_curves, Curve};
-use plunge_tools::stats::t95;
-use serde::Serialize;
+use plunge_tools::stats::{power_law, t95, BOOTSTRAP_RESAMPLES};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use super::pool::{default_workers, run_pool};
 use super::prepare::prepare_and_write;
@@ -34,23 +41,29 @@ pub struct AccuracyCmd {
     /// Impact speeds (m/s).
     #[arg(long = "impact-speeds-m-per-s", value_delimiter = ',', default_value = "5,35,65")]
     impact_speeds_m_per_s: Vec<f64>,
+    /// Projectile diameters (m) [default: the scene's].
+    #[arg(long = "projectile-diameters-m", value_delimiter = ',')]
+    projectile_diameters_m: Vec<f64>,
     /// Time steps to compare, as N = t_c,min/dt (dimensionless).
     #[arg(long, value_delimiter = ',', default_value = "200,100,50,25,10")]
     steps_per_contact: Vec<f64>,
     /// Contact-stiffness factors f to compare: k_n and k_t × f, c_n × √f (same damping ratio
     /// and restitution) for bed–bed (also projectile–bed) and wall contacts, each at
-    /// N = --stiffness-steps-per-contact, on beds settled with those contacts.
-    #[arg(long, value_delimiter = ',', default_value = "4,16")]
+    /// N = --stiffness-steps-per-contact, on beds settled with those contacts. The flag
+    /// without a value: none.
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_value = "4,16")]
     stiffness_factors: Vec<f64>,
     /// N = t_c,min/dt of the stiffness settings.
     #[arg(long, default_value_t = 100.0)]
     stiffness_steps_per_contact: f64,
     /// Time steps N = t_c,min/dt at which to run with sleeping discs on (the scene's `[sleep]`
-    /// thresholds), each compared with the same N without sleeping (dimensionless).
-    #[arg(long, value_delimiter = ',', default_value = "200,50")]
+    /// thresholds), each compared with the same N without sleeping (dimensionless). The flag
+    /// without a value: none.
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_value = "200,50")]
     sleep_steps_per_contact: Vec<f64>,
-    /// Output folder: beds/ (prepared when missing, reused otherwise), accuracy.json,
-    /// accuracy.md, accuracy-error-vs-time.svg.
+    /// Output folder: beds/ (prepared when missing, reused otherwise), runs.jsonl (one line per
+    /// finished run; a rerun reuses the runs it lists, so a stopped study goes on where it
+    /// stopped), accuracy.json, accuracy.md, accuracy-error-vs-time.svg.
     #[arg(long, default_value = "accuracy-out")]
     out: PathBuf,
     /// Parallel runs [default: the number of cores].
@@ -71,12 +84,27 @@ struct Setting {
     without: Option<String>,
 }
 
+/// One run to do: a setting on a bed at one speed and projectile size.
+struct WorkItem {
+    setting: usize,
+    speed: f64,
+    diameter: f64,
+    /// Index into the seeds.
+    bed: usize,
+    scene: Scene,
+    /// What identifies the run in the journal ([`run_key`]).
+    key: String,
+}
+
 /// One run's result.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct RunResult {
+    /// The run's identity: [`run_key`] of its scene.
+    key: String,
     setting: String,
     seed: u64,
     impact_speed_m_per_s: f64,
+    projectile_diameter_m: f64,
     dt_s: f64,
     steps_per_contact: f64,
     max_depth_m: f64,
@@ -96,12 +124,17 @@ struct Row {
     /// The setting it is compared with: the reference, or the same setting without a speed-up.
     compared_with: String,
     impact_speed_m_per_s: f64,
+    projectile_diameter_m: f64,
     steps_per_contact: f64,
     runs: usize,
+    /// Beds with a run of both (the paired comparison's n).
+    pairs: usize,
     mean_max_depth_m: f64,
     ci95_max_depth_m: f64,
     /// (mean − reference mean) / reference mean.
     relative_error: f64,
+    /// Mean paired (same-bed) difference, relative to the reference mean: the bias.
+    paired_relative_error: f64,
     /// 95 % CI half-width of the mean paired (same-bed) difference, relative to the reference mean.
     paired_ci95_relative: f64,
     /// |mean − reference mean| ≤ the reference ensemble's 95 % CI half-width.
@@ -113,6 +146,10 @@ struct Row {
     /// Mean wall time of the compared-with runs at this speed / this setting's.
     speed_up: f64,
     mean_max_overlap_ratio: f64,
+    /// Mean |energy balance error| over the runs (relative to the launch energy).
+    mean_energy_balance_error: f64,
+    /// Mean steps per run.
+    mean_steps: f64,
     /// Mean fraction of the bed asleep over a run.
     mean_asleep_fraction: f64,
 }
@@ -129,45 +166,201 @@ fn mean_ci(x: &[f64]) -> (f64, f64) {
     (mean, t95(n - 1) * (var / n as f64).sqrt())
 }
 
-/// The runs of `label` at `speed` against those of `against` (the same beds, in order).
-fn compare(results: &[RunResult], label: &str, against: &str, speed: f64) -> Row {
-    let of = |label: &str| -> Vec<&RunResult> { results.iter().filter(|r| r.setting == label && r.impact_speed_m_per_s == speed).collect() };
+/// The runs of `label` at `speed` and `diameter` against those of `against` on the same beds
+/// (paired by seed).
+fn compare(results: &[RunResult], label: &str, against: &str, speed: f64, diameter: f64) -> Row {
+    let of = |label: &str| -> BTreeMap<u64, &RunResult> {
+        results
+            .iter()
+            .filter(|r| r.setting == label && r.impact_speed_m_per_s == speed && r.projectile_diameter_m == diameter)
+            .map(|r| (r.seed, r))
+            .collect()
+    };
     let (runs, reference) = (of(label), of(against));
+    let pairs: Vec<(&RunResult, &RunResult)> = runs.iter().filter_map(|(seed, r)| Some((*r, *reference.get(seed)?))).collect();
+    let runs: Vec<&RunResult> = runs.into_values().collect();
+    let reference: Vec<&RunResult> = reference.into_values().collect();
     let depths: Vec<f64> = runs.iter().map(|r| r.max_depth_m).collect();
     let (ref_mean, ref_ci) = mean_ci(&reference.iter().map(|r| r.max_depth_m).collect::<Vec<_>>());
     let (mean, ci) = mean_ci(&depths);
-    let paired: Vec<f64> = runs.iter().zip(&reference).map(|(r, q)| (r.max_depth_m - q.max_depth_m) / ref_mean).collect();
-    let (_, paired_ci) = mean_ci(&paired);
-    let both_capped: Vec<(f64, f64)> = runs
-        .iter()
-        .zip(&reference)
-        .filter(|(r, q)| !r.arrested && !q.arrested)
-        .map(|(r, q)| (r.final_depth_m, q.final_depth_m))
-        .collect();
+    let paired: Vec<f64> = pairs.iter().map(|(r, q)| (r.max_depth_m - q.max_depth_m) / ref_mean).collect();
+    let (paired_mean, paired_ci) = mean_ci(&paired);
+    let both_capped: Vec<(f64, f64)> =
+        pairs.iter().filter(|(r, q)| !r.arrested && !q.arrested).map(|(r, q)| (r.final_depth_m, q.final_depth_m)).collect();
     let final_error = (!both_capped.is_empty()).then(|| {
         let m = both_capped.iter().map(|p| p.0).sum::<f64>();
         let q = both_capped.iter().map(|p| p.1).sum::<f64>();
         (m - q) / q
     });
-    let n = runs.len() as f64;
     let mean_of = |runs: &[&RunResult], f: fn(&RunResult) -> f64| runs.iter().map(|r| f(r)).sum::<f64>() / runs.len() as f64;
     Row {
         setting: label.to_string(),
         compared_with: against.to_string(),
         impact_speed_m_per_s: speed,
+        projectile_diameter_m: diameter,
         steps_per_contact: runs.first().map_or(f64::NAN, |r| r.steps_per_contact),
         runs: runs.len(),
+        pairs: pairs.len(),
         mean_max_depth_m: mean,
         ci95_max_depth_m: ci,
         relative_error: (mean - ref_mean) / ref_mean,
+        paired_relative_error: paired_mean,
         paired_ci95_relative: paired_ci,
         inside_reference_ci: (mean - ref_mean).abs() <= ref_ci,
         not_arrested: runs.iter().filter(|r| !r.arrested).count(),
         final_depth_relative_error: final_error,
-        mean_wall_time_s: runs.iter().map(|r| r.wall_time_s).sum::<f64>() / n,
+        mean_wall_time_s: mean_of(&runs, |r| r.wall_time_s),
         speed_up: mean_of(&reference, |r| r.wall_time_s) / mean_of(&runs, |r| r.wall_time_s),
-        mean_max_overlap_ratio: runs.iter().map(|r| r.max_overlap_ratio).sum::<f64>() / n,
+        mean_max_overlap_ratio: mean_of(&runs, |r| r.max_overlap_ratio),
+        mean_energy_balance_error: mean_of(&runs, |r| r.energy_balance_error.abs()),
+        mean_steps: mean_of(&runs, |r| r.steps as f64),
         mean_asleep_fraction: mean_of(&runs, |r| r.mean_asleep_fraction),
+    }
+}
+
+/// Whether a row's paired 95 % CI of the bias lies inside ±`bound` (relative): the step's
+/// bias is shown to be smaller than `bound`, not merely not shown to be larger.
+fn bias_within(row: &Row, bound: f64) -> bool {
+    row.pairs >= 2 && row.paired_relative_error.abs() + row.paired_ci95_relative <= bound
+}
+
+/// The exponent b of depth = A·v^b at one setting and projectile size.
+#[derive(Clone, Debug, Serialize)]
+struct ExponentRow {
+    setting: String,
+    projectile_diameter_m: f64,
+    steps_per_contact: f64,
+    /// Beds with a run at every speed, in the fit and the bootstrap.
+    beds: usize,
+    /// Log-space least-squares exponent of the ensemble-mean max depths (every run counted:
+    /// the same definition at every step, so the pairs compare like with like).
+    exponent: f64,
+    /// 95 % bootstrap CI of b over beds (2.5 and 97.5 percentiles).
+    exponent_ci95: (f64, f64),
+    /// b − b of the reference, and its 95 % CI from the same resamples (paired by bed).
+    difference_from_reference: f64,
+    difference_ci95: (f64, f64),
+}
+
+/// b per setting and size, with bootstrap CIs over beds; each resample draws beds once and
+/// fits every setting on them, so the difference from the reference is paired.
+fn exponent_rows(settings: &[Setting], diameters: &[f64], results: &[RunResult]) -> Vec<ExponentRow> {
+    let mut rows = Vec::new();
+    for &diameter in diameters {
+        // depth[setting][seed][speed]
+        let mut speeds: Vec<f64> = results.iter().filter(|r| r.projectile_diameter_m == diameter).map(|r| r.impact_speed_m_per_s).collect();
+        speeds.sort_by(f64::total_cmp);
+        speeds.dedup();
+        if speeds.len() < 2 {
+            continue;
+        }
+        let table: Vec<BTreeMap<u64, Vec<f64>>> = settings
+            .iter()
+            .map(|s| {
+                let mut by_seed: BTreeMap<u64, Vec<Option<f64>>> = BTreeMap::new();
+                for r in results.iter().filter(|r| r.setting == s.label && r.projectile_diameter_m == diameter) {
+                    let k = speeds.iter().position(|v| *v == r.impact_speed_m_per_s).expect("speed listed");
+                    by_seed.entry(r.seed).or_insert_with(|| vec![None; speeds.len()])[k] = Some(r.max_depth_m);
+                }
+                by_seed.into_iter().filter_map(|(seed, d)| Some((seed, d.into_iter().collect::<Option<Vec<f64>>>()?))).collect()
+            })
+            .collect();
+        // Beds every setting has complete.
+        let beds: Vec<u64> = table[0].keys().copied().filter(|seed| table.iter().all(|t| t.contains_key(seed))).collect();
+        if beds.len() < 2 {
+            continue;
+        }
+        let fit = |t: &BTreeMap<u64, Vec<f64>>, draw: &[u64]| -> f64 {
+            let means: Vec<(f64, f64)> =
+                speeds.iter().enumerate().map(|(k, v)| (*v, draw.iter().map(|s| t[s][k]).sum::<f64>() / draw.len() as f64)).collect();
+            power_law(&means).map_or(f64::NAN, |(_, b, _)| b)
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let draws: Vec<Vec<u64>> =
+            (0..BOOTSTRAP_RESAMPLES).map(|_| (0..beds.len()).map(|_| beds[rng.random_range(0..beds.len())]).collect()).collect();
+        let reference: Vec<f64> = draws.iter().map(|d| fit(&table[0], d)).collect();
+        for (s, setting) in settings.iter().enumerate() {
+            let b = fit(&table[s], &beds);
+            let resampled: Vec<f64> = draws.iter().map(|d| fit(&table[s], d)).collect();
+            let differences: Vec<f64> = resampled.iter().zip(&reference).map(|(b, r)| b - r).collect();
+            rows.push(ExponentRow {
+                setting: setting.label.clone(),
+                projectile_diameter_m: diameter,
+                steps_per_contact: results.iter().find(|r| r.setting == setting.label).map_or(f64::NAN, |r| r.steps_per_contact),
+                beds: beds.len(),
+                exponent: b,
+                exponent_ci95: percentiles(resampled),
+                difference_from_reference: b - fit(&table[0], &beds),
+                difference_ci95: percentiles(differences),
+            });
+        }
+    }
+    rows
+}
+
+/// The 2.5 and 97.5 percentiles of `x` (NaNs left out).
+fn percentiles(mut x: Vec<f64>) -> (f64, f64) {
+    x.retain(|v| v.is_finite());
+    if x.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    x.sort_by(f64::total_cmp);
+    let at = |q: f64| x[((q * (x.len() - 1) as f64).round() as usize).min(x.len() - 1)];
+    (at(0.025), at(0.975))
+}
+
+/// Name of the journal of finished runs in the output folder.
+const JOURNAL_FILE: &str = "runs.jsonl";
+
+/// A run's identity: SHA-256 of its whole scene (every physics, launch, step and seed value),
+/// so a journal line is reused only by the very same run.
+fn run_key(scene: &Scene) -> anyhow::Result<String> {
+    let text = serde_json::to_string(&scene.effective_file)?;
+    Ok(Sha256::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// The journal of finished runs: one JSON line per run, appended as each run ends.
+struct Journal {
+    path: PathBuf,
+    done: HashMap<String, RunResult>,
+    file: Mutex<std::fs::File>,
+}
+
+impl Journal {
+    /// Reads the finished runs and opens the file for appending. A last line without its
+    /// newline (a run killed while its line was written) is dropped and reported; any other
+    /// unreadable line is an error naming it.
+    fn open(path: &Path) -> anyhow::Result<Self> {
+        let mut done = HashMap::new();
+        let text = match std::fs::read_to_string(path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+            Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+        };
+        let mut whole = text.len();
+        if !text.is_empty() && !text.ends_with('\n') {
+            whole = text.rfind('\n').map_or(0, |i| i + 1);
+            plunge_tools::stderrln!("{}: line {} is cut (a stopped run): dropped", path.display(), text[..whole].lines().count() + 1);
+        }
+        for (n, line) in text[..whole].lines().enumerate() {
+            let run: RunResult =
+                serde_json::from_str(line).with_context(|| format!("{}: line {} is not a run of `plunge accuracy`", path.display(), n + 1))?;
+            done.insert(run.key.clone(), run);
+        }
+        let mut file = std::fs::OpenOptions::new().create(true).append(true).open(path).with_context(|| format!("cannot open {}", path.display()))?;
+        if whole < text.len() {
+            file.set_len(whole as u64).with_context(|| format!("cannot cut {}", path.display()))?;
+        }
+        file.flush()?;
+        Ok(Journal { path: path.to_path_buf(), done, file: Mutex::new(file) })
+    }
+
+    /// Appends one finished run as one line.
+    fn append(&self, run: &RunResult) -> anyhow::Result<()> {
+        let mut line = serde_json::to_string(run)?;
+        line.push('\n');
+        let mut file = self.file.lock().unwrap_or_else(|e| e.into_inner());
+        file.write_all(line.as_bytes()).with_context(|| format!("cannot write {}", self.path.display()))
     }
 }
 
@@ -243,15 +436,20 @@ impl AccuracyCmd {
         };
         let base = Scene::try_from(base_file.clone())?;
         let settings = self.settings(&base);
-        let scene_of = |setting: &Setting, seed: u64, speed: f64| -> anyhow::Result<Scene> {
+        let diameters = self.diameters(&base);
+        let scene_of = |setting: &Setting, seed: u64, speed: f64, diameter: f64| -> anyhow::Result<Scene> {
             let mut f = setting.file.clone();
             f.seed = Some(seed);
-            f.projectile.get_or_insert_with(ProjectileFile::default).impact_speed_m_per_s = Some(speed);
+            let projectile = f.projectile.get_or_insert_with(ProjectileFile::default);
+            projectile.impact_speed_m_per_s = Some(speed);
+            projectile.diameter_m = Some(diameter);
             Scene::try_from(f).with_context(|| format!("setting {}", setting.label))
         };
         // Validate every setting before any work.
         for s in &settings {
-            scene_of(s, self.seeds[0], self.impact_speeds_m_per_s[0])?;
+            for &d in &diameters {
+                scene_of(s, self.seeds[0], self.impact_speeds_m_per_s[0], d)?;
+            }
             if let Some(without) = &s.without {
                 anyhow::ensure!(
                     settings.iter().any(|t| &t.label == without),
@@ -264,50 +462,66 @@ impl AccuracyCmd {
         std::fs::create_dir_all(&beds_dir).with_context(|| format!("cannot create {}", beds_dir.display()))?;
         let workers = self.jobs.unwrap_or_else(default_workers).max(1);
         // One bed per seed and contact law: a bed settled with softer springs would start
-        // pre-stressed under stiffer ones.
+        // pre-stressed under stiffer ones. Beds are prepared (or loaded) when a run first needs
+        // them, so a long study has whole beds' worth of pairs early.
         let mut tags: Vec<&Setting> = Vec::new();
         for s in &settings {
             if !tags.iter().any(|t| t.bed_tag == s.bed_tag) {
                 tags.push(s);
             }
         }
-        let bed_items: Vec<(usize, u64)> = (0..tags.len()).flat_map(|t| self.seeds.iter().map(move |&seed| (t, seed))).collect();
-        plunge_tools::stderrln!("preparing or loading {} beds…", bed_items.len());
-        let beds = run_pool(&bed_items, workers, |&(t, seed)| -> anyhow::Result<_> {
-            let mut f = tags[t].file.clone();
-            f.seed = Some(seed);
-            let scene = Scene::try_from(f)?;
-            let path = beds_dir.join(format!("bed-{}seed{seed}.mcap", tags[t].bed_tag));
-            if path.exists() {
-                Ok(load_bed(&scene, Some(&path), &beds_dir, &RecordArgs::default())?.0)
-            } else {
-                Ok(prepare_and_write(&scene, &path, &RecordArgs::default(), false)?.state())
-            }
-        });
-        let beds = beds.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
-        let bed_of = |setting: &Setting, b: usize| {
+        let beds: Vec<OnceLock<Result<BedState, String>>> = (0..tags.len() * self.seeds.len()).map(|_| OnceLock::new()).collect();
+        let bed_of = |setting: &Setting, b: usize| -> anyhow::Result<&BedState> {
             let t = tags.iter().position(|t| t.bed_tag == setting.bed_tag).expect("every tag has beds");
-            &beds[t * self.seeds.len() + b]
+            let seed = self.seeds[b];
+            let bed = beds[t * self.seeds.len() + b].get_or_init(|| {
+                let prepare = || -> anyhow::Result<BedState> {
+                    let mut f = tags[t].file.clone();
+                    f.seed = Some(seed);
+                    let scene = Scene::try_from(f)?;
+                    let path = beds_dir.join(format!("bed-{}seed{seed}.mcap", tags[t].bed_tag));
+                    if path.exists() {
+                        Ok(load_bed(&scene, Some(&path), &beds_dir, &RecordArgs::default())?.0)
+                    } else {
+                        Ok(prepare_and_write(&scene, &path, &RecordArgs::default(), false)?.state())
+                    }
+                };
+                prepare().map_err(|e| format!("{e:#}"))
+            });
+            bed.as_ref().map_err(|e| anyhow::anyhow!("bed of seed {seed}: {e}"))
         };
+        // Bed-major order: every setting, speed and size of a bed before the next bed.
         let mut work = Vec::new();
-        for s in 0..settings.len() {
-            for &speed in &self.impact_speeds_m_per_s {
-                for (b, &seed) in self.seeds.iter().enumerate() {
-                    work.push((s, speed, b, seed));
+        for b in 0..self.seeds.len() {
+            for &diameter in &diameters {
+                for &speed in &self.impact_speeds_m_per_s {
+                    for (s, setting) in settings.iter().enumerate() {
+                        let scene = scene_of(setting, self.seeds[b], speed, diameter)?;
+                        work.push(WorkItem { setting: s, speed, diameter, bed: b, key: run_key(&scene)?, scene });
+                    }
                 }
             }
         }
+        let journal = Journal::open(&self.out.join(JOURNAL_FILE))?;
+        let reused = work.iter().filter(|w| journal.done.contains_key(&w.key)).count();
+        if reused > 0 {
+            plunge_tools::stderrln!("{reused} of {} runs already in {}: reused", work.len(), journal.path.display());
+        }
         let bar = indicatif::ProgressBar::new(work.len() as u64);
-        let results = run_pool(&work, workers, |&(s, speed, b, seed)| -> anyhow::Result<RunResult> {
-            let setting = &settings[s];
-            let scene = scene_of(setting, seed, speed)?;
-            let summary: RunSummary = Impact::launch(&scene, bed_of(setting, b)).run(&mut (), signals::stop_flag())?;
+        bar.inc(reused as u64);
+        let results = run_pool(&work, workers, |item| -> anyhow::Result<RunResult> {
+            if let Some(done) = journal.done.get(&item.key) {
+                return Ok(done.clone());
+            }
+            let setting = &settings[item.setting];
+            let summary: RunSummary = Impact::launch(&item.scene, bed_of(setting, item.bed)?).run(&mut (), signals::stop_flag())?;
             anyhow::ensure!(summary.stop_reason != StopReason::Interrupted, "stopped by {}", signals::name());
-            bar.inc(1);
-            Ok(RunResult {
+            let result = RunResult {
+                key: item.key.clone(),
                 setting: setting.label.clone(),
-                seed,
-                impact_speed_m_per_s: speed,
+                seed: self.seeds[item.bed],
+                impact_speed_m_per_s: item.speed,
+                projectile_diameter_m: item.diameter,
                 dt_s: summary.dt_s,
                 steps_per_contact: summary.steps_per_contact,
                 max_depth_m: summary.max_depth_m,
@@ -318,37 +532,61 @@ impl AccuracyCmd {
                 max_overlap_ratio: summary.max_overlap_ratio,
                 energy_balance_error: summary.energy_balance_error,
                 mean_asleep_fraction: summary.mean_asleep_fraction,
-            })
+            };
+            journal.append(&result)?;
+            bar.inc(1);
+            Ok(result)
         });
         bar.finish_and_clear();
         let results = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
-        let rows = self.rows(&settings, &results);
-        let speed_ups = self.speed_up_rows(&settings, &results);
+        let rows = self.rows(&settings, &diameters, &results);
+        let speed_ups = self.speed_up_rows(&settings, &diameters, &results);
+        let exponents = exponent_rows(&settings, &diameters, &results);
         let chosen = choose(&settings, &rows);
-        self.write_outputs(&base, &settings, &results, &rows, &speed_ups, chosen.as_deref())
+        self.write_outputs(&base, &settings, &results, &rows, &speed_ups, &exponents, chosen.as_deref())
     }
 
-    /// The table: each setting at each speed against the reference at that speed.
-    fn rows(&self, settings: &[Setting], results: &[RunResult]) -> Vec<Row> {
+    /// The projectile diameters of the study: the flag's, or the scene's own.
+    fn diameters(&self, base: &Scene) -> Vec<f64> {
+        if self.projectile_diameters_m.is_empty() {
+            vec![base.projectile.radius_m * 2.0]
+        } else {
+            self.projectile_diameters_m.clone()
+        }
+    }
+
+    /// The table: each setting at each size and speed against the reference there.
+    fn rows(&self, settings: &[Setting], diameters: &[f64], results: &[RunResult]) -> Vec<Row> {
         let reference = &settings[0].label;
-        settings
-            .iter()
-            .flat_map(|s| self.impact_speeds_m_per_s.iter().map(move |&speed| compare(results, &s.label, reference, speed)))
-            .collect()
+        settings.iter().flat_map(|s| self.cells(diameters).into_iter().map(move |(d, v)| compare(results, &s.label, reference, v, d))).collect()
     }
 
-    /// Each speed-up at each speed against the same setting without it.
-    fn speed_up_rows(&self, settings: &[Setting], results: &[RunResult]) -> Vec<Row> {
+    /// Each speed-up at each size and speed against the same setting without it.
+    fn speed_up_rows(&self, settings: &[Setting], diameters: &[f64], results: &[RunResult]) -> Vec<Row> {
         settings
             .iter()
             .filter_map(|s| s.without.as_ref().map(|without| (s, without)))
-            .flat_map(|(s, without)| self.impact_speeds_m_per_s.iter().map(move |&speed| compare(results, &s.label, without, speed)))
+            .flat_map(|(s, without)| self.cells(diameters).into_iter().map(move |(d, v)| compare(results, &s.label, without, v, d)))
             .collect()
     }
 
+    /// Every (projectile diameter, impact speed) of the study.
+    fn cells(&self, diameters: &[f64]) -> Vec<(f64, f64)> {
+        diameters.iter().flat_map(|&d| self.impact_speeds_m_per_s.iter().map(move |&v| (d, v))).collect()
+    }
+
     #[allow(clippy::too_many_arguments)]
-    fn write_outputs(&self, base: &Scene, settings: &[Setting], results: &[RunResult], rows: &[Row], speed_ups: &[Row], chosen: Option<&str>) -> anyhow::Result<()> {
-        let json = serde_json::json!({ "runs": results, "rows": rows, "speed_ups": speed_ups, "chosen": chosen });
+    fn write_outputs(
+        &self,
+        base: &Scene,
+        settings: &[Setting],
+        results: &[RunResult],
+        rows: &[Row],
+        speed_ups: &[Row],
+        exponents: &[ExponentRow],
+        chosen: Option<&str>,
+    ) -> anyhow::Result<()> {
+        let json = serde_json::json!({ "runs": results, "rows": rows, "speed_ups": speed_ups, "exponents": exponents, "chosen": chosen });
         let json_path = self.out.join("accuracy.json");
         PartialFile::write(&json_path, serde_json::to_string_pretty(&json)?.as_bytes())?;
         let wall = |label: &str| {
@@ -359,47 +597,75 @@ impl AccuracyCmd {
         let mut md = String::new();
         let _ = writeln!(
             md,
-            "Scene: {}; beds: seeds {:?}; reference dt = {:.4e} s (N = {:.1}); errors relative to the reference ensemble mean.\n",
+            "Scene: {}; beds: seeds {}; reference dt = {:.4e} s (N = {:.1}); errors relative to the reference ensemble mean; \
+             bias = mean paired (same-bed) difference with its 95 % CI (Student t over the beds).\n",
             self.scene.as_ref().map_or("paper preset".to_string(), |p| p.display().to_string()),
-            self.seeds,
+            seed_list(&self.seeds),
             base.time.dt_s,
             base.time.steps_per_contact
         );
-        md += "| setting | v0 (m/s) | mean max depth (mm) ± 95 % CI | error vs reference | paired 95 % CI | within 1 % and reference CI | not arrested | max overlap / r | wall time per run (s) | speed-up |\n";
-        md += "|---|---|---|---|---|---|---|---|---|---|\n";
+        md += "| setting | d (mm) | v0 (m/s) | beds | mean max depth (mm) ± 95 % CI | bias ± paired 95 % CI | bias shown within ±1 % | within 1 % and reference CI | not arrested | max overlap / r | energy balance error | steps per run | wall time per run (s) | speed-up |\n";
+        md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
         for r in rows {
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.3} ± {:.3} | {:+.2} % | ± {:.2} % | {} | {}{} | {:.2} | {:.3} | {:.1}× |",
+                "| {} | {} | {} | {} | {:.3} ± {:.3} | {:+.2} % ± {:.2} % | {} | {} | {}{} | {:.2} | {:.1e} | {:.0} | {:.3} | {:.1}× |",
                 r.setting,
+                r.projectile_diameter_m * 1e3,
                 r.impact_speed_m_per_s,
+                r.pairs,
                 r.mean_max_depth_m * 1e3,
                 r.ci95_max_depth_m * 1e3,
-                r.relative_error * 100.0,
+                r.paired_relative_error * 100.0,
                 r.paired_ci95_relative * 100.0,
+                if bias_within(r, 0.01) { "yes" } else { "no" },
                 if r.relative_error.abs() <= 0.01 && r.inside_reference_ci { "yes" } else { "no" },
                 r.not_arrested,
                 r.final_depth_relative_error.map_or(String::new(), |e| format!(" (final depth {:+.2} %)", e * 100.0)),
                 r.mean_max_overlap_ratio,
+                r.mean_energy_balance_error,
+                r.mean_steps,
                 r.mean_wall_time_s,
                 ref_wall / wall(&r.setting),
             );
         }
         let _ = writeln!(
             md,
-            "\nChosen N for `dt = auto` (fastest time-step setting within 1 % and inside the reference CI at every speed): {}",
+            "\nChosen N (fewest steps whose bias is shown within ±1 % — paired CI inside ±1 % — at every size and speed): {}",
             chosen.unwrap_or("none")
         );
-        if !speed_ups.is_empty() {
-            md += "\nSpeed-ups on and off: each against the same setting without it, on the same beds. \"default\" means |error| ≤ 0.5 % and inside the other's 95 % CI, the rule for turning a speed-up on by default (BENCHMARKS.md, speed against error).\n\n";
-            md += "| speed-up | v0 (m/s) | mean max depth (mm) ± 95 % CI | without it (mm) | error | paired 95 % CI | default | bed asleep (mean) | wall time per run (s) | speed-up |\n";
-            md += "|---|---|---|---|---|---|---|---|---|---|\n";
-            for r in speed_ups {
-                let without = rows.iter().find(|w| w.setting == r.compared_with && w.impact_speed_m_per_s == r.impact_speed_m_per_s);
+        if !exponents.is_empty() {
+            md += "\nExponent b of depth = A·v^b over the speeds (ensemble means of every run), 95 % bootstrap CI over beds, and the paired difference from the reference:\n\n";
+            md += "| setting | d (mm) | beds | b [95 % CI] | b − b_reference [95 % CI] |\n|---|---|---|---|---|\n";
+            for e in exponents {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {:.3} ± {:.3} | {:.3} | {:+.2} % | ± {:.2} % | {} | {:.1} % | {:.3} | {:.2}× |",
+                    "| {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:+.4} [{:+.4}, {:+.4}] |",
+                    e.setting,
+                    e.projectile_diameter_m * 1e3,
+                    e.beds,
+                    e.exponent,
+                    e.exponent_ci95.0,
+                    e.exponent_ci95.1,
+                    e.difference_from_reference,
+                    e.difference_ci95.0,
+                    e.difference_ci95.1
+                );
+            }
+        }
+        if !speed_ups.is_empty() {
+            md += "\nSpeed-ups on and off: each against the same setting without it, on the same beds. \"default\" means |error| ≤ 0.5 % and inside the other's 95 % CI, the rule for turning a speed-up on by default (BENCHMARKS.md, speed against error).\n\n";
+            md += "| speed-up | d (mm) | v0 (m/s) | mean max depth (mm) ± 95 % CI | without it (mm) | error | paired 95 % CI | default | bed asleep (mean) | wall time per run (s) | speed-up |\n";
+            md += "|---|---|---|---|---|---|---|---|---|---|---|\n";
+            for r in speed_ups {
+                let without = rows.iter().find(|w| {
+                    w.setting == r.compared_with && w.impact_speed_m_per_s == r.impact_speed_m_per_s && w.projectile_diameter_m == r.projectile_diameter_m
+                });
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {:.3} ± {:.3} | {:.3} | {:+.2} % | ± {:.2} % | {} | {:.1} % | {:.3} | {:.2}× |",
                     r.setting,
+                    r.projectile_diameter_m * 1e3,
                     r.impact_speed_m_per_s,
                     r.mean_max_depth_m * 1e3,
                     r.ci95_max_depth_m * 1e3,
@@ -416,20 +682,21 @@ impl AccuracyCmd {
         let md_path = self.out.join("accuracy.md");
         PartialFile::write(&md_path, md.as_bytes())?;
         plunge_tools::stdout!("{md}");
-        // Error against wall time, one curve per speed over the time-step settings, and each
-        // speed's reference CI as a level.
+        // Error against wall time, one curve per size and speed over the time-step settings,
+        // and each one's reference CI as a level.
         let mut curves = Vec::new();
-        for &speed in &self.impact_speeds_m_per_s {
-            let at: Vec<&Row> = rows.iter().filter(|r| r.impact_speed_m_per_s == speed).collect();
+        for (diameter, speed) in self.cells(&self.diameters(base)) {
+            let at: Vec<&Row> = rows.iter().filter(|r| r.impact_speed_m_per_s == speed && r.projectile_diameter_m == diameter).collect();
             let steps: Vec<&Row> = at.iter().copied().filter(|r| settings.iter().any(|s| s.is_time_step && s.label == r.setting)).collect();
+            let name = format!("{} mm, {speed} m/s", diameter * 1e3);
             curves.push(Curve {
-                label: format!("{speed} m/s (N = {})", steps.iter().skip(1).map(|r| format!("{:.0}", r.steps_per_contact)).collect::<Vec<_>>().join(", ")),
+                label: format!("{name} (N = {})", steps.iter().skip(1).map(|r| format!("{:.0}", r.steps_per_contact)).collect::<Vec<_>>().join(", ")),
                 points: steps.iter().skip(1).map(|r| (r.mean_wall_time_s, r.relative_error.abs() * 100.0)).collect(),
                 reference: false,
             });
             let ci = at[0].ci95_max_depth_m / at[0].mean_max_depth_m * 100.0;
             let (lo, hi) = steps.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(r.mean_wall_time_s), hi.max(r.mean_wall_time_s)));
-            curves.push(Curve { label: format!("{speed} m/s: reference ensemble 95 % CI"), points: vec![(lo, ci), (hi, ci)], reference: true });
+            curves.push(Curve { label: format!("{name}: reference ensemble 95 % CI"), points: vec![(lo, ci), (hi, ci)], reference: true });
         }
         let plot_path = self.out.join("accuracy-error-vs-time.svg");
         loglog_curves(&plot_path, "Max-depth error vs wall time per run", "wall time per run (s)", "|error of the ensemble-mean max depth| (%)", &curves)?;
@@ -438,16 +705,32 @@ impl AccuracyCmd {
     }
 }
 
-/// The fastest time-step setting within 1 % of the reference and inside its CI at every speed.
+/// Seeds as a short list: runs of consecutive seeds as ranges ("1–40, 45").
+fn seed_list(seeds: &[u64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < seeds.len() {
+        let mut j = k;
+        while j + 1 < seeds.len() && seeds[j + 1] == seeds[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j > k { format!("{}–{}", seeds[k], seeds[j]) } else { seeds[k].to_string() });
+        k = j + 1;
+    }
+    parts.join(", ")
+}
+
+/// The time-step setting with the fewest steps whose bias is shown within ±1 % (its paired
+/// 95 % CI inside ±1 %) at every size and speed.
 fn choose(settings: &[Setting], rows: &[Row]) -> Option<String> {
     settings
         .iter()
         .skip(1)
         .filter(|s| s.is_time_step)
-        .filter(|s| rows.iter().filter(|r| r.setting == s.label).all(|r| r.relative_error.abs() <= 0.01 && r.inside_reference_ci))
+        .filter(|s| rows.iter().filter(|r| r.setting == s.label).all(|r| bias_within(r, 0.01)))
         .map(|s| {
             let r: Vec<&Row> = rows.iter().filter(|r| r.setting == s.label).collect();
-            (s.label.clone(), r.iter().map(|r| r.mean_wall_time_s).sum::<f64>())
+            (s.label.clone(), r.iter().map(|r| r.mean_steps).sum::<f64>())
         })
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(label, _)| label)

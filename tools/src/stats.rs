@@ -113,8 +113,9 @@ fn line_fit(x: &[f64], y: &[f64]) -> Option<(f64, f64, f64)> {
     Some((my - b * mx, b, r2))
 }
 
-/// Power-law fit of (speed, mean depth) points with positive depths.
-fn power_law(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+/// Power-law fit depth = A·v^b of (speed, mean depth) points with positive depths (log-space
+/// least squares); returns (A, b, R²).
+pub fn power_law(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
     let kept: Vec<&(f64, f64)> = points.iter().filter(|(v, d)| *v > 0.0 && *d > 0.0).collect();
     let x: Vec<f64> = kept.iter().map(|(v, _)| v.ln()).collect();
     let y: Vec<f64> = kept.iter().map(|(_, d)| d.ln()).collect();
