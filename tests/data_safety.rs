@@ -209,9 +209,10 @@ fn absurd_scenes_are_refused_naming_the_field() {
 
 #[test]
 fn a_wide_box_costs_no_pour_grid_memory() {
-    // A 10 km box: the pour's cell grid is sparse (it was 710 MB dense at 1e4 m).
+    // A 1 km box, the widest accepted (10⁶ diameters): the pour's cell grid is sparse (it was
+    // 710 MB dense at 1e4 m).
     let dir = TempDir::new("wide-box");
-    dir.write("scene.toml", &scene_toml(|t| set(t, "box", "width_m", 1e4)));
+    dir.write("scene.toml", &scene_toml(|t| set(t, "box", "width_m", 1e3)));
     let out = run_ok("prepare", plunge_cmd(dir.path()).args(["prepare", "--scene", "scene.toml", "-o", "bed.mcap"]));
     assert!(out.status.success());
 }
@@ -225,6 +226,7 @@ fn huge_gravity_stops_with_the_disc_that_left_the_box() {
         &scene_toml(|t| {
             set(t, "gravity", "acceleration_m_per_s2", toml::Value::from(vec![0.0, -1e12]));
             set(t, "settle", "max_time_s", 1e-3);
+            set(t, "settle", "quiet_time_s", 1e-4);
         }),
     );
     let out = output("prepare", plunge_cmd(dir.path()).args(["prepare", "--scene", "scene.toml", "-o", "bed.mcap"]));
@@ -269,7 +271,7 @@ fn a_bed_without_gravity_is_refused_for_what_it_is() {
     let dir = TempDir::new("zero-gravity");
     dir.write("scene.toml", &scene_toml(|t| set(t, "gravity", "acceleration_m_per_s2", toml::Value::from(vec![0.0, 0.0]))));
     let out = output("prepare", plunge_cmd(dir.path()).args(["prepare", "--scene", "scene.toml", "-o", "bed.mcap"]));
-    refused("settling without gravity", &out, &["gravity.acceleration_m_per_s2", "cannot settle"]);
+    refused("settling without gravity", &out, &["gravity.acceleration_m_per_s2", "must point down"]);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("kinetic energy per disc"), "{}", describe("prepare", &out));
 }
 

@@ -513,7 +513,7 @@ fn settled_csv_bed_passes_the_overlap_check_and_runs() {
     let (discs, lines) = read_csv(&dir.join("bed.csv"), &scene);
     assert_eq!(lines, (2..discs.len() + 2).collect::<Vec<_>>(), "a written bed: one disc a line after the header");
     let walls = scene.walls();
-    let touching = overlap::find(&discs, &walls, 0.0);
+    let touching = overlap::find(&discs, &walls, 0.0, usize::MAX).overlaps;
     let worst = touching.iter().map(|o| o.ratio).fold(0.0, f64::max);
     assert!(touching.len() > discs.len(), "a settled bed rests on its contacts: {} touching", touching.len());
     assert!(worst > 0.0 && worst < 0.1 * MAX_OVERLAP_RATIO, "settled bed max overlap ratio {worst:e}");
@@ -535,7 +535,7 @@ fn paper_bed_passes_the_overlap_check_with_a_margin_of_4() {
     assert_eq!(discs.len(), scene.bed.count);
     let walls = scene.walls();
     let worst = |partner_is_wall: bool| {
-        overlap::find(&discs, &walls, 0.0)
+        overlap::find(&discs, &walls, 0.0, usize::MAX).overlaps
             .iter()
             .filter(|o| matches!(o.partner, Partner::Wall(_)) == partner_is_wall)
             .map(|o| o.ratio)
@@ -579,7 +579,7 @@ fn overlapping_csv_bed_is_refused_listing_pairs_lines_and_count() {
 
     // The library: the planted overlaps, exactly as an all-pairs search finds them.
     let walls = scene.walls();
-    let found = overlap::find(&discs, &walls, MAX_OVERLAP_RATIO);
+    let found = overlap::find(&discs, &walls, MAX_OVERLAP_RATIO, usize::MAX).overlaps;
     assert_eq!(found, brute_force_overlaps(&discs, &walls, MAX_OVERLAP_RATIO), "grid search vs all pairs");
     let ratio_of =
         |disc: usize, partner: Partner| found.iter().find(|o| (o.disc, o.partner) == (disc, partner)).map(|o| o.ratio);
@@ -630,10 +630,63 @@ fn overlap_grid_search_equals_brute_force_on_a_polydisperse_jumble() {
         })
         .collect();
     for max_ratio in [0.0, MAX_OVERLAP_RATIO, 0.5, 1.5] {
-        let found = overlap::find(&discs, &walls, max_ratio);
+        let found = overlap::find(&discs, &walls, max_ratio, usize::MAX).overlaps;
         assert_eq!(found, brute_force_overlaps(&discs, &walls, max_ratio), "max_ratio {max_ratio}");
         assert!(!found.is_empty(), "max_ratio {max_ratio}: the jumble overlaps");
     }
+}
+
+/// One large disc among many small ones (the case that made the old search quadratic: cells
+/// as wide as the largest disc held every small disc) is searched from the large disc only,
+/// and still finds exactly what an all-pairs search finds.
+#[test]
+fn overlap_search_with_one_large_disc_among_small_ones_equals_brute_force() {
+    let width = 0.02;
+    let walls = Wall::open_box(width).to_vec();
+    let small = 0.1e-3;
+    let disc = |x: f64, y: f64, r: f64| DiscSpec {
+        position_m: DVec2::new(x, y),
+        velocity_m_per_s: DVec2::ZERO,
+        angle_rad: 0.0,
+        omega_rad_per_s: 0.0,
+        radius_m: r,
+        mass_kg: 1e-6,
+    };
+    // A square lattice of small discs 1.9 radii apart (every neighbour overlaps by 0.05 r),
+    // and a 4 mm disc over its middle.
+    let mut discs: Vec<DiscSpec> =
+        (0..50).flat_map(|i| (0..50).map(move |j| (i, j))).map(|(i, j)| disc(1e-3 + 1.9 * small * i as f64, 1e-3 + 1.9 * small * j as f64, small)).collect();
+    discs.insert(1234, disc(1e-3 + 47.0 * small, 1e-3 + 47.0 * small, 2e-3));
+    for max_ratio in [0.0, 0.1] {
+        let found = overlap::find(&discs, &walls, max_ratio, usize::MAX);
+        assert!(found.complete);
+        assert_eq!(found.overlaps, brute_force_overlaps(&discs, &walls, max_ratio), "max_ratio {max_ratio}");
+        let with_large = found.overlaps.iter().filter(|o| o.disc == 1234 || o.partner == Partner::Disc(1234)).count();
+        assert!(with_large > 100, "the large disc overlaps many small ones: {with_large}");
+    }
+}
+
+/// Discs piled on one point (every pair overlaps: 5·10⁹ pairs for 10⁵ discs) are refused
+/// after a bounded search: the error says "at least" and the list is cut at its bound.
+#[test]
+fn a_pile_of_discs_on_one_point_is_refused_after_a_bounded_search() {
+    let walls = Wall::open_box(0.01).to_vec();
+    let discs: Vec<DiscSpec> = (0..100_000)
+        .map(|k| DiscSpec {
+            position_m: DVec2::new(0.005 + 1e-9 * (k % 7) as f64, 0.005),
+            velocity_m_per_s: DVec2::ZERO,
+            angle_rad: 0.0,
+            omega_rad_per_s: 0.0,
+            radius_m: 0.5e-3,
+            mass_kg: 1e-6,
+        })
+        .collect();
+    let found = overlap::find(&discs, &walls, MAX_OVERLAP_RATIO, overlap::FIND_AT_MOST);
+    assert_eq!(found.overlaps.len(), overlap::FIND_AT_MOST);
+    assert!(!found.complete);
+    let error = overlap::check(&discs, &walls, None).expect_err("a pile is refused").to_string();
+    assert!(error.starts_with(&format!("at least {} overlaps deeper than", overlap::FIND_AT_MOST)), "{error}");
+    assert!(error.contains(&format!("and {} more", overlap::FIND_AT_MOST - 5)), "{error}");
 }
 
 // ---------------------------------------------------------------------------------------

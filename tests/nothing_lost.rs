@@ -169,3 +169,29 @@ fn two_sigints_in_quick_succession_are_one_stop_request_and_the_file_is_finished
     mcap::Summary::read(&bytes).expect("a finished MCAP").expect("with a summary");
     assert!(!dir.join("bed.mcap").exists(), "an unsettled bed is not published");
 }
+
+/// A write that fails (here the file-size limit, `ulimit -f`, standing in for a full disk:
+/// both are the writer's own I/O error) is reported with the operating system's reason and
+/// the temporary file's name, not as "the writer thread stopped early"; the cut file keeps
+/// its temporary name and `plunge-slice --recover` reads it.
+#[test]
+fn a_failed_write_names_its_reason_and_the_cut_file_which_recovers() {
+    let dir = scene_and_bed("write-fails");
+    // SIGXFSZ ignored (inherited through exec), so that the write fails with EFBIG instead.
+    let script = format!(
+        "trap '' XFSZ; ulimit -f 256; exec {} run --scene scene.toml --bed bed.mcap -v 20 --frame-interval-s 0 -o run.mcap",
+        env!("CARGO_BIN_EXE_plunge")
+    );
+    let out = output("run under ulimit -f", Command::new("sh").arg("-c").arg(&script).current_dir(dir.path()));
+    assert_eq!(out.status.code(), Some(1), "{}", describe("run", &out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("File too large") && stderr.contains(".partial") && stderr.contains("plunge-slice --recover"), "{stderr}");
+    assert!(!stderr.contains("stopped early"), "{stderr}");
+    assert!(!dir.join("run.mcap").exists(), "a cut file is never published");
+    let partials: Vec<_> = plunge_tools::output::PartialFile::leftovers(&dir.join("run.mcap"));
+    assert_eq!(partials.len(), 1, "{partials:?}");
+    let bytes = std::fs::read(&partials[0]).expect("read the cut file");
+    let options = plunge_tools::slice::SliceOptions { recover: true, ..Default::default() };
+    let report = plunge_tools::slice::slice(&bytes, &options, std::io::Cursor::new(Vec::new())).expect("recover");
+    assert!(report.messages_kept > 100 && report.damage.is_some(), "{report}");
+}

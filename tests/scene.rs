@@ -408,3 +408,48 @@ fn a_skin_of_a_diameter_or_more_is_invalid() {
     // A disc crossing its radius in one step is caught at a rebuild, forced by half the skin.
     assert_invalid("[time]\nskin_m = 0.001\n", "time.skin_m", &["0.001", "diameter"]);
 }
+
+// ---------------------------------------------------------------------------------------
+// Scenes that would fail late (or exhaust memory) are refused up front, by name.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn a_box_without_a_floor_is_invalid() {
+    assert_invalid("[box]\nwalls = []\n", "box.walls", &["bottom", "floor"]);
+    assert_invalid("[box]\nwalls = [\"left\", \"right\"]\n", "box.walls", &["bottom"]);
+}
+
+#[test]
+fn gravity_that_does_not_point_down_is_invalid() {
+    for g in ["[0.0, 0.0]", "[0.0, 9.81]", "[9.81, 0.0]"] {
+        assert_invalid(&format!("[gravity]\nacceleration_m_per_s2 = {g}\n"), "gravity.acceleration_m_per_s2", &["point down"]);
+    }
+    // A tilted gravity that still points down is a scene (an inclined box).
+    scene("[gravity]\nacceleration_m_per_s2 = [1.0, -9.81]\n").expect("tilted gravity");
+}
+
+#[test]
+fn gravity_too_weak_to_drop_the_bed_within_the_preparation_time_is_invalid() {
+    // The paper's column (≈ 0.11 m) falls in ≈ 0.15 s at g; at 1e-300 m/s² in ≈ 1e149 s.
+    assert_invalid("[gravity]\nacceleration_m_per_s2 = [0.0, -1e-300]\n", "gravity.acceleration_m_per_s2", &["settle.max_time_s"]);
+    assert_invalid("[gravity]\nacceleration_m_per_s2 = [0.0, -1e-4]\n", "gravity.acceleration_m_per_s2", &["could never settle", "1e-4 m/s²"]);
+    // A tenth of g still drops it in time.
+    scene("[gravity]\nacceleration_m_per_s2 = [0.0, -0.981]\n").expect("a tenth of g");
+}
+
+#[test]
+fn a_quiet_time_not_shorter_than_the_preparation_time_is_invalid() {
+    assert_invalid("[settle]\nquiet_time_s = 5.0\nmax_time_s = 2.0\n", "settle.quiet_time_s", &["settle.max_time_s"]);
+    assert_invalid("[settle]\nquiet_time_s = 2.0\nmax_time_s = 2.0\n", "settle.quiet_time_s", &["not shorter"]);
+}
+
+#[test]
+fn a_box_of_absurd_width_is_invalid_before_any_pour() {
+    // 2^53 + 1 m and 1e308 m passed before and panicked in the pour; 1e6 m asked the analysis
+    // for 8 GB.
+    for width in ["9007199254740993.0", "1e308", "1e6", "1.001e3"] {
+        assert_invalid(&format!("[box]\nwidth_m = {width}\n"), "box.width_m", &["1e6", "f32"]);
+    }
+    // A million diameters is the bound: a metre-wide box of millimetre discs is a scene.
+    scene("[box]\nwidth_m = 1.0\n").expect("1 m wide box");
+}

@@ -4,6 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+use common::topic_counts;
+
 fn plunge() -> Command {
     Command::new(env!("CARGO_BIN_EXE_plunge"))
 }
@@ -71,8 +74,15 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_runs() {
     let runs = dir.join("runs");
     let before = mtimes(&runs);
     assert_eq!(before.len(), 4, "2 speeds × 2 seeds");
-    // Simulate an interruption: one run never written, one half-written (no summary).
+    // Simulate an interruption: one run never written (its killed writer's cut file left
+    // behind, untouched for an hour), one half-written (no summary).
     std::fs::remove_file(&before[0].0).expect("remove");
+    let mut cut_name = before[0].0.file_name().expect("name").to_os_string();
+    cut_name.push(".4242-0-0badcafe.partial");
+    let cut = before[0].0.with_file_name(cut_name);
+    let cut_file = std::fs::File::create(&cut).expect("cut file");
+    cut_file.set_modified(std::time::SystemTime::now() - std::time::Duration::from_secs(3600)).expect("mtime");
+    drop(cut_file);
     let half = std::fs::read(&before[1].0).expect("read");
     std::fs::write(&before[1].0, &half[..half.len() / 2]).expect("truncate");
     std::thread::sleep(std::time::Duration::from_millis(20));
@@ -82,6 +92,7 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_runs() {
     assert_ne!(after[0].1, before[0].1, "the missing run was redone");
     assert_ne!(after[1].1, before[1].1, "the half-written run was redone");
     assert_eq!(after[2..], before[2..], "finished runs were not redone");
+    assert!(!cut.exists(), "the redone run's whole recording supersedes the old cut file");
     // Every run is finished and analysable.
     for (path, _) in &after {
         let rec = plunge_tools::recording::Recording::open(path).expect("open");
@@ -223,13 +234,6 @@ fn resumed_and_sliced_recordings_are_not_complete_impacts_and_a_copy_is_a_duplic
 }
 
 /// The topics of a recording with their message counts.
-fn topic_counts(path: &Path) -> std::collections::BTreeMap<String, u64> {
-    let bytes = std::fs::read(path).expect("read");
-    let summary = mcap::Summary::read(&bytes).expect("summary").expect("a summary");
-    let stats = summary.stats.expect("statistics");
-    summary.channels.values().map(|c| (c.topic.clone(), stats.channel_message_counts.get(&c.id).copied().unwrap_or(0))).collect()
-}
-
 #[test]
 fn a_sweep_recording_for_analysis_gives_the_statistics_of_the_full_recording() {
     let dir = temp_dir("sweep-recording");

@@ -481,7 +481,7 @@ impl AccuracyCmd {
                     let scene = Scene::try_from(f)?;
                     let path = beds_dir.join(format!("bed-{}seed{seed}.mcap", tags[t].bed_tag));
                     if path.exists() {
-                        Ok(load_bed(&scene, Some(&path), &beds_dir, &RecordArgs::default())?.0)
+                        Ok(load_bed(&scene, Some(&path), &beds_dir)?.0)
                     } else {
                         Ok(prepare_and_write(&scene, &path, &RecordArgs::default(), false)?.state())
                     }

@@ -22,7 +22,10 @@ impl ProgressArgs {
     pub fn interval(&self) -> anyhow::Result<Option<Duration>> {
         let s = self.progress_interval_s;
         anyhow::ensure!(s.is_finite() && s >= 0.0, "--progress-interval-s: must be a finite number ≥ 0 (got {s})");
-        Ok((s > 0.0).then(|| Duration::from_secs_f64(s)))
+        if s == 0.0 {
+            return Ok(None);
+        }
+        Duration::try_from_secs_f64(s).map(Some).map_err(|_| anyhow::anyhow!("--progress-interval-s {s:e}: too long a wall-clock interval (at most {:e} s)", Duration::MAX.as_secs_f64()))
     }
 }
 

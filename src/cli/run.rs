@@ -103,7 +103,7 @@ impl RunCmd {
                 ),
             }
         }
-        let (bed, bed_path) = load_bed(&scene, self.bed.as_deref(), &self.out_dir, &self.record)?;
+        let (bed, bed_path) = load_bed(&scene, self.bed.as_deref(), &self.out_dir)?;
         if !self.no_record {
             // The bed just prepared may be the output under another spelling.
             refuse_same_file(&bed_path, "bed", &path)?;
@@ -198,24 +198,31 @@ pub fn record_run(
     recorder.start(&impact.world, dt)?;
     let result = run_with_rows(&mut impact, &mut recorder, progress);
     let (step, time_s) = (impact.world.step, impact.world.step as f64 * dt);
-    match &result {
-        Ok(s) => {
-            if s.overlap_beyond_validity {
-                recorder.log(step, time_s, LogLevel::Warning, overlap_warning(s.max_overlap_ratio, scene))?;
+    let close = || -> Result<(), plunge::record::RecordError> {
+        match &result {
+            Ok(s) => {
+                if s.overlap_beyond_validity {
+                    recorder.log(step, time_s, LogLevel::Warning, overlap_warning(s.max_overlap_ratio, scene))?;
+                }
+                let mut outcome = flatten(s);
+                // Wall-clock figures differ between identical runs: printed, never recorded.
+                outcome.remove("wall_time_s");
+                outcome.remove("steps_per_s");
+                recorder.metadata("outcome", outcome)?;
             }
-            let mut outcome = flatten(s);
-            // Wall-clock figures differ between identical runs: printed, never recorded.
-            outcome.remove("wall_time_s");
-            outcome.remove("steps_per_s");
-            recorder.metadata("outcome", outcome)?;
+            Err(e) => {
+                recorder.log(step, time_s, LogLevel::Error, e.to_string())?;
+                recorder.metadata("outcome", [("error".to_string(), e.to_string())].into())?;
+            }
         }
-        Err(e) => {
-            recorder.log(step, time_s, LogLevel::Error, e.to_string())?;
-            recorder.metadata("outcome", [("error".to_string(), e.to_string())].into())?;
-        }
-    }
-    recorder.finish(&impact.world, dt)?;
-    Ok(result?)
+        recorder.finish(&impact.world, dt).map(|_| ())
+    };
+    let closed = close();
+    // The run's own error comes first: when it is the recorder's (a full disk), what the
+    // closing attempts say after it ("writer stopped") would hide it.
+    let summary = result?;
+    closed?;
+    Ok(summary)
 }
 
 fn timing(s: &RunSummary) -> serde_json::Value {
@@ -265,7 +272,7 @@ fn overlap_warning(max_overlap_ratio: f64, scene: &Scene) -> String {
 }
 
 /// The bed of a run: from `bed` (MCAP checkpoint or CSV), or prepared into `out_dir`.
-pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, record: &RecordArgs) -> anyhow::Result<(BedState, PathBuf)> {
+pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path) -> anyhow::Result<(BedState, PathBuf)> {
     match bed {
         Some(path) if is_csv(path) => {
             let file = std::fs::File::open(path).with_context(|| format!("cannot open bed {}", path.display()))?;
@@ -291,8 +298,10 @@ pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, record: &Reco
             Ok((BedState { discs, springs: checkpoint.springs }, path.to_path_buf()))
         }
         None => {
+            // The bed is recorded as `plunge prepare` records one: the run's recording flags
+            // (--frame-interval-s 0, say) are the run's, not its bed's.
             let path = default_bed_path(out_dir, scene);
-            Ok((prepare_and_write(scene, &path, record, true)?.state(), path))
+            Ok((prepare_and_write(scene, &path, &RecordArgs::default(), true)?.state(), path))
         }
     }
 }

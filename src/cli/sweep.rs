@@ -55,7 +55,9 @@ fn ensure_bed(job: &SweepJob) -> anyhow::Result<()> {
     let scene = job_scene(job)?;
     let dir = job.bed.parent().context("bed path has no folder")?;
     std::fs::create_dir_all(dir)?;
+    let start = std::time::SystemTime::now();
     super::prepare::prepare_and_write(&scene, &job.bed, &RecordArgs::default(), false)?;
+    PartialFile::remove_stale_leftovers(&job.bed, start);
     Ok(())
 }
 
@@ -73,13 +75,16 @@ fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
     not_interrupted()?;
     ensure_bed(job)?;
     let scene = job_scene(job)?;
-    let (bed, bed_path) = load_bed(&scene, Some(&job.bed), Path::new("."), &RecordArgs::default())?;
+    let (bed, bed_path) = load_bed(&scene, Some(&job.bed), Path::new("."))?;
     if let Some(dir) = job.output.parent() {
         std::fs::create_dir_all(dir)?;
     }
     // No analysis here: plunge-stats reads the recordings afterwards.
     // No progress rows: a pool runs several jobs at once, and the manifest tracks them.
+    let start = std::time::SystemTime::now();
     record_run(&scene, Impact::launch(&scene, &bed), &job.output, job.recording.options(), &bed_path, None)?;
+    // Earlier attempts' cut files are superseded by the whole recording.
+    PartialFile::remove_stale_leftovers(&job.output, start);
     Ok(true)
 }
 

@@ -107,7 +107,10 @@ pub fn run_state(job: &SweepJob) -> RunState {
     }
     if !job.output.exists() {
         return match PartialFile::leftovers(&job.output).first() {
-            Some(partial) => RunState::Failed(format!("unfinished recording {} (killed, timed out, or still running)", partial.display())),
+            Some(partial) => RunState::Failed(format!(
+                "unfinished recording {} (killed, timed out, stopped by a full disk, or still running; the sweep's log says which)",
+                partial.display()
+            )),
             None => RunState::Missing,
         };
     }

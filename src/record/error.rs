@@ -4,7 +4,7 @@
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
     /// The MCAP library failed.
-    #[error("mcap: {0}")]
+    #[error("mcap: {}", with_causes(.0))]
     Mcap(#[from] mcap::McapError),
     /// A file could not be opened or written.
     #[error("{path}: {source}")]
@@ -17,9 +17,17 @@ pub enum RecordError {
     /// A recording could not be read back.
     #[error(transparent)]
     Read(#[from] plunge_tools::recording::RecordingError),
-    /// The writer thread stopped (its own error is reported by `finish`).
+    /// The writer thread stopped without an error of its own (it was finished already).
     #[error("the recording writer thread stopped early")]
     WriterGone,
+    /// Writing the recording failed (a full disk, say): the file keeps its temporary name.
+    #[error("writing {partial} failed: {source} (the file keeps this temporary name; `plunge-slice --recover` reads what it holds)")]
+    Writing {
+        /// The temporary file.
+        partial: String,
+        /// The writer's error.
+        source: Box<RecordError>,
+    },
     /// The writer thread panicked.
     #[error("the recording writer thread panicked")]
     WriterPanicked,
@@ -43,4 +51,20 @@ pub enum RecordError {
         /// The decoder's message.
         reason: String,
     },
+}
+
+/// An error's message followed by those of its causes ("I/O error …: No space left on device
+/// (os error 28)"): the MCAP library's I/O errors keep the operating system's reason as their
+/// source, which their own message leaves out.
+fn with_causes(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut cause = error.source();
+    while let Some(c) = cause {
+        let more = c.to_string();
+        if !text.contains(&more) {
+            text = format!("{text}: {more}");
+        }
+        cause = c.source();
+    }
+    text
 }

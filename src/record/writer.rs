@@ -139,7 +139,35 @@ impl WriterThread {
     fn send_pending(&mut self) -> Result<(), RecordError> {
         // The next batch gets a buffer of its full size at once, not one regrown from empty.
         let batch = std::mem::replace(&mut self.pending, Vec::with_capacity(SMALL_PACKETS_PER_BATCH));
-        self.sender.as_ref().ok_or(RecordError::WriterGone)?.send(batch).map_err(|_| RecordError::WriterGone)
+        match self.sender.as_ref().map(|s| s.send(batch)) {
+            Some(Ok(())) => Ok(()),
+            // The writer stopped on an error of its own: that error is the answer.
+            _ => Err(self.join_stopped_writer()),
+        }
+    }
+
+    /// The error of a writer thread that stopped early (its channel is closed): its own
+    /// error, naming the temporary file, which keeps its name.
+    fn join_stopped_writer(&mut self) -> RecordError {
+        self.sender = None;
+        let error = match self.handle.take().map(JoinHandle::join) {
+            Some(Err(_)) => RecordError::WriterPanicked,
+            Some(Ok(Err(e))) => e,
+            Some(Ok(Ok(_))) | None => RecordError::WriterGone,
+        };
+        match self.file.take() {
+            Some(file) => Self::failed_file(file, error),
+            None => error,
+        }
+    }
+
+    /// `error` of the writer of `file`: the file keeps its temporary name; one that holds
+    /// nothing (the disk was full from the start) is removed.
+    fn failed_file(file: PartialFile, error: RecordError) -> RecordError {
+        if std::fs::metadata(file.partial()).is_ok_and(|m| m.len() == 0) {
+            let _ = std::fs::remove_file(file.partial());
+        }
+        RecordError::Writing { partial: file.partial().display().to_string(), source: Box::new(error) }
     }
 
     /// Leaves the file under its temporary name when finished (for a file that must not
@@ -164,8 +192,18 @@ impl WriterThread {
         // Taken first: whatever happens below, the file is renamed at most once, and only
         // after a writer that finished it without error.
         let file = self.file.take();
-        let stats = match self.handle.take() {
-            Some(handle) => handle.join().map_err(|_| RecordError::WriterPanicked)??,
+        let stats = match self.handle.take().map(JoinHandle::join) {
+            Some(Ok(Ok(stats))) => stats,
+            Some(joined) => {
+                let error = match joined {
+                    Ok(Err(error)) => error,
+                    _ => RecordError::WriterPanicked,
+                };
+                return Err(match file {
+                    Some(file) => Self::failed_file(file, error),
+                    None => error,
+                });
+            }
             None => WriteStats::default(),
         };
         if let Some(file) = file {

@@ -9,6 +9,9 @@ use super::Scene;
 /// ~12,000 steps/s on one core.
 pub const MAX_STEPS: f64 = 1e9;
 
+/// Standard gravity (m/s²), to tell a weak gravity from a tall column.
+const STANDARD_GRAVITY_M_PER_S2: f64 = 9.80665;
+
 /// Refuses `scene` if a run of it could not finish, or could not be right.
 pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     let steps = |time_s: f64, dt_s: f64| time_s / dt_s;
@@ -45,17 +48,23 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
             ),
         ));
     }
-    let g = scene.gravity_m_per_s2.length();
+    // What drops the bed is gravity's downward component (validation makes it negative);
+    // its square is not taken, so 1e-300 m/s² does not underflow to "no gravity".
+    let down = -scene.gravity_m_per_s2.y;
     let pour_height_m = scene.pour_height_m();
-    let fall_s = (2.0 * pour_height_m / g).sqrt();
-    if g > 0.0 && fall_s > scene.settle.max_time_s {
+    let fall_s = (2.0 * pour_height_m / down).sqrt();
+    if fall_s.is_nan() || fall_s > scene.settle.max_time_s {
+        // The column's height or gravity's weakness: named by which one is out of the ordinary.
+        let (field, cause) = if fall_s * (down / STANDARD_GRAVITY_M_PER_S2).sqrt() <= scene.settle.max_time_s {
+            ("gravity.acceleration_m_per_s2", format!("gravity's downward {down:e} m/s²"))
+        } else {
+            ("settle.pour_packing_fraction", format!("{} starts the bed ({})", scene.settle.pour_packing_fraction, scene.settle.protocol.name()))
+        };
         return Err(invalid(
-            "settle.pour_packing_fraction",
+            field,
             format!(
-                "{} starts the bed ({}) {pour_height_m:.3e} m high: its top discs need {fall_s:.3e} s to fall to the floor, \
+                "{cause}: the bed's top discs, {pour_height_m:.3e} m high, need {fall_s:.3e} s to fall to the floor, \
                  more than settle.max_time_s = {} s, so the bed could never settle",
-                scene.settle.pour_packing_fraction,
-                scene.settle.protocol.name(),
                 scene.settle.max_time_s
             ),
         ));

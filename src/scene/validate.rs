@@ -5,7 +5,7 @@ use glam::DVec2;
 
 use super::derived::PairDerived;
 use super::error::{invalid, SceneError};
-use super::file::{LawFile, SceneFile};
+use super::file::{LawFile, SceneFile, WallName};
 use super::preset::{preset, PRESET_NAMES};
 use super::{BedSpec, BoxSpec, DerivedPairs, ProjectileSpec, Scene, SettleSpec, SleepSpec, StepChoice, StopSpec, TimeStep};
 use crate::bed::Protocol;
@@ -59,6 +59,10 @@ fn merge(base: &mut toml::Value, over: toml::Value) {
 fn need<T>(value: Option<T>, field: &str) -> Result<T, SceneError> {
     value.ok_or_else(|| invalid(field, "missing (the preset does not set it either)"))
 }
+
+/// Widest box accepted, in smallest bed diameters: frames record positions as f32 (a relative
+/// resolution of 6e-8), so at 10⁶ diameters a position resolves 0.06 of a diameter.
+const MAX_WIDTH_IN_DIAMETERS: f64 = 1e6;
 
 fn positive(value: f64, field: &str) -> Result<f64, SceneError> {
     if value.is_finite() && value > 0.0 {
@@ -183,6 +187,19 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     let mut walls = need(container.walls, "box.walls")?;
     walls.sort();
     walls.dedup();
+    if !walls.contains(&WallName::Bottom) {
+        return Err(invalid("box.walls", format!("{walls:?} has no \"bottom\": the bed settles on the floor")));
+    }
+    if width > MAX_WIDTH_IN_DIAMETERS * 2.0 * smallest_radius {
+        return Err(invalid(
+            "box.width_m",
+            format!(
+                "{width} m is more than {MAX_WIDTH_IN_DIAMETERS:e} of the smallest bed diameter {} m: recorded positions \
+                 (f32) would not resolve a tenth of a disc",
+                2.0 * smallest_radius
+            ),
+        ));
+    }
     if 2.0 * largest_radius >= width {
         return Err(invalid("bed.diameter_m", format!("{} m (the largest bed diameter) does not fit in box.width_m = {width} m", 2.0 * largest_radius)));
     }
@@ -231,6 +248,9 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     })?;
     if !g.iter().all(|x| x.is_finite()) {
         return Err(invalid("gravity.acceleration_m_per_s2", format!("must be finite (got {g:?})")));
+    }
+    if g[1] >= 0.0 {
+        return Err(invalid("gravity.acceleration_m_per_s2", format!("must point down, towards the floor (a negative y component; got {g:?})")));
     }
 
     let bed_bed = law(&need(contact.bed_bed, "contact.bed_bed")?, "contact.bed_bed")?;
@@ -373,6 +393,15 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
         effective_file,
     };
     super::cost::check(&scene)?;
+    if scene.settle.quiet_time_s >= scene.settle.max_time_s {
+        return Err(invalid(
+            "settle.quiet_time_s",
+            format!(
+                "{} s is not shorter than settle.max_time_s = {} s: the bed could never be quiet for that long in time",
+                scene.settle.quiet_time_s, scene.settle.max_time_s
+            ),
+        ));
+    }
     Ok(scene)
 }
 

@@ -106,3 +106,11 @@ pub fn set(t: &mut toml::Table, table: &str, key: &str, value: impl Into<toml::V
 pub fn index_pairs(n: usize) -> impl Iterator<Item = (usize, usize)> {
     (0..n).flat_map(move |i| (i + 1..n).map(move |j| (i, j)))
 }
+
+/// Messages per topic of a finished recording, from its summary's statistics.
+pub fn topic_counts(path: &Path) -> std::collections::BTreeMap<String, u64> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let summary = mcap::Summary::read(&bytes).expect("summary").expect("a summary");
+    let stats = summary.stats.expect("statistics");
+    summary.channels.values().map(|c| (c.topic.clone(), stats.channel_message_counts.get(&c.id).copied().unwrap_or(0))).collect()
+}

@@ -110,6 +110,18 @@ impl PartialFile {
         file.commit()
     }
 
+    /// Removes the temporary files of earlier writers of `destination` (killed, or stopped by
+    /// a full disk) that nobody has written to since `since`, once `destination` is whole: a
+    /// rerun that succeeded supersedes them. A writer still at work touches its file, so it is
+    /// left alone. Returns what was removed.
+    pub fn remove_stale_leftovers(destination: &Path, since: std::time::SystemTime) -> Vec<PathBuf> {
+        Self::leftovers(destination)
+            .into_iter()
+            .filter(|p| std::fs::metadata(p).and_then(|m| m.modified()).is_ok_and(|t| t < since))
+            .filter(|p| std::fs::remove_file(p).is_ok())
+            .collect()
+    }
+
     /// The temporary files of writers of `destination` that exist now (unfinished: still being
     /// written, or left by a killed writer).
     pub fn leftovers(destination: &Path) -> Vec<PathBuf> {

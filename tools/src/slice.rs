@@ -38,11 +38,12 @@
 //! needed, only checked. Every chunk is decoded and its CRC checked before any of its records is
 //! used, so a chunk is kept whole or not at all. Without [`SliceOptions::recover`], the first
 //! damage is a [`SliceError::Damaged`] naming the record and its byte offset. With it, slicing
-//! stops at the first damage, keeps what precedes it, writes a valid output and describes the
+//! keeps what precedes the first damage, reads on past it (`past_damage.rs`: at the next record
+//! it can trust, every further damaged record skipped), writes a valid output and describes the
 //! loss in [`SliceReport::damage`]: a chunk that fails its CRC is dropped whole (the damage could
 //! be in any of its messages); a chunk cut short by the end of the input keeps the messages that
 //! decode from its readable start; damage after the data end record loses nothing but the old
-//! summary, which the output replaces.
+//! summary, which the output replaces. In a file plunge wrote a zero CRC is damage.
 
 use std::collections::hash_map::Entry;
 use std::collections::{HashMap, HashSet};
@@ -55,6 +56,9 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{parse_record, McapError, WriteOptions, Writer, MAGIC};
 use plunge_schemas::topics;
 use crate::topic_filter::{TopicFilter, TopicFilterError};
+
+mod past_damage;
+pub use past_damage::{Resumed, Skipped};
 
 /// Default target uncompressed chunk size of the output (bytes), as `mcap filter`'s.
 pub const DEFAULT_CHUNK_SIZE: u64 = 4 * 1024 * 1024;
@@ -275,6 +279,9 @@ pub struct Damage {
     pub truncated: bool,
     /// Whether the whole data section had been read, so only the summary is lost.
     pub after_data: bool,
+    /// Where reading went on after the damage and what it skipped after that (damage before
+    /// the data end).
+    pub resumed: Option<Resumed>,
     /// What became of the damaged chunk's messages, if the damage is in a chunk.
     pub chunk: ChunkLoss,
     /// Messages decoded from the input before the damage (including those salvaged from a cut
@@ -334,10 +341,22 @@ impl fmt::Display for Damage {
             )
         } else if self.after_data {
             write!(f, "; only the summary section is lost, and the output has a new one")
-        } else if self.truncated {
-            write!(f, "; the rest of the file is lost")
         } else {
-            write!(f, "; everything from byte {} on is lost", at.offset)
+            match &self.resumed {
+                Some(r) if r.at < *input_len && r.at >= self.at.offset => {
+                    write!(f, "; bytes {}–{} skipped, reading went on at byte {}", at.offset, r.at, r.at)?;
+                    for s in &r.skipped {
+                        write!(f, "; bytes {}–{} skipped ({}", s.from, s.to, s.reason)?;
+                        if s.messages_dropped > 0 {
+                            write!(f, ", {} dropped", plural(s.messages_dropped, "message", "messages"))?;
+                        }
+                        write!(f, ")")?;
+                    }
+                    Ok(())
+                }
+                _ if self.truncated => write!(f, "; the rest of the file is lost"),
+                _ => write!(f, "; nothing after byte {} could be read, so everything from it on is lost", at.offset),
+            }
         }
     }
 }
@@ -449,14 +468,22 @@ pub fn slice<W: Write + Seek>(input: &[u8], options: &SliceOptions, out: W) -> R
     if let Some(header) = input_header(input) {
         write_options = write_options.profile(header.profile).library(header.library);
     }
+    // plunge computes every CRC: in its files a zero CRC hides damage instead of meaning
+    // "not computed".
+    let crcs_required = input_header(input).is_some_and(|h| h.library.starts_with(crate::replay::integrity::PLUNGE_LIBRARY_PREFIX));
     let writer = write_options.create(out).map_err(SliceError::Write)?;
-    let mut slicer = Slicer::new(options, writer);
+    let mut slicer = Slicer::new(options, writer, crcs_required);
     let damage = match slicer.read(input) {
         Ok(()) => None,
         Err(Stop::Output(error)) => return Err(SliceError::Write(error)),
         Err(Stop::Input { at, error, .. }) if !options.recover => return Err(SliceError::Damaged { at, error }),
-        Err(Stop::Input { at, error, chunk }) => Some(Damage {
-            after_data: slicer.data_end_seen || at.kind == RecordKind::Record(op::DATA_END),
+        Err(Stop::Input { at, error, chunk }) => {
+            let after_data = slicer.data_end_seen || at.kind == RecordKind::Record(op::DATA_END);
+            // Damage before the data end: read on past it (past_damage.rs).
+            let resumed = if after_data { None } else { Some(slicer.read_past(input, at).map_err(SliceError::Write)?) };
+            Some(Damage {
+            after_data,
+            resumed,
             claimed_end: at.claimed_end(input),
             truncated: at.is_truncated(input),
             input_len: input.len() as u64,
@@ -465,7 +492,8 @@ pub fn slice<W: Write + Seek>(input: &[u8], options: &SliceOptions, out: W) -> R
             last_log_time_ns: slicer.last_log_time_ns,
             at,
             error,
-        }),
+        })
+        }
     };
     // Say what the file is, so that plunge-stats never takes a part for a whole run.
     let provenance = mcap::records::Metadata {
@@ -553,6 +581,8 @@ struct InputChannel {
 /// The state of one slice: what the input defined, what was written.
 struct Slicer<'o, W: Write + Seek> {
     options: &'o SliceOptions,
+    /// Whether a zero CRC is damage (the input is a file plunge wrote).
+    crcs_required: bool,
     writer: Writer<W>,
     schemas: HashMap<u16, InputSchema>,
     channels: HashMap<u16, InputChannel>,
@@ -572,9 +602,10 @@ struct Slicer<'o, W: Write + Seek> {
 }
 
 impl<'o, W: Write + Seek> Slicer<'o, W> {
-    fn new(options: &'o SliceOptions, writer: Writer<W>) -> Self {
+    fn new(options: &'o SliceOptions, writer: Writer<W>, crcs_required: bool) -> Self {
         Self {
             options,
+            crcs_required,
             writer,
             schemas: HashMap::new(),
             channels: HashMap::new(),
@@ -618,11 +649,20 @@ impl<'o, W: Write + Seek> Slicer<'o, W> {
                     footer_seen |= opcode == op::FOOTER;
                     if self.data_end_seen {
                         // The summary: only checked, the output gets its own.
-                        parse_record(opcode, data).map_err(|error| Stop::input(at, error))?;
+                        let record = parse_record(opcode, data).map_err(|error| Stop::input(at, error))?;
+                        if let Record::Footer(footer) = record {
+                            self.check_summary_crc(input, &footer, start, at)?;
+                        }
                     } else if opcode == op::CHUNK {
                         self.chunk(&input[start..end], at)?;
                     } else {
                         let record = parse_record(opcode, data).map_err(|error| Stop::input(at, error))?;
+                        if let Record::DataEnd(data_end) = &record {
+                            if self.crcs_required && data_end.data_section_crc == 0 {
+                                let calculated = crc32fast::hash(&input[..start]);
+                                return Err(Stop::input(at, McapError::BadDataCrc { saved: 0, calculated }));
+                            }
+                        }
                         self.record(record, at)?;
                     }
                 }
@@ -641,12 +681,30 @@ impl<'o, W: Write + Seek> Slicer<'o, W> {
         Ok(())
     }
 
+    /// A zero summary CRC in a file plunge wrote is damage (`footer` starts at `footer_at`).
+    fn check_summary_crc(&self, input: &[u8], footer: &records::Footer, footer_at: usize, at: RecordAt) -> Result<(), Stop> {
+        if !self.crcs_required || footer.summary_start == 0 || footer.summary_crc != 0 {
+            return Ok(());
+        }
+        // The summary CRC covers the summary section and the footer up to its CRC field.
+        let covered = usize::try_from(footer.summary_start).ok().and_then(|s| input.get(s..footer_at + RECORD_PREFIX + 16)).unwrap_or_default();
+        Err(Stop::input(at, McapError::BadSummaryCrc { saved: 0, calculated: crc32fast::hash(covered) }))
+    }
+
     /// Uses the records of the complete chunk record `bytes`, all or (if it is damaged) none.
     fn chunk(&mut self, bytes: &[u8], at: RecordAt) -> Result<(), Stop> {
         let decoded = decode_chunk(bytes);
+        let messages = || decoded.records.iter().filter(|r| matches!(r, Record::Message { .. })).count() as u64;
         if let Some(error) = decoded.error {
-            let messages = decoded.records.iter().filter(|r| matches!(r, Record::Message { .. })).count();
-            return Err(Stop::Input { at, error, chunk: ChunkLoss::Dropped(messages as u64) });
+            return Err(Stop::Input { at, chunk: ChunkLoss::Dropped(messages()), error });
+        }
+        if self.crcs_required {
+            if let Ok(Record::Chunk { header, data }) = parse_record(op::CHUNK, &bytes[RECORD_PREFIX..]) {
+                if header.uncompressed_crc == 0 {
+                    let calculated = crate::replay::integrity::uncompressed_crc(&header, &data).unwrap_or(0);
+                    return Err(Stop::Input { at, chunk: ChunkLoss::Dropped(messages()), error: McapError::BadChunkCrc { saved: 0, calculated } });
+                }
+            }
         }
         decoded.records.into_iter().try_for_each(|record| self.record(record, at))
     }

@@ -661,6 +661,69 @@ fn huge_lengths() -> Vec<Case> {
     ]
 }
 
+/// Damage that keeps every CRC consistent (recomputed after the edit, as a buggy writer or a
+/// careless edit would leave it), or that zeroes a CRC to hide it: chunk indexes that point at
+/// another chunk or claim other times, statistics that count other chunks, zeroed chunk,
+/// data-section and summary CRCs over changed bytes. None may yield changed data with exit 0.
+fn crc_consistent_edits() -> Vec<Case> {
+    let base = baseline();
+    let bytes = &base.bytes;
+    let of = |opcode: u8| -> Vec<Record> { base.records.iter().filter(|r| r.opcode == opcode).copied().collect() };
+    let (chunks, indexes) = (of(0x06), of(0x08));
+    let u64_at = |b: &[u8], at: usize| u64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
+    let put = |b: &mut Vec<u8>, at: usize, value: u64| b[at..at + 8].copy_from_slice(&value.to_le_bytes());
+    let forge = |b: Vec<u8>| with_crcs_recomputed(b, &base.records);
+    let picks = |n: usize| [0, n / 2, n - 1];
+    let mut cases = Vec::new();
+    // Chunk index body: message_start_time u64, message_end_time u64, chunk_start_offset u64,
+    // chunk_length u64, …
+    for k in picks(indexes.len()) {
+        let index = indexes[k];
+        let pointed = u64_at(bytes, index.body() + 16) as usize;
+        let other = chunks.iter().find(|c| c.offset != pointed).copied().expect("another chunk");
+        let mut b = bytes.clone();
+        put(&mut b, index.body() + 16, other.offset as u64);
+        put(&mut b, index.body() + 24, (PREFIX_LEN + other.len) as u64);
+        cases.push(Case::damaged(format!("chunk-index-{}-points-at-chunk-{}", index.offset, other.offset), forge(b)));
+        let mut b = bytes.clone();
+        let end = u64_at(bytes, index.body() + 8);
+        put(&mut b, index.body() + 8, end + 1_000_000_000);
+        cases.push(Case::damaged(format!("chunk-index-{}-end-time-later", index.offset), forge(b)));
+        let mut b = bytes.clone();
+        put(&mut b, index.body(), 0);
+        cases.push(Case::damaged(format!("chunk-index-{}-start-time-0", index.offset), forge(b)));
+    }
+    // Chunk body: message_start_time u64, message_end_time u64, uncompressed_size u64,
+    // uncompressed_crc u32, …: a zeroed CRC over a changed byte of the compressed records.
+    for k in picks(chunks.len()) {
+        let chunk = chunks[k];
+        let mut b = bytes.clone();
+        b[chunk.body() + 24..chunk.body() + 28].copy_from_slice(&[0; 4]);
+        b[chunk.end() - 3] ^= 0x01;
+        cases.push(Case::damaged(format!("chunk-{}-crc-zeroed-and-a-byte-flipped", chunk.offset), forge(b)));
+    }
+    // The data-section CRC zeroed over a changed metadata value; the summary CRC zeroed over a
+    // changed statistics count.
+    let data_end = of(0x0F)[0];
+    let metadata = of(0x0C);
+    let mut b = bytes.clone();
+    b[metadata[metadata.len() - 1].end() - 2] ^= 0x01;
+    let mut b = forge(b);
+    b[data_end.body()..data_end.body() + 4].copy_from_slice(&[0; 4]);
+    cases.push(Case::damaged("data-crc-zeroed-and-metadata-changed", b));
+    let statistics = of(0x0B)[0];
+    let footer = of(0x02)[0];
+    let mut b = bytes.clone();
+    // Statistics body: message_count u64, schema_count u16, channel_count u32,
+    // attachment_count u32, metadata_count u32, chunk_count u32, …
+    b[statistics.body() + 22] ^= 0x01;
+    let mut forged = forge(b.clone());
+    cases.push(Case::damaged("statistics-chunk-count-changed", forged.clone()));
+    forged[footer.body() + 16..footer.body() + 20].copy_from_slice(&[0; 4]);
+    cases.push(Case::damaged("summary-crc-zeroed-and-statistics-changed", forged));
+    cases
+}
+
 // ---------------------------------------------------------------------------------------
 // The tests.
 
@@ -689,6 +752,11 @@ fn foreign_files_are_refused_by_name() {
 #[test]
 fn huge_declared_lengths_neither_allocate_nor_panic() {
     check_cases("huge", &huge_lengths());
+}
+
+#[test]
+fn crc_consistent_edits_and_zeroed_crcs_never_pass_as_the_intact_file() {
+    check_cases("crc-consistent", &crc_consistent_edits());
 }
 
 #[test]

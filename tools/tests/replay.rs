@@ -540,6 +540,11 @@ fn pictures_are_written_as_png_and_svg() {
     assert!(std::fs::read_to_string(&svg).expect("svg").to_ascii_uppercase().contains("#FF8C00"), "projectile orange");
 
     assert!(draw_picture(&file, &dir.join("figure.jpg"), &options).is_err(), "only .png and .svg");
+    // 20,000 times asked for 7.5 GB: the panel count is bounded, refused before any frame is read.
+    let many = PictureOptions { times_s: Some(vec![0.0; 20_000]), ..options.clone() };
+    let error = draw_picture(&file, &dir.join("many.svg"), &many).expect_err("too many panels").to_string();
+    assert!(error.contains("20000 times") && error.contains("at most 24 panels"), "{error}");
+    assert!(!dir.join("many.svg").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -536,17 +536,62 @@ fn a_damaged_chunk_is_an_error_naming_it_and_recover_drops_it_whole() {
     assert_eq!((at.offset, at.kind), (chunk.chunk_start_offset, RecordKind::Record(op::CHUNK)));
     assert!(err.to_string().contains(&format!("chunk record at byte {}", chunk.chunk_start_offset)), "{err}");
 
+    // Recovery drops that chunk whole and reads on: every other chunk's messages are kept.
     let recover = SliceOptions { recover: true, ..SliceOptions::default() };
     let (out, report) = sliced(&damaged, &recover);
     assert_valid(&out);
-    let before: usize =
-        summary.chunk_indexes[..2].iter().map(|c| summary.stream_chunk(&input, c).expect("chunk").count()).sum();
-    assert_eq!(messages(&out), messages(&input)[..before]);
+    let count = |c: &mcap::records::ChunkIndex| summary.stream_chunk(&input, c).expect("chunk").count();
+    let (before, lost) = (summary.chunk_indexes[..2].iter().map(count).sum::<usize>(), count(chunk));
+    let all = messages(&input);
+    let kept = messages(&out);
+    assert_eq!(kept.len(), all.len() - lost, "all but the damaged chunk's {lost} messages");
+    assert!(kept[..before] == all[..before] && kept[before..] == all[before + lost..], "the others, unchanged and in order");
     let damage = report.damage.as_ref().expect("damage");
     assert!(!damage.truncated);
+    let resumed = damage.resumed.as_ref().expect("read on past the damage");
+    assert_eq!(resumed.at, chunk.chunk_start_offset + chunk.chunk_length, "at the next record");
+    assert!(resumed.skipped.is_empty(), "{resumed:?}");
     let text = report.to_string();
     assert!(text.contains(&format!("chunk record at byte {} is damaged", chunk.chunk_start_offset)), "{text}");
-    assert!(text.contains(&format!("everything from byte {} on is lost", chunk.chunk_start_offset)), "{text}");
+    assert!(text.contains(&format!("reading went on at byte {}", resumed.at)), "{text}");
+}
+
+/// Damage past the first: a flipped byte in the attachment (before every chunk, as plunge
+/// writes its `scene.toml`), a damaged chunk and a chunk whose length field is damaged (so no
+/// record starts where it claims to end, and reading resyncs at the next intact chunk). Every
+/// message of every intact chunk is recovered, and each skipped stretch is reported.
+#[test]
+fn recover_reads_on_past_every_damage_and_reports_each_stretch_skipped() {
+    let input = recording(Some(Compression::Zstd));
+    let summary = Summary::read(&input).expect("summary").expect("summary");
+    let attachment = &summary.attachment_indexes[0];
+    let chunks = &summary.chunk_indexes;
+    let mut damaged = input.clone();
+    damaged[(attachment.offset + attachment.length - 8) as usize] ^= 1;
+    let (a, b) = (&chunks[3], &chunks[6]);
+    damaged[(a.compressed_data_offset().expect("offset") + a.compressed_size / 2) as usize] ^= 0x20;
+    // The length field of chunk b: its record claims to end 5 bytes early.
+    let length_at = b.chunk_start_offset as usize + 1;
+    let length = u64::from_le_bytes(damaged[length_at..length_at + 8].try_into().expect("8 bytes"));
+    damaged[length_at..length_at + 8].copy_from_slice(&(length - 5).to_le_bytes());
+
+    let (out, report) = sliced(&damaged, &SliceOptions { recover: true, ..SliceOptions::default() });
+    assert_valid(&out);
+    let count = |c: &mcap::records::ChunkIndex| summary.stream_chunk(&input, c).expect("chunk").count();
+    let all = messages(&input);
+    let kept = messages(&out);
+    assert_eq!(kept.len(), all.len() - count(a) - count(b), "every message but those of the two damaged chunks");
+    assert!(kept.iter().all(|m| all.contains(m)), "nothing changed");
+    let damage = report.damage.as_ref().expect("damage");
+    assert_eq!(damage.at.offset, attachment.offset, "the first damage is the attachment's");
+    let resumed = damage.resumed.as_ref().expect("read on");
+    assert_eq!(resumed.at, attachment.offset + attachment.length, "right after the attachment");
+    let skipped: Vec<(u64, u64)> = resumed.skipped.iter().map(|s| (s.from, s.to)).collect();
+    assert_eq!(skipped[0], (a.chunk_start_offset, a.chunk_start_offset + a.chunk_length), "{resumed:?}");
+    assert!(skipped.iter().any(|(from, _)| *from == b.chunk_start_offset), "{resumed:?}");
+    assert_eq!(skipped.last().map(|s| s.1), chunks.get(7).map(|c| c.chunk_start_offset), "resynced at the next chunk: {resumed:?}");
+    let text = report.to_string();
+    assert!(text.contains(&format!("bytes {}–{} skipped", a.chunk_start_offset, a.chunk_start_offset + a.chunk_length)), "{text}");
 }
 
 #[test]
@@ -558,7 +603,7 @@ fn damage_outside_chunks_is_reported_too() {
     let err = run(&bad_magic, &SliceOptions::default()).expect_err("bad magic");
     assert!(matches!(err, SliceError::Damaged { at, .. } if at.kind == RecordKind::StartMagic && at.offset == 0));
     let (out, report) = sliced(&bad_magic, &SliceOptions { recover: true, ..SliceOptions::default() });
-    assert!(messages(&assert_valid_and_return(&out)).is_empty());
+    assert_eq!(messages(&assert_valid_and_return(&out)), messages(&input), "the records after the magic are intact");
     assert!(report.to_string().contains("start magic at byte 0 is damaged"), "{report}");
 
     // An attachment whose CRC fails.

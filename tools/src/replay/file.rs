@@ -26,6 +26,9 @@ pub struct McapFile {
     layout: Layout,
     /// Whether the file ends with its footer (its writer finished it).
     finished: bool,
+    /// Whether its CRCs must all be there (a file plunge wrote: see
+    /// [`integrity::written_by_plunge`]).
+    crcs_required: bool,
     metadata: MetadataRecords,
     notes: Vec<String>,
 }
@@ -81,10 +84,14 @@ impl McapFile {
         integrity::check_magic(&bytes).map_err(damaged)?;
         let mut notes = Vec::new();
         let finished = integrity::has_footer(&bytes);
+        let crcs_required = integrity::written_by_plunge(&bytes);
         let summary = if finished {
-            integrity::check_section_crcs(&bytes).map_err(damaged)?;
+            integrity::check_section_crcs(&bytes, crcs_required).map_err(damaged)?;
             match bytes.summary().map_err(|e| damaged(format!("summary unreadable: {e}")))? {
-                Some(s) if !s.chunk_indexes.is_empty() => Some(s),
+                Some(s) if !s.chunk_indexes.is_empty() => {
+                    integrity::check_chunk_layout(&s, integrity::data_section_end(&bytes).map_err(damaged)?).map_err(damaged)?;
+                    Some(s)
+                }
                 Some(_) => {
                     notes.push("summary has no chunk indexes: reading the whole file".into());
                     None
@@ -108,7 +115,7 @@ impl McapFile {
             Some(summary) => Layout::Indexed { bytes, summary: Box::new(summary) },
             None => Layout::Linear(bytes.into_whole().map_err(|source| ReplayError::Io { path: name.clone(), source })?),
         };
-        let mut file = Self { name, layout, finished, metadata: BTreeMap::new(), notes };
+        let mut file = Self { name, layout, finished, crcs_required, metadata: BTreeMap::new(), notes };
         file.metadata = file.read_metadata()?;
         Ok(file)
     }
@@ -142,19 +149,24 @@ impl McapFile {
     /// order, the chunk checked first ([`integrity::indexed_chunk_messages`]).
     pub(crate) fn chunk_messages(&self, index: &ChunkIndex) -> Result<Vec<Message<'static>>> {
         let (bytes, summary) = self.indexed()?;
-        integrity::indexed_chunk_messages(bytes, index, &summary.channels).map_err(|e| self.damaged(e))
+        integrity::indexed_chunk_messages(bytes, index, &summary.channels, self.crcs_required).map_err(|e| self.damaged(e))
     }
 
     /// The message at `offset` of the decompressed chunk that `index` points to.
     pub(crate) fn chunk_message_at(&self, index: &ChunkIndex, offset: u64) -> Result<Message<'static>> {
         let (bytes, summary) = self.indexed()?;
-        integrity::indexed_chunk_message_at(bytes, index, offset, &summary.channels).map_err(|e| self.damaged(e))
+        integrity::indexed_chunk_message_at(bytes, index, offset, &summary.channels, self.crcs_required).map_err(|e| self.damaged(e))
     }
 
     /// The message index entries of channel `channel_id` in the chunk that `index` points to.
     pub(crate) fn message_index_entries(&self, index: &ChunkIndex, channel_id: u16) -> Result<Vec<MessageIndexEntry>> {
         let (bytes, _) = self.indexed()?;
         integrity::message_index_entries(bytes, index, channel_id).map_err(|e| self.damaged(e))
+    }
+
+    /// Whether every CRC of the file must be there (plunge wrote it).
+    pub(crate) fn crcs_required(&self) -> bool {
+        self.crcs_required
     }
 
     /// Whether the file was finished: it ends with its footer (and its CRCs were checked).

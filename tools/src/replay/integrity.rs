@@ -44,6 +44,19 @@ pub fn check_magic(bytes: &FileBytes) -> Result<(), Damage> {
     }
 }
 
+/// Prefix of the `library` field of the header of every file plunge's tools write (the
+/// simulator's recorder and `plunge-slice`, which keeps its input's).
+pub const PLUNGE_LIBRARY_PREFIX: &str = "plunge ";
+
+/// Whether the file's header names plunge as its writer. plunge computes every CRC (chunks,
+/// data and summary sections), so in its files a CRC of 0 is damage, not "not computed".
+pub fn written_by_plunge(bytes: &FileBytes) -> bool {
+    let Ok(prefix) = bytes.read(MAGIC.len() as u64, RECORD_PREFIX as u64) else { return false };
+    let Some(length) = u64_at(&prefix, 1).filter(|l| prefix[0] == op::HEADER && *l <= 4096) else { return false };
+    let Ok(body) = bytes.read((MAGIC.len() + RECORD_PREFIX) as u64, length) else { return false };
+    matches!(mcap::parse_record(op::HEADER, &body), Ok(Record::Header(h)) if h.library.starts_with(PLUNGE_LIBRARY_PREFIX))
+}
+
 /// Whether the file ends with a footer record and the magic (it was finished).
 pub fn has_footer(bytes: &FileBytes) -> bool {
     let tail_len = (MAGIC.len() + FOOTER_RECORD) as u64;
@@ -54,9 +67,10 @@ pub fn has_footer(bytes: &FileBytes) -> bool {
     tail.ends_with(MAGIC) && tail[0] == op::FOOTER && u64_at(&tail, 1) == Some(20)
 }
 
-/// Checks the data-section and summary-section CRCs of a finished file (a CRC stored as 0
-/// means "not computed" and is not checked).
-pub fn check_section_crcs(bytes: &FileBytes) -> Result<(), Damage> {
+/// Checks the data-section and summary-section CRCs of a finished file. A CRC stored as 0
+/// means "not computed" and is not checked, unless `crcs_required` (a file plunge wrote, which
+/// always computes them): then it is damage.
+pub fn check_section_crcs(bytes: &FileBytes, crcs_required: bool) -> Result<(), Damage> {
     let n = bytes.len();
     let footer_at = n.checked_sub((MAGIC.len() + FOOTER_RECORD) as u64).ok_or("too short for an MCAP footer")?;
     let footer = bytes.read(footer_at, FOOTER_RECORD as u64)?;
@@ -78,6 +92,12 @@ pub fn check_section_crcs(bytes: &FileBytes) -> Result<(), Damage> {
         return Err(format!("no data-end record at byte {data_end_at} (the footer's summary start is damaged?)"));
     }
     let data_crc = u32::from_le_bytes([data_end[9], data_end[10], data_end[11], data_end[12]]);
+    if crcs_required && data_crc == 0 {
+        return Err(format!("data-end record at byte {data_end_at}: a zero data-section CRC in a file plunge wrote (it always computes one): the file is damaged"));
+    }
+    if crcs_required && summary_start != 0 && summary_crc == 0 {
+        return Err(format!("footer at byte {footer_at}: a zero summary CRC in a file plunge wrote (it always computes one): the file is damaged"));
+    }
     if data_crc != 0 {
         let computed = bytes.crc32_of_prefix(data_end_at)?;
         if computed != data_crc {
@@ -111,14 +131,96 @@ fn indexed_record<'b>(bytes: &'b FileBytes, at: u64, length: u64, opcode: u8, wh
 }
 
 /// The decompressed contents of the chunk that `index` points to: the record checked against
-/// the index, its sizes bounded and its CRC checked.
-fn indexed_chunk_contents(bytes: &FileBytes, index: &ChunkIndex) -> Result<Vec<u8>, Damage> {
+/// the index (its times, sizes and compression are the index's), its sizes bounded and its
+/// CRC checked (a zero CRC is damage when `crcs_required`).
+fn indexed_chunk_contents(bytes: &FileBytes, index: &ChunkIndex, crcs_required: bool) -> Result<Vec<u8>, Damage> {
     let at = index.chunk_start_offset;
     let record = indexed_record(bytes, at, index.chunk_length, op::CHUNK, "chunk")?;
     match mcap::parse_record(op::CHUNK, &record[RECORD_PREFIX..]).map_err(|e| format!("chunk at byte {at}: {e}"))? {
-        Record::Chunk { header, data } => decompress_chunk(&header, &data).map_err(|e| format!("chunk at byte {at}: {e}")),
+        Record::Chunk { header, data } => {
+            let claims = (index.message_start_time, index.message_end_time, index.uncompressed_size, index.compressed_size, index.compression.as_str());
+            let holds = (header.message_start_time, header.message_end_time, header.uncompressed_size, header.compressed_size, header.compression.as_str());
+            if claims != holds {
+                return Err(format!(
+                    "the chunk index of the chunk at byte {at} does not describe it (index: log times {}–{} ns, {} bytes, {} compressed, `{}`; \
+                     chunk: {}–{} ns, {} bytes, {} compressed, `{}`): the summary is damaged",
+                    claims.0, claims.1, claims.2, claims.3, claims.4, holds.0, holds.1, holds.2, holds.3, holds.4
+                ));
+            }
+            decompress_chunk(&header, &data, crcs_required).map_err(|e| format!("chunk at byte {at}: {e}"))
+        }
         _ => Err(format!("chunk at byte {at}: not a chunk")),
     }
+}
+
+/// Checks that the messages of the chunk that `index` points to are what the index claims:
+/// log times within its time range and the channels of its message indexes.
+fn check_messages_against_index(index: &ChunkIndex, messages: &[Message<'static>]) -> Result<(), Damage> {
+    let at = index.chunk_start_offset;
+    if let Some(m) = messages.iter().find(|m| m.log_time < index.message_start_time || m.log_time > index.message_end_time) {
+        return Err(format!(
+            "chunk at byte {at}: {} message {} has log time {} ns, outside the {}–{} ns its chunk claims: the file is damaged",
+            m.channel.topic, m.sequence, m.log_time, index.message_start_time, index.message_end_time
+        ));
+    }
+    if !index.message_index_offsets.is_empty() {
+        let held: std::collections::BTreeSet<u16> = messages.iter().map(|m| m.channel.id).collect();
+        let indexed: std::collections::BTreeSet<u16> = index.message_index_offsets.keys().copied().collect();
+        if held != indexed {
+            return Err(format!(
+                "chunk at byte {at}: holds messages of channels {held:?}, its index lists channels {indexed:?}: the summary is damaged"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks what the summary's chunk indexes claim about the file's layout before any chunk is
+/// read: each points into the data section (`data_end`: where the data-end record starts),
+/// after the previous one, and none overlaps the next; the statistics count as many chunks.
+pub fn check_chunk_layout(summary: &mcap::Summary, data_end: u64) -> Result<(), Damage> {
+    let mut indexes: Vec<&ChunkIndex> = summary.chunk_indexes.iter().collect();
+    indexes.sort_by_key(|c| c.chunk_start_offset);
+    let mut previous_end = MAGIC.len() as u64;
+    for c in indexes {
+        let end = c.chunk_start_offset.checked_add(c.chunk_length).and_then(|e| e.checked_add(c.message_index_length));
+        match end {
+            Some(end) if c.chunk_start_offset >= previous_end && end <= data_end => previous_end = end,
+            _ => {
+                return Err(format!(
+                    "the chunk index of the chunk at byte {} (length {}, message indexes {}) overlaps another indexed chunk \
+                     or leaves the data section (bytes {}–{data_end}): the summary is damaged",
+                    c.chunk_start_offset,
+                    c.chunk_length,
+                    c.message_index_length,
+                    MAGIC.len()
+                ))
+            }
+        }
+        if c.message_start_time > c.message_end_time {
+            return Err(format!("the chunk index of the chunk at byte {} starts after it ends: the summary is damaged", c.chunk_start_offset));
+        }
+    }
+    if let Some(stats) = &summary.stats {
+        if stats.chunk_count as usize != summary.chunk_indexes.len() {
+            return Err(format!(
+                "the statistics count {} chunks, the summary indexes {}: the summary is damaged",
+                stats.chunk_count,
+                summary.chunk_indexes.len()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Where the data-end record of a finished file starts (the end of its data section).
+pub fn data_section_end(bytes: &FileBytes) -> Result<u64, Damage> {
+    let n = bytes.len();
+    let footer_at = n.checked_sub((MAGIC.len() + FOOTER_RECORD) as u64).ok_or("too short for an MCAP footer")?;
+    let footer = bytes.read(footer_at, FOOTER_RECORD as u64)?;
+    let summary_start = u64_at(&footer, 9).ok_or("footer cut")?;
+    let end = if summary_start == 0 { footer_at } else { summary_start };
+    end.checked_sub(DATA_END_RECORD as u64).ok_or_else(|| "too short for a data-end record".into())
 }
 
 /// The messages of the chunk that `index` points to, in chunk order, with the channels of
@@ -127,10 +229,14 @@ pub fn indexed_chunk_messages(
     bytes: &FileBytes,
     index: &ChunkIndex,
     channels: &HashMap<u16, Arc<Channel<'static>>>,
+    crcs_required: bool,
 ) -> Result<Vec<Message<'static>>, Damage> {
-    let plain = indexed_chunk_contents(bytes, index)?;
+    let plain = indexed_chunk_contents(bytes, index, crcs_required)?;
     let mut channels = channels.clone();
-    records_into_messages(&plain, &mut channels, None).map_err(|e| format!("chunk at byte {}: {e}", index.chunk_start_offset))
+    let messages =
+        records_into_messages(&plain, &mut channels, None).map_err(|e| format!("chunk at byte {}: {e}", index.chunk_start_offset))?;
+    check_messages_against_index(index, &messages)?;
+    Ok(messages)
 }
 
 /// The message at `offset` of the decompressed chunk that `index` points to (an entry of its
@@ -140,9 +246,10 @@ pub fn indexed_chunk_message_at(
     index: &ChunkIndex,
     offset: u64,
     channels: &HashMap<u16, Arc<Channel<'static>>>,
+    crcs_required: bool,
 ) -> Result<Message<'static>, Damage> {
     let at = index.chunk_start_offset;
-    let plain = indexed_chunk_contents(bytes, index)?;
+    let plain = indexed_chunk_contents(bytes, index, crcs_required)?;
     let not_a_message = || format!("chunk at byte {at}: its message index points to no message at byte {offset}");
     let (opcode, body) = usize::try_from(offset).ok().and_then(|o| record_at(&plain, o)).ok_or_else(not_a_message)?;
     if opcode != op::MESSAGE {
@@ -151,6 +258,7 @@ pub fn indexed_chunk_message_at(
     let mut messages = Vec::new();
     let mut channels = channels.clone();
     add_record(opcode, body, &mut channels, None, &mut messages).map_err(|e| format!("chunk at byte {at}: {e}"))?;
+    check_messages_against_index(index, &messages)?;
     messages.pop().ok_or_else(not_a_message)
 }
 
@@ -176,9 +284,18 @@ fn record_at(plain: &[u8], at: usize) -> Option<(u8, &[u8])> {
     Some((opcode, plain.get(at + RECORD_PREFIX..(at + RECORD_PREFIX).checked_add(len)?)?))
 }
 
+/// The CRC of a chunk's decompressed records (what its header's `uncompressed_crc` should
+/// hold), or why it cannot be computed.
+pub fn uncompressed_crc(header: &ChunkHeader, data: &[u8]) -> Result<u32, Damage> {
+    decompress_chunk(&ChunkHeader { uncompressed_crc: 0, ..header.clone() }, data, false).map(|plain| crc32fast::hash(&plain))
+}
+
 /// Decompresses a chunk's `data`, its declared size bounded by [`MAX_CHUNK_BYTES`] and its
-/// CRC checked.
-fn decompress_chunk(header: &ChunkHeader, data: &[u8]) -> Result<Vec<u8>, Damage> {
+/// CRC checked (a zero CRC is damage when `crcs_required`).
+fn decompress_chunk(header: &ChunkHeader, data: &[u8], crcs_required: bool) -> Result<Vec<u8>, Damage> {
+    if crcs_required && header.uncompressed_crc == 0 {
+        return Err("a zero CRC in a file plunge wrote (it always computes one): the chunk is damaged".into());
+    }
     let size = header.uncompressed_size;
     if size > MAX_CHUNK_BYTES {
         return Err(format!("declares {size} uncompressed bytes (more than the {MAX_CHUNK_BYTES} accepted)"));
@@ -214,8 +331,9 @@ pub fn chunk_messages(
     data: &[u8],
     channels: &mut HashMap<u16, Arc<Channel<'static>>>,
     schemas: Option<&mut HashMap<u16, Arc<mcap::Schema<'static>>>>,
+    crcs_required: bool,
 ) -> Result<Vec<Message<'static>>, Damage> {
-    records_into_messages(&decompress_chunk(header, data)?, channels, schemas)
+    records_into_messages(&decompress_chunk(header, data, crcs_required)?, channels, schemas)
 }
 
 /// The messages of a decompressed chunk, every record parsed within its bytes (see

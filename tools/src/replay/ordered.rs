@@ -137,7 +137,7 @@ impl<'a> OrderedMessages<'a> {
         };
         if loaded.is_none() {
             let bytes = file.linear_bytes().unwrap_or_default();
-            let (messages, damage) = linear_messages(bytes, &self.filter);
+            let (messages, damage) = linear_messages(bytes, &self.filter, file.crcs_required());
             *error = damage.map(|reason| ReplayError::Unavailable {
                 path: file.name().to_string(),
                 reason: format!("{reason}; the {} selected messages before it were read", messages.len()),
@@ -153,7 +153,7 @@ impl<'a> OrderedMessages<'a> {
 
 /// The messages `filter` selects from a file read from its start (no usable summary), sorted
 /// (stably) by log time, and the damage that ended the read early, if any.
-fn linear_messages(bytes: &[u8], filter: &MessageFilter) -> (Vec<Message<'static>>, Option<String>) {
+fn linear_messages(bytes: &[u8], filter: &MessageFilter, crcs_required: bool) -> (Vec<Message<'static>>, Option<String>) {
     let mut schemas = HashMap::new();
     let mut channels = HashMap::new();
     let mut messages = Vec::new();
@@ -163,7 +163,7 @@ fn linear_messages(bytes: &[u8], filter: &MessageFilter) -> (Vec<Message<'static
         let result = record.and_then(|r| {
             let read = if r.opcode == op::CHUNK {
                 match mcap::parse_record(r.opcode, r.body) {
-                    Ok(Record::Chunk { header, data }) => integrity::chunk_messages(&header, &data, &mut channels, Some(&mut schemas))
+                    Ok(Record::Chunk { header, data }) => integrity::chunk_messages(&header, &data, &mut channels, Some(&mut schemas), crcs_required)
                         .map(|ms| messages.extend(ms.into_iter().filter(|m| keeps(m)))),
                     Ok(_) => Ok(()),
                     Err(e) => Err(e.to_string()),

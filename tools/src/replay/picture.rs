@@ -23,6 +23,10 @@ use super::layout::{scale_bar_m, Layout, World};
 /// Panels drawn when no time is given, evenly spaced from the first frame to the last.
 pub const DEFAULT_PANELS: usize = 5;
 
+/// Most panels in one picture (a row of them: beyond this each is too narrow to read, and the
+/// image's memory grows with their number).
+pub const MAX_PANELS: usize = 24;
+
 /// What to draw.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PictureOptions {
@@ -161,6 +165,9 @@ pub fn draw_picture(file: &McapFile, out: &Path, options: &PictureOptions) -> Re
     let catalogue = FrameCatalogue::new(file)?;
     let times = match &options.times_s {
         Some(t) if t.is_empty() => return Err(ReplayError::Invalid("--times: no time given".into())),
+        Some(t) if t.len() > MAX_PANELS => {
+            return Err(ReplayError::Invalid(format!("--times: {} times given; a picture has at most {MAX_PANELS} panels", t.len())))
+        }
         Some(t) => t.clone(),
         None => {
             let (first, last) =
