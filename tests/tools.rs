@@ -230,6 +230,16 @@ fn resumed_and_sliced_recordings_are_not_complete_impacts_and_a_copy_is_a_duplic
     let (copy_reason, copy_key) = what("copy.mcap");
     assert_eq!((copy_reason, copy_key.is_some()), (None, true));
     assert_eq!(copy_key, run_key, "a copy is the same impact");
+    // Resumed from step 0 it is the whole run again, on the run's own bed: the same impact.
+    run_ok(plunge().arg("resume").arg(&run).arg("-o").arg(dir.join("again.mcap")).args(["--step", "0"]));
+    let bed_of = |name: &str| {
+        let metadata = Recording::open(&dir.join(name)).expect("open").metadata().expect("metadata");
+        metadata["run"].get("bed_file").cloned()
+    };
+    assert_eq!(bed_of("again.mcap"), bed_of("run.mcap"), "its bed is the run's bed, not the run");
+    let (again_reason, again_key) = what("again.mcap");
+    assert_eq!(again_reason, None, "a resume from step 0 is a whole run");
+    assert_eq!(again_key, run_key, "and the same impact as the run");
     std::fs::remove_dir_all(&dir).ok();
 }
 

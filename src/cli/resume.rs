@@ -53,8 +53,15 @@ impl ResumeCmd {
             .parse()?;
         let checkpoint = checkpoint_of(&recording, self.step)?;
         plunge_tools::stderrln!("resuming from step {} (t = {} s)", checkpoint.header.step, number(checkpoint.header.time_s));
+        // From step 0 the continuation is the whole run again, on the parent's own bed: its bed
+        // is that bed, not the parent recording (a later checkpoint's state is the parent's).
+        let parent_bed = recording.metadata_so_far().get("run").and_then(|m| m.get("bed_file")).map(std::path::PathBuf::from);
+        let bed = match parent_bed {
+            Some(bed) if checkpoint.header.step == 0 => bed,
+            _ => self.recording.clone(),
+        };
         let world = checkpoint.into_world(scene.walls().len());
         let impact = Impact::resume(&scene, world, surface_m).context("the checkpoint has no projectile")?;
-        record_impact(&scene, impact, &self.output, &self.record, &self.recording, self.json, self.progress.interval()?)
+        record_impact(&scene, impact, &self.output, &self.record, &bed, self.json, self.progress.interval()?)
     }
 }

@@ -123,7 +123,7 @@ pub fn power_law(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
 }
 
 /// The statistics of one group of runs. Runs are matched across speeds by bed seed for the
-/// bootstrap (one resample draws seeds, and every speed uses the runs of those seeds).
+/// bootstrap (one resample draws beds, and every speed uses the runs on those beds).
 pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> GroupStats {
     let mut by_speed: BTreeMap<u64, Vec<&RunStats>> = BTreeMap::new();
     for r in runs {
@@ -181,26 +181,33 @@ pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> Gro
     GroupStats { group: group.to_string(), points, fit, local_slopes }
 }
 
-/// 95 % CI of the exponent by resampling bed seeds with replacement (fixed RNG seed, so
+/// 95 % CI of the exponent by resampling beds (by [`RunStats::bed`]) with replacement (fixed RNG seed, so
 /// the same runs give the same interval).
 fn bootstrap_exponent(speeds: &[(f64, Vec<&RunStats>)]) -> Option<(f64, f64)> {
-    let mut seeds: Vec<u64> = speeds.iter().flat_map(|(_, rs)| rs.iter().map(|r| r.seed)).collect();
-    seeds.sort_unstable();
-    seeds.dedup();
+    // Beds in the order of their seeds (so that beds with one seed each resample exactly as
+    // by seed), each once.
+    let mut by_seed: Vec<(u64, &str)> = speeds.iter().flat_map(|(_, rs)| rs.iter().map(|r| (r.seed, r.bed.as_str()))).collect();
+    by_seed.sort_unstable();
+    let mut seeds: Vec<&str> = Vec::new();
+    for (_, bed) in by_seed {
+        if !seeds.contains(&bed) {
+            seeds.push(bed);
+        }
+    }
     if seeds.len() < 2 || speeds.len() < 2 {
         return None;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut exponents = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
     for _ in 0..BOOTSTRAP_RESAMPLES {
-        let draw: Vec<u64> = (0..seeds.len()).map(|_| seeds[rng.random_range(0..seeds.len())]).collect();
+        let draw: Vec<&str> = (0..seeds.len()).map(|_| seeds[rng.random_range(0..seeds.len())]).collect();
         let means: Vec<(f64, f64)> = speeds
             .iter()
             .filter_map(|(v, rs)| {
                 // Every run of a drawn bed counts (several runs of one bed, as `--allow-mixed`
                 // lets in, all count in the means too).
                 let depths: Vec<f64> =
-                    draw.iter().flat_map(|s| rs.iter().filter(move |r| r.seed == *s)).map(|r| r.max_depth_m).collect();
+                    draw.iter().flat_map(|s| rs.iter().filter(move |r| r.bed == *s)).map(|r| r.max_depth_m).collect();
                 (!depths.is_empty()).then(|| (*v, depths.iter().sum::<f64>() / depths.len() as f64))
             })
             .collect();

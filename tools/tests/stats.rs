@@ -695,6 +695,25 @@ fn power_law_exponent_and_its_bootstrap_interval() {
     assert!((lo - EXPONENT).abs() < 1e-12 && (hi - EXPONENT).abs() < 1e-12, "CI [{lo}, {hi}]");
 }
 
+/// The bootstrap resamples beds, not seed labels: runs on one bed that carry different seeds
+/// (CSV beds carry their scene's seed) resample together, as runs on one seed do; runs on two
+/// beds that share a seed label resample apart.
+#[test]
+fn the_bootstrap_resamples_beds_by_their_content_not_their_seed_labels() {
+    let runs = power_law_runs(0.05);
+    let refs: Vec<&RunStats> = runs.iter().collect();
+    let by_seed = group_stats("by seed", &refs, &FitOptions::default()).fit.expect("fit").exponent_ci95;
+    // The same beds under content keys and other seed labels: the same interval.
+    let relabelled: Vec<RunStats> =
+        runs.iter().map(|r| RunStats { bed: format!("content of bed {}", r.seed), seed: 7, ..r.clone() }).collect();
+    let refs: Vec<&RunStats> = relabelled.iter().collect();
+    assert_eq!(group_stats("by bed", &refs, &FitOptions::default()).fit.expect("fit").exponent_ci95, by_seed);
+    // All on one bed whatever their seeds: one bed, no interval.
+    let one_bed: Vec<RunStats> = runs.iter().map(|r| RunStats { bed: "one bed".into(), ..r.clone() }).collect();
+    let refs: Vec<&RunStats> = one_bed.iter().collect();
+    assert_eq!(group_stats("one bed", &refs, &FitOptions::default()).fit.expect("fit").exponent_ci95, None);
+}
+
 /// Mean, sample std, 95 % CI half-width with t(0.975, 4) = 2.7764 (checked in `t95`'s own
 /// test), by hand.
 fn hand_point(depths: &[f64]) -> (f64, f64, f64) {
@@ -736,6 +755,7 @@ fn grouped_statistics_match_a_hand_computation() {
     let mk = |v: f64, seed: u64, depth_mm: f64| RunStats {
         impact_speed_m_per_s: v,
         seed,
+        bed: format!("seed {seed}"),
         max_depth_m: depth_mm * 1e-3,
         ..template.clone()
     };

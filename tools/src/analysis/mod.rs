@@ -25,8 +25,12 @@ pub struct RunStats {
     pub projectile_diameter_m: f64,
     /// Projectile density (kg/m³).
     pub projectile_density_kg_per_m3: f64,
-    /// Bed seed.
+    /// Bed seed (the scene's; a CSV bed has none of its own, see `bed`).
     pub seed: u64,
+    /// The bed's identity: its content hash at launch (`run.bed_content_sha256`), or `seed N`
+    /// for recordings made before it was recorded. Two runs on one bed share it, whatever
+    /// their seeds say (CSV beds carry the scene's seed); the bootstrap resamples beds by it.
+    pub bed: String,
     /// Bed grain diameter d (m).
     pub grain_diameter_m: f64,
     /// Surface height y_s the depth is measured from (m).
@@ -80,6 +84,7 @@ struct RunParams {
     density: f64,
     mass: f64,
     seed: u64,
+    bed: String,
     grain_diameter: f64,
     width: f64,
     gravity: f64,
@@ -115,6 +120,10 @@ fn params(rec: &Recording) -> Result<RunParams, RecordingError> {
         density: n("scene", "projectile.density_kg_per_m3")?,
         mass: n("scene", "projectile.mass_kg")?,
         seed: n("scene", "seed")? as u64,
+        bed: match metadata.get("run").and_then(|r| r.get(plunge_schemas::metadata::BED_CONTENT_SHA256)) {
+            Some(hash) => hash.clone(),
+            None => format!("seed {}", n("scene", "seed")?),
+        },
         grain_diameter: 2.0 * n("scene", "bed.radius_m")?,
         width: n("scene", "box.width_m")?,
         gravity: gravity.iter().map(|g| g * g).sum::<f64>().sqrt(),
@@ -225,6 +234,7 @@ pub fn analyse_in_full_with(rec: &Recording, surface: SurfaceDefinition) -> Resu
         projectile_diameter_m: p.diameter,
         projectile_density_kg_per_m3: p.density,
         seed: p.seed,
+        bed: p.bed.clone(),
         grain_diameter_m: p.grain_diameter,
         surface_height_m: p.surface,
         max_depth_m: descent.max_depth.0,

@@ -373,7 +373,7 @@ fn main() -> ExitCode {
         .iter()
         .map(|label| {
             let members: Vec<&RunStats> = runs.iter().filter(|(g, _)| g == label).map(|(_, r)| r).collect();
-            let mut seeds: Vec<u64> = members.iter().map(|r| r.seed).collect();
+            let mut seeds: Vec<&str> = members.iter().map(|r| r.bed.as_str()).collect();
             seeds.sort_unstable();
             seeds.dedup();
             if (2..FEW_BEDS).contains(&seeds.len()) {
