@@ -568,19 +568,25 @@ fn recover_reads_on_past_every_damage_and_reports_each_stretch_skipped() {
     let chunks = &summary.chunk_indexes;
     let mut damaged = input.clone();
     damaged[(attachment.offset + attachment.length - 8) as usize] ^= 1;
-    let (a, b) = (&chunks[3], &chunks[6]);
+    let (a, b) = (&chunks[1], &chunks[3]);
     damaged[(a.compressed_data_offset().expect("offset") + a.compressed_size / 2) as usize] ^= 0x20;
     // The length field of chunk b: its record claims to end 5 bytes early.
     let length_at = b.chunk_start_offset as usize + 1;
     let length = u64::from_le_bytes(damaged[length_at..length_at + 8].try_into().expect("8 bytes"));
     damaged[length_at..length_at + 8].copy_from_slice(&(length - 5).to_le_bytes());
+    // The length field of chunk c claims it runs on over the whole next chunk: that next chunk
+    // is still read (reading goes on at the next intact chunk, not at the claimed end).
+    let c = &chunks[5];
+    let length_at = c.chunk_start_offset as usize + 1;
+    let length = u64::from_le_bytes(damaged[length_at..length_at + 8].try_into().expect("8 bytes"));
+    damaged[length_at..length_at + 8].copy_from_slice(&(length + chunks[6].chunk_length + 100).to_le_bytes());
 
     let (out, report) = sliced(&damaged, &SliceOptions { recover: true, ..SliceOptions::default() });
     assert_valid(&out);
     let count = |c: &mcap::records::ChunkIndex| summary.stream_chunk(&input, c).expect("chunk").count();
     let all = messages(&input);
     let kept = messages(&out);
-    assert_eq!(kept.len(), all.len() - count(a) - count(b), "every message but those of the two damaged chunks");
+    assert_eq!(kept.len(), all.len() - count(a) - count(b) - count(c), "every message but those of the three damaged chunks");
     assert!(kept.iter().all(|m| all.contains(m)), "nothing changed");
     let damage = report.damage.as_ref().expect("damage");
     assert_eq!(damage.at.offset, attachment.offset, "the first damage is the attachment's");
@@ -589,7 +595,8 @@ fn recover_reads_on_past_every_damage_and_reports_each_stretch_skipped() {
     let skipped: Vec<(u64, u64)> = resumed.skipped.iter().map(|s| (s.from, s.to)).collect();
     assert_eq!(skipped[0], (a.chunk_start_offset, a.chunk_start_offset + a.chunk_length), "{resumed:?}");
     assert!(skipped.iter().any(|(from, _)| *from == b.chunk_start_offset), "{resumed:?}");
-    assert_eq!(skipped.last().map(|s| s.1), chunks.get(7).map(|c| c.chunk_start_offset), "resynced at the next chunk: {resumed:?}");
+    assert!(skipped.iter().any(|s| s.1 == chunks[4].chunk_start_offset), "resynced at the chunk after b: {resumed:?}");
+    assert!(skipped.iter().any(|s| (s.0, s.1) == (c.chunk_start_offset, chunks[6].chunk_start_offset)), "c skipped up to the next chunk: {resumed:?}");
     let text = report.to_string();
     assert!(text.contains(&format!("bytes {}–{} skipped", a.chunk_start_offset, a.chunk_start_offset + a.chunk_length)), "{text}");
 }

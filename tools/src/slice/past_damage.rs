@@ -2,9 +2,9 @@
 //! the next record it can trust, skips every further record that fails its own CRC or does
 //! not parse, and reports each stretch it skipped.
 //!
-//! The next record is where the damaged one claims to end, if a record starts there; otherwise
-//! (its length field is damaged, or the bytes are garbage) the input is searched forward for
-//! an anchor: a chunk record that decodes and passes its own (non-zero) CRC, or the data-end
+//! The next record is where the damaged one claims to end, if a record starts there before the
+//! next anchor; otherwise (its length field is damaged, or the bytes are garbage) the next
+//! anchor, found by searching the input forward: a chunk record that decodes and passes its own (non-zero) CRC, or the data-end
 //! record. A chunk's CRC makes a false anchor as unlikely as an undetected damaged chunk.
 //! Channels and schemas whose records were damaged are taken from the summary when its own CRC
 //! holds, so the chunks after them still decode.
@@ -47,11 +47,7 @@ impl<W: Write + Seek> Slicer<'_, W> {
     /// fails only when the output cannot be written.
     pub(super) fn read_past(&mut self, input: &[u8], damaged: RecordAt) -> Result<Resumed, McapError> {
         self.channels_from_summary(input);
-        let start = damaged
-            .claimed_end(input)
-            .and_then(|e| usize::try_from(e).ok())
-            .filter(|&e| e > damaged.offset as usize && framing(input, e).is_some())
-            .unwrap_or_else(|| anchor_after(input, damaged.offset as usize + 1));
+        let start = next_after_damage(input, damaged.offset as usize, damaged.claimed_end(input));
         let mut skipped = Vec::new();
         let mut at = start;
         while at < end_of_records(input) {
@@ -75,12 +71,17 @@ impl<W: Write + Seek> Slicer<'_, W> {
             match used {
                 Ok(()) => {}
                 Err(Stop::Output(error)) => return Err(error),
-                Err(Stop::Input { error, chunk, .. }) => skipped.push(Skipped {
-                    from: at as u64,
-                    to: end as u64,
-                    reason: reason(&error),
-                    messages_dropped: if let ChunkLoss::Dropped(n) = chunk { n } else { 0 },
-                }),
+                Err(Stop::Input { error, chunk, .. }) => {
+                    let next = next_after_damage(input, at, Some(end as u64));
+                    skipped.push(Skipped {
+                        from: at as u64,
+                        to: next as u64,
+                        reason: reason(&error),
+                        messages_dropped: if let ChunkLoss::Dropped(n) = chunk { n } else { 0 },
+                    });
+                    at = next;
+                    continue;
+                }
             }
             at = end;
         }
@@ -110,6 +111,18 @@ impl<W: Write + Seek> Slicer<'_, W> {
             let _ = self.record(Record::Channel(channel), at);
         }
     }
+}
+
+/// Where to go on after the damaged record at `at`: where it claims to end, if a record starts
+/// there before the next anchor (so the records after it are read); else the next anchor (its
+/// length field may be what is damaged, and a claimed end past the next intact chunk would
+/// skip that chunk).
+fn next_after_damage(input: &[u8], at: usize, claimed_end: Option<u64>) -> usize {
+    let anchor = anchor_after(input, at + 1);
+    claimed_end
+        .and_then(|e| usize::try_from(e).ok())
+        .filter(|&e| e > at && e <= anchor && (e == anchor || framing(input, e).is_some()))
+        .unwrap_or(anchor)
 }
 
 /// Where the top-level records of `input` end: before its end magic, if it has one.
