@@ -698,21 +698,18 @@ impl<'o, W: Write + Seek> Slicer<'o, W> {
         if let Some(error) = decoded.error {
             return Err(Stop::Input { at, chunk: ChunkLoss::Dropped(messages()), error });
         }
-        // A chunk's body is its header and its records, nothing more: a length field that
-        // claims more bytes (damaged) would make the next record be looked for in the wrong place.
-        if let Ok(Record::Chunk { header, .. }) = parse_record(op::CHUNK, &bytes[RECORD_PREFIX..]) {
+        // The chunk decoded, so its record parses; its header is checked twice more.
+        if let Ok(Record::Chunk { header, data }) = parse_record(op::CHUNK, &bytes[RECORD_PREFIX..]) {
+            // A chunk's body is its header and its records, nothing more: a length field that
+            // claims more bytes (damaged) would make the next record be looked for in the wrong place.
             let holds = (8 + 8 + 8 + 4 + 4 + 8) as u64 + header.compression.len() as u64 + header.compressed_size;
             let claims = (bytes.len() - RECORD_PREFIX) as u64;
             if claims != holds {
                 return Err(Stop::Input { at, chunk: ChunkLoss::Dropped(messages()), error: McapError::BadChunkLength { header: holds, available: claims } });
             }
-        }
-        if self.crcs_required {
-            if let Ok(Record::Chunk { header, data }) = parse_record(op::CHUNK, &bytes[RECORD_PREFIX..]) {
-                if header.uncompressed_crc == 0 {
-                    let calculated = crate::replay::integrity::uncompressed_crc(&header, &data).unwrap_or(0);
-                    return Err(Stop::Input { at, chunk: ChunkLoss::Dropped(messages()), error: McapError::BadChunkCrc { saved: 0, calculated } });
-                }
+            if self.crcs_required && header.uncompressed_crc == 0 {
+                let calculated = crate::replay::integrity::uncompressed_crc(&header, &data).unwrap_or(0);
+                return Err(Stop::Input { at, chunk: ChunkLoss::Dropped(messages()), error: McapError::BadChunkCrc { saved: 0, calculated } });
             }
         }
         decoded.records.into_iter().try_for_each(|record| self.record(record, at))

@@ -86,10 +86,10 @@ impl McapFile {
         let finished = integrity::has_footer(&bytes);
         let crcs_required = integrity::written_by_plunge(&bytes);
         let summary = if finished {
-            integrity::check_section_crcs(&bytes, crcs_required).map_err(damaged)?;
+            let data_end = integrity::check_section_crcs(&bytes, crcs_required).map_err(damaged)?;
             match bytes.summary().map_err(|e| damaged(format!("summary unreadable: {e}")))? {
                 Some(s) if !s.chunk_indexes.is_empty() => {
-                    integrity::check_chunk_layout(&s, integrity::data_section_end(&bytes).map_err(damaged)?).map_err(damaged)?;
+                    integrity::check_chunk_layout(&s, data_end).map_err(damaged)?;
                     Some(s)
                 }
                 Some(_) => {

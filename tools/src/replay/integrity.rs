@@ -69,8 +69,9 @@ pub fn has_footer(bytes: &FileBytes) -> bool {
 
 /// Checks the data-section and summary-section CRCs of a finished file. A CRC stored as 0
 /// means "not computed" and is not checked, unless `crcs_required` (a file plunge wrote, which
-/// always computes them): then it is damage.
-pub fn check_section_crcs(bytes: &FileBytes, crcs_required: bool) -> Result<(), Damage> {
+/// always computes them): then it is damage. Returns where the data-end record starts (the
+/// end of the data section).
+pub fn check_section_crcs(bytes: &FileBytes, crcs_required: bool) -> Result<u64, Damage> {
     let n = bytes.len();
     let footer_at = n.checked_sub((MAGIC.len() + FOOTER_RECORD) as u64).ok_or("too short for an MCAP footer")?;
     let footer = bytes.read(footer_at, FOOTER_RECORD as u64)?;
@@ -116,7 +117,7 @@ pub fn check_section_crcs(bytes: &FileBytes, crcs_required: bool) -> Result<(), 
             ));
         }
     }
-    Ok(())
+    Ok(data_end_at)
 }
 
 /// The record (opcode, length and body) that an index puts at `at` with `length` bytes, if it
@@ -211,16 +212,6 @@ pub fn check_chunk_layout(summary: &mcap::Summary, data_end: u64) -> Result<(), 
         }
     }
     Ok(())
-}
-
-/// Where the data-end record of a finished file starts (the end of its data section).
-pub fn data_section_end(bytes: &FileBytes) -> Result<u64, Damage> {
-    let n = bytes.len();
-    let footer_at = n.checked_sub((MAGIC.len() + FOOTER_RECORD) as u64).ok_or("too short for an MCAP footer")?;
-    let footer = bytes.read(footer_at, FOOTER_RECORD as u64)?;
-    let summary_start = u64_at(&footer, 9).ok_or("footer cut")?;
-    let end = if summary_start == 0 { footer_at } else { summary_start };
-    end.checked_sub(DATA_END_RECORD as u64).ok_or_else(|| "too short for a data-end record".into())
 }
 
 /// The messages of the chunk that `index` points to, in chunk order, with the channels of
