@@ -30,7 +30,7 @@ use plunge::record::read::read_checkpoint;
 use plunge::record::{
     CheckpointData, LogLevel, ProjectileContext, RecordError, Recorder, RecorderOptions, ViewerGeometry,
 };
-use plunge::run::Impact;
+use plunge::run::{Impact, ImpactMonitors, ImpactSink};
 use plunge::scene::{Scene, WallName};
 use common::{describe, plunge_cmd, run_ok, scene_toml, section, set, TempDir};
 use plunge_schemas::{foxglove as fg, plunge as pb, topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
@@ -389,6 +389,12 @@ impl StepSink for Tee {
             events: view.contact_events.to_vec(),
         });
         self.recorder.end_step(view)
+    }
+}
+
+impl ImpactSink for Tee {
+    fn observed(&mut self, step: u64, monitors: impl FnOnce() -> ImpactMonitors) -> Result<(), RecordError> {
+        self.recorder.observed(step, monitors)
     }
 }
 

@@ -94,6 +94,8 @@ impl StepSink for SleepInvariants {
     }
 }
 
+impl plunge::run::ImpactSink for SleepInvariants {}
+
 #[test]
 fn an_impact_wakes_the_discs_it_pushes_and_the_ledger_closes() {
     // The bed falls asleep while the projectile flies 2 mm at 5 m/s (0.4 ms), then is hit.

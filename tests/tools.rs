@@ -183,10 +183,10 @@ fn status_reports_a_failed_task_and_only_missing_arrays_list_just_the_tasks_to_r
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// A resumed continuation and a slice say what they are, so `plunge-stats` keeps them out of
-/// ensembles; a copy of a run is the same impact as the run.
+/// A slice says what it is, so `plunge-stats` keeps it out of ensembles; a copy of a run and
+/// the run resumed (a whole run) are the same impact as the run.
 #[test]
-fn resumed_and_sliced_recordings_are_not_complete_impacts_and_a_copy_is_a_duplicate() {
+fn sliced_recordings_are_not_complete_impacts_and_a_copy_or_a_resumed_run_is_a_duplicate() {
     use plunge_tools::analysis::analyse;
     use plunge_tools::provenance::{content_key, incomplete};
     use plunge_tools::recording::Recording;
@@ -223,14 +223,13 @@ fn resumed_and_sliced_recordings_are_not_complete_impacts_and_a_copy_is_a_duplic
     let (run_reason, run_key) = what("run.mcap");
     assert_eq!(run_reason, None, "the run is complete");
     let (resumed, resumed_key) = what("resumed.mcap");
-    let resumed = resumed.expect("resumed is partial");
-    assert!(resumed.contains("resumed from") && resumed.contains(&format!("step {first_checkpoint}")), "{resumed}");
-    assert_ne!(resumed_key, run_key, "the resumed run's parent is the run, not its bed");
+    assert_eq!(resumed, None, "a resumed run is a whole run");
+    assert_eq!(resumed_key, run_key, "and the same impact as the run");
     assert!(what("sliced.mcap").0.expect("sliced is partial").starts_with("sliced"));
     let (copy_reason, copy_key) = what("copy.mcap");
     assert_eq!((copy_reason, copy_key.is_some()), (None, true));
     assert_eq!(copy_key, run_key, "a copy is the same impact");
-    // Resumed from step 0 it is the whole run again, on the run's own bed: the same impact.
+    // Resumed from step 0 too, on the run's own bed.
     run_ok(plunge().arg("resume").arg(&run).arg("-o").arg(dir.join("again.mcap")).args(["--step", "0"]));
     let bed_of = |name: &str| {
         let metadata = Recording::open(&dir.join(name)).expect("open").metadata().expect("metadata");

@@ -105,9 +105,14 @@ pub mod viewer {
 pub mod metadata {
     /// The record of a run's identity (kind, seed, speed, bed file and its SHA-256, …).
     pub const RUN: &str = "run";
-    /// Key of [`RUN`]: the step a resumed run started from (its parent is `bed_file`, whose
-    /// SHA-256 is `bed_sha256`); absent for a run from step 0.
+    /// Key of [`RUN`] in recordings of plunge before session 19: the step a resumed run started
+    /// from, the recording holding only the continuation (its parent is `bed_file`).
     pub const RESUMED_AT_STEP: &str = "resumed_at_step";
+    /// Key of [`RUN`]: a whole run that `plunge resume` continued from its checkpoint at this
+    /// step, the messages up to it copied from [`CONTINUED_FROM_FILE`].
+    pub const CONTINUED_FROM_STEP: &str = "continued_from_step";
+    /// Key of [`RUN`]: the recording a continued run's first part was copied from.
+    pub const CONTINUED_FROM_FILE: &str = "continued_from_file";
     /// Key of [`RUN`]: the SHA-256 of the bed at launch, discs and springs (what the impact
     /// physically starts from, whatever the bed file's bytes).
     pub const BED_CONTENT_SHA256: &str = "bed_content_sha256";

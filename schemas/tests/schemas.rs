@@ -304,6 +304,24 @@ fn checkpoint_round_trip_is_bit_exact() {
         plunge::Spring::new(2, u32::MAX, -2.0e-9),
     ];
     let mut fbb = FlatBufferBuilder::new();
+    // As plunge's encoder: a −0.0 equals a field's default 0.0, and left out it reads back +0.0.
+    fbb.force_defaults(true);
+    let open = [plunge::OpenContact::new(1, 3, 2.5e-3), plunge::OpenContact::new(2, u32::MAX - 1, f64::MIN_POSITIVE)];
+    let open_contacts = Some(fbb.create_vector(&open));
+    let impact = Some(plunge::ImpactMonitors::create(
+        &mut fbb,
+        &plunge::ImpactMonitorsArgs {
+            first_contact_s: Some(1.0e-5),
+            arrest_since_s: None,
+            descent_over: true,
+            max_depth_m: f64::NEG_INFINITY,
+            time_of_max_depth_s: -0.0,
+            peak_deceleration_m_per_s2: 1.0 / 3.0,
+            max_overlap_ratio: 0.07,
+            launch_total_energy_j: -1.0e-300,
+            asleep_disc_steps: u64::MAX,
+        },
+    ));
     let args = plunge::CheckpointArgs {
         step: 77,
         time_s: 7.7e-4,
@@ -331,6 +349,8 @@ fn checkpoint_round_trip_is_bit_exact() {
         calm_steps: Some(fbb.create_vector(&[0u32, 7, 0, u32::MAX, 1])),
         slept_j: 0.7,
         lever_arm_work_j: 0.25,
+        impact,
+        open_contacts,
     };
     let root = plunge::Checkpoint::create(&mut fbb, &args);
     plunge::finish_checkpoint_buffer(&mut fbb, root);
@@ -378,6 +398,13 @@ fn checkpoint_round_trip_is_bit_exact() {
     let calm: Vec<u32> = c.calm_steps().expect("calm_steps").iter().collect();
     assert_eq!((asleep, calm, c.slept_j()), (vec![true, false, true, false, false], vec![0, 7, 0, u32::MAX, 1], 0.7));
     assert_eq!(c.lever_arm_work_j(), 0.25);
+    let open: Vec<(u32, u32, u64)> = c.open_contacts().expect("open contacts").iter().map(|o| (o.first(), o.second(), o.peak_normal_force_n().to_bits())).collect();
+    assert_eq!(open, [(1, 3, 2.5e-3f64.to_bits()), (2, u32::MAX - 1, f64::MIN_POSITIVE.to_bits())]);
+    let m = c.impact().expect("impact monitors");
+    assert_eq!((m.first_contact_s(), m.arrest_since_s(), m.descent_over()), (Some(1.0e-5), None, true));
+    let bits = [m.max_depth_m(), m.time_of_max_depth_s(), m.peak_deceleration_m_per_s2(), m.max_overlap_ratio(), m.launch_total_energy_j()].map(f64::to_bits);
+    assert_eq!(bits, [f64::NEG_INFINITY, -0.0, 1.0 / 3.0, 0.07, -1.0e-300].map(f64::to_bits));
+    assert_eq!(m.asleep_disc_steps(), u64::MAX);
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use std::time::Duration;
 
-use plunge::physics::StepSink;
+use plunge::run::ImpactSink;
 use plunge::run::{Impact, ImpactError, ImpactProgress, RunSummary};
 
 use super::signals;
@@ -31,7 +31,7 @@ impl ProgressArgs {
 
 /// Runs `impact` into `sink` until it ends or a stop signal comes, printing a progress row
 /// every `every` of wall-clock time (none without).
-pub fn run_with_rows<S: StepSink>(impact: &mut Impact, sink: &mut S, every: Option<Duration>) -> Result<RunSummary, ImpactError<S::Error>> {
+pub fn run_with_rows<S: ImpactSink>(impact: &mut Impact, sink: &mut S, every: Option<Duration>) -> Result<RunSummary, ImpactError<S::Error>> {
     let mut rows = ProgressRows::default();
     let mut print = |p: &ImpactProgress| rows.print(p);
     impact.run_with_progress(sink, signals::stop_flag(), every.map(|every| (every, &mut print as _)))

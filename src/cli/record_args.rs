@@ -101,9 +101,9 @@ pub fn run_metadata(kind: &str, scene: &Scene, step: &TimeStep, bed: Option<&Pat
     put("steps_per_contact", step.steps_per_contact.to_string());
     put("stability_limit_s", step.stability_limit_s.to_string());
     put("dt_above_stability_limit", step.unstable.to_string());
-    put("viewer_time_scale", options.viewer_time_scale.to_string());
-    put("frame_interval_s", options.frame_interval_s.to_string());
-    put("sample_interval_s", options.sample_interval_s.to_string());
+    for (key, value) in recording_options(options) {
+        put(key, value);
+    }
     if let Some(path) = bed {
         put("bed_file", path.display().to_string());
         if let Ok(hash) = plunge::record::metadata::file_sha256(path) {
@@ -111,6 +111,41 @@ pub fn run_metadata(kind: &str, scene: &Scene, step: &TimeStep, bed: Option<&Pat
         }
     }
     m
+}
+
+/// The `run` metadata keys of what a recording holds and how often: with them a resumed run
+/// records its continuation as its parent recorded the first part.
+fn recording_options(o: &RecorderOptions) -> [(&'static str, String); 7] {
+    [
+        ("viewer_time_scale", o.viewer_time_scale.to_string()),
+        ("frame_interval_s", o.frame_interval_s.to_string()),
+        ("viewer_interval_s", o.viewer_interval_s.to_string()),
+        ("sample_interval_s", o.sample_interval_s.to_string()),
+        ("checkpoint_interval_s", o.checkpoint_interval_s.unwrap_or(f64::INFINITY).to_string()),
+        ("contact_events", o.contact_events.to_string()),
+        ("contact_forces", o.contact_forces.to_string()),
+    ]
+}
+
+/// The recording options a recording's `run` metadata names ([`run_metadata`]); the file's
+/// compression settings are the impact defaults (they change no message).
+pub fn recorded_options(run: &BTreeMap<String, String>) -> anyhow::Result<RecorderOptions> {
+    let get = |key: &str| {
+        run.get(key).ok_or_else(|| anyhow::anyhow!("its run metadata has no {key} (recorded before plunge recorded its recording options)"))
+    };
+    let number = |key: &str| -> anyhow::Result<f64> { get(key)?.parse().map_err(|e| anyhow::anyhow!("run.{key}: {e}")) };
+    let flag = |key: &str| -> anyhow::Result<bool> { get(key)?.parse().map_err(|e| anyhow::anyhow!("run.{key}: {e}")) };
+    let checkpoint = number("checkpoint_interval_s")?;
+    Ok(RecorderOptions {
+        viewer_time_scale: number("viewer_time_scale")?,
+        frame_interval_s: number("frame_interval_s")?,
+        viewer_interval_s: number("viewer_interval_s")?,
+        sample_interval_s: number("sample_interval_s")?,
+        checkpoint_interval_s: (checkpoint != f64::INFINITY).then_some(checkpoint),
+        contact_events: flag("contact_events")?,
+        contact_forces: flag("contact_forces")?,
+        ..RecorderOptions::impact()
+    })
 }
 
 /// Starts a recording of `scene` at `path`.
@@ -121,6 +156,18 @@ pub fn create_recorder(
     dt_s: f64,
     projectile: Option<ProjectileContext>,
     run: BTreeMap<String, String>,
+) -> anyhow::Result<Recorder> {
+    create_recorder_with(path, scene, options, dt_s, projectile, vec![("scene".into(), flatten(scene)), ("run".into(), run)])
+}
+
+/// [`create_recorder`] with the given metadata records.
+pub fn create_recorder_with(
+    path: &Path,
+    scene: &Scene,
+    options: RecorderOptions,
+    dt_s: f64,
+    projectile: Option<ProjectileContext>,
+    metadata: Vec<(String, BTreeMap<String, String>)>,
 ) -> anyhow::Result<Recorder> {
     let walls = &scene.container.walls;
     let geometry = ViewerGeometry {
@@ -137,7 +184,7 @@ pub fn create_recorder(
         dt_s,
         geometry,
         projectile,
-        vec![("scene".into(), flatten(scene)), ("run".into(), run)],
+        metadata,
         vec![("scene.toml".into(), "application/toml".into(), scene_toml.into_bytes())],
     )?)
 }

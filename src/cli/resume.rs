@@ -1,20 +1,26 @@
-//! `plunge resume`: continue an impact recording from one of its checkpoints, bit for bit.
+//! `plunge resume`: continue an impact recording from one of its checkpoints into a whole run.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use plunge_tools::output::refuse_same_file;
+use plunge::record::metadata::flatten;
 use plunge::record::read::checkpoint_of;
-use plunge_tools::number::number;
-use plunge_tools::recording::Recording;
+use plunge::record::Recorder;
 use plunge::run::Impact;
 use plunge::scene::Scene;
+use plunge_schemas::metadata::{CONTINUED_FROM_FILE, CONTINUED_FROM_STEP, OUTCOME, RESUMED_AT_STEP, RUN, SCENE};
+use plunge_schemas::topics;
+use plunge_tools::number::number;
+use plunge_tools::output::refuse_same_file;
+use plunge_tools::recording::Recording;
 
 use super::progress::ProgressArgs;
-use super::record_args::RecordArgs;
-use super::run::{record_impact, SURFACE_KEY};
+use super::record_args::{create_recorder_with, recorded_options};
+use super::run::{projectile_context, report_recorded, run_recorded, SURFACE_KEY};
 
-/// Continue an impact from a checkpoint of its recording.
+/// Continue an impact from a checkpoint of its recording: the output is the whole run, the
+/// recording's messages up to the checkpoint and the continuation, recorded as the original
+/// was (its summary and statistics those of the uninterrupted run).
 #[derive(clap::Args, Debug)]
 pub struct ResumeCmd {
     /// The impact recording (from `plunge run`).
@@ -22,11 +28,9 @@ pub struct ResumeCmd {
     /// Step of the checkpoint to resume from [default: the last one].
     #[arg(long)]
     step: Option<u64>,
-    /// Output recording of the continued run.
+    /// Output recording of the whole run.
     #[arg(long, short = 'o')]
     output: PathBuf,
-    #[command(flatten)]
-    record: RecordArgs,
     #[command(flatten)]
     progress: ProgressArgs,
     /// Print the summary as one JSON object.
@@ -42,26 +46,64 @@ impl ResumeCmd {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
         refuse_same_file(&self.recording, "recording to resume", &self.output)?;
         plunge_tools::output::PartialFile::check_destination(&self.output)?;
+        let progress = self.progress.interval()?;
+        let name = self.recording.display().to_string();
         let recording = Recording::open_with(&self.recording, self.allow_unfinished)?;
-        let toml = recording.attachment("scene.toml")?.context("the recording has no scene.toml attachment")?;
-        let scene = Scene::from_toml(std::str::from_utf8(&toml)?, &format!("scene.toml attached to {}", self.recording.display()))?;
-        let surface_m: f64 = recording
-            .metadata_so_far()
-            .get("run")
-            .and_then(|m| m.get(SURFACE_KEY))
-            .with_context(|| format!("{}: its run metadata has no surface height (not an impact recording?)", self.recording.display()))?
+        let metadata = recording.metadata_so_far().clone();
+        let run = metadata.get(RUN).with_context(|| format!("{name}: no run metadata (not a plunge recording?)"))?;
+        anyhow::ensure!(run.get("kind").is_some_and(|k| k == "impact"), "{name}: not an impact recording (run.kind is not impact)");
+        if let Some(step) = run.get(RESUMED_AT_STEP) {
+            anyhow::bail!("{name} holds only the tail, from step {step}, of a run resumed by an older plunge: resume its parent instead");
+        }
+        let toml = recording.attachment("scene.toml")?.with_context(|| format!("{name}: the recording has no scene.toml attachment"))?;
+        let scene = Scene::from_toml(std::str::from_utf8(&toml)?, &format!("scene.toml attached to {name}"))?;
+        let surface_m: f64 = run
+            .get(SURFACE_KEY)
+            .with_context(|| format!("{name}: its run metadata has no surface height (not an impact recording?)"))?
             .parse()?;
+        let options = recorded_options(run).with_context(|| format!("{name}: cannot record the continuation as the run was recorded"))?;
         let checkpoint = checkpoint_of(&recording, self.step)?;
-        plunge_tools::stderrln!("resuming from step {} (t = {} s)", checkpoint.header.step, number(checkpoint.header.time_s));
-        // From step 0 the continuation is the whole run again, on the parent's own bed: its bed
-        // is that bed, not the parent recording (a later checkpoint's state is the parent's).
-        let parent_bed = recording.metadata_so_far().get("run").and_then(|m| m.get("bed_file")).map(std::path::PathBuf::from);
-        let bed = match parent_bed {
-            Some(bed) if checkpoint.header.step == 0 => bed,
-            _ => self.recording.clone(),
-        };
+        let step = checkpoint.header.step;
+        if let Some(end) = metadata.get(OUTCOME).and_then(|o| o.get("steps")).and_then(|s| s.parse::<u64>().ok()) {
+            anyhow::ensure!(step < end, "{name}: the run ended at step {end}, so its checkpoint at step {step} has nothing to continue (give the --step of an earlier one)");
+        }
+        let monitors = checkpoint.impact.with_context(|| {
+            format!("{name}: the checkpoint at step {step} carries no impact monitors (recorded by an older plunge), so the run cannot be continued as a whole run")
+        })?;
+        plunge_tools::stderrln!("resuming from step {step} (t = {} s)", number(checkpoint.header.time_s));
         let world = checkpoint.into_world(scene.walls().len());
-        let impact = Impact::resume(&scene, world, surface_m).context("the checkpoint has no projectile")?;
-        record_impact(&scene, impact, &self.output, &self.record, &bed, self.json, self.progress.interval()?)
+        let impact = Impact::resume(&scene, world, surface_m, &monitors).context("the checkpoint has no projectile")?;
+        // The parent's records (its identity: bed, scene, launch), noting where it was continued.
+        let mut run = run.clone();
+        run.insert(CONTINUED_FROM_STEP.into(), step.to_string());
+        run.insert(CONTINUED_FROM_FILE.into(), name.clone());
+        let scene_record = metadata.get(SCENE).cloned().unwrap_or_else(|| flatten(&scene));
+        let records = vec![(SCENE.to_string(), scene_record), (RUN.to_string(), run)];
+        let dt = scene.time.dt_s;
+        let mut recorder = create_recorder_with(&self.output, &scene, options, dt, Some(projectile_context(&impact)), records)?;
+        copy_first_part(&recording, step, &mut recorder).with_context(|| format!("{name}: copying its messages up to step {step}"))?;
+        recorder.continue_after(&impact.world, monitors.launch_total_energy_j);
+        let online = run_recorded(&scene, impact, recorder, progress)?;
+        report_recorded(&scene, &online, &self.output, self.json)
     }
 }
+
+/// Copies every message of `recording` up to and including its `/checkpoint` of `step` (the
+/// last message the run wrote for that step) into `recorder`, but the static `/tf`, which
+/// every recording starts with of its own.
+fn copy_first_part(recording: &Recording, step: u64, recorder: &mut Recorder) -> anyhow::Result<()> {
+    for message in recording.every_message() {
+        let message = message?;
+        if message.topic == topics::TF {
+            continue;
+        }
+        let last = message.topic == topics::CHECKPOINT
+            && plunge_schemas::plunge::root_as_checkpoint(&message.data).is_ok_and(|c| c.step() == step);
+        recorder.copy(&message.topic, message.log_time_ns, message.data)?;
+        if last {
+            return Ok(());
+        }
+    }
+    anyhow::bail!("the messages end before the checkpoint of step {step}")
+}
+

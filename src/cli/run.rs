@@ -8,7 +8,8 @@ use plunge::bed::BedState;
 use plunge_tools::output::{refuse_same_file, PartialFile};
 use plunge::record::metadata::flatten;
 use plunge::record::read::read_bed;
-use plunge::record::{LogLevel, ProjectileContext, RecorderOptions};
+use plunge::record::{LogLevel, ProjectileContext, Recorder, RecorderOptions};
+use plunge::run::ImpactSink;
 use plunge::run::names::{bed_file_name, impact_file_name};
 use plunge::run::{Impact, RunSummary, StopReason};
 use plunge::scene::Scene;
@@ -143,42 +144,33 @@ pub fn record_impact(
     json: bool,
     progress: Option<Duration>,
 ) -> anyhow::Result<std::process::ExitCode> {
-    let (online, stats) = record_and_analyse(scene, impact, path, record, bed_path, progress)?;
+    let online = record_run(scene, impact, path, record.options(RecorderOptions::impact())?, bed_path, progress)?;
+    report_recorded(scene, &online, path, json)
+}
+
+/// Prints what the recording at `path` of a run that ended with `online` says: the offline
+/// analysis of the file just written (the same numbers as `plunge-stats` gives for it, by
+/// construction) and the online timing; the exit status says how the run ended.
+pub fn report_recorded(scene: &Scene, online: &RunSummary, path: &Path, json: bool) -> anyhow::Result<std::process::ExitCode> {
+    let stats = plunge_tools::analysis::analyse(&plunge_tools::recording::Recording::open(path)?)?;
     plunge_tools::stderrln!("wrote {}", path.display());
     if stats.overlap_beyond_validity {
         plunge_tools::stderrln!("warning: {}", overlap_warning(stats.max_overlap_ratio, scene));
     }
     if json {
-        plunge_tools::stdoutln!("{}", serde_json::json!({ "analysis": stats, "timing": timing(&online) }));
+        plunge_tools::stdoutln!("{}", serde_json::json!({ "analysis": stats, "timing": timing(online) }));
     } else {
         plunge_tools::stdout!("{}", stats.report());
-        print_timing(&online);
+        print_timing(online);
     }
-    Ok(exit_status(&online))
+    Ok(exit_status(online))
 }
 
-/// Runs `impact` recorded at `path` (the file is finished whatever happens) and analyses
-/// the recording; returns the online summary and the offline statistics.
-fn record_and_analyse(
-    scene: &Scene,
-    impact: Impact,
-    path: &Path,
-    record: &RecordArgs,
-    bed_path: &Path,
-    progress: Option<Duration>,
-) -> anyhow::Result<(RunSummary, plunge_tools::analysis::RunStats)> {
-    let online = record_run(scene, impact, path, record.options(RecorderOptions::impact())?, bed_path, progress)?;
-    // The summary is the offline analysis of the file just written: the same numbers as
-    // `plunge-stats` gives for it, by construction.
-    let stats = plunge_tools::analysis::analyse(&plunge_tools::recording::Recording::open(path)?)?;
-    Ok((online, stats))
-}
-
-/// Runs `impact` recorded at `path`, finishing the file whatever happens, with a progress row
-/// on stderr every `progress` of wall-clock time; returns the online summary.
+/// Runs `impact`, just launched, recorded at `path`, finishing the file whatever happens, with
+/// a progress row on stderr every `progress` of wall-clock time; returns the online summary.
 pub fn record_run(
     scene: &Scene,
-    mut impact: Impact,
+    impact: Impact,
     path: &Path,
     options: RecorderOptions,
     bed_path: &Path,
@@ -187,15 +179,22 @@ pub fn record_run(
     let dt = scene.time.dt_s;
     let mut run = run_metadata("impact", scene, &scene.time, Some(bed_path), &options);
     run.insert(SURFACE_KEY.into(), impact.surface_m.to_string());
-    if impact.world.step > 0 {
-        // Resumed: `bed_file` (and its SHA-256) is the parent recording.
-        run.insert(plunge_schemas::metadata::RESUMED_AT_STEP.into(), impact.world.step.to_string());
-    } else {
-        run.insert(plunge_schemas::metadata::BED_CONTENT_SHA256.into(), plunge::run::identity::launch_bed_sha256(&impact.world, impact.projectile));
-    }
-    let context = ProjectileContext { index: impact.projectile, surface_m: impact.surface_m };
-    let mut recorder = create_recorder(path, scene, options, dt, Some(context), run)?;
+    run.insert(plunge_schemas::metadata::BED_CONTENT_SHA256.into(), plunge::run::identity::launch_bed_sha256(&impact.world, impact.projectile));
+    let mut recorder = create_recorder(path, scene, options, dt, Some(projectile_context(&impact)), run)?;
     recorder.start(&impact.world, dt)?;
+    recorder.observed(impact.world.step, || impact.monitors())?;
+    run_recorded(scene, impact, recorder, progress)
+}
+
+/// Where the recorder of `impact` finds the projectile and measures depth from.
+pub fn projectile_context(impact: &Impact) -> ProjectileContext {
+    ProjectileContext { index: impact.projectile, surface_m: impact.surface_m }
+}
+
+/// Steps `impact` to its end into `recorder` (started, or continued from a checkpoint),
+/// finishing the file whatever happens; returns the online summary.
+pub fn run_recorded(scene: &Scene, mut impact: Impact, mut recorder: Recorder, progress: Option<Duration>) -> anyhow::Result<RunSummary> {
+    let dt = scene.time.dt_s;
     let result = run_with_rows(&mut impact, &mut recorder, progress);
     let (step, time_s) = (impact.world.step, impact.world.step as f64 * dt);
     let close = || -> Result<(), plunge::record::RecordError> {
@@ -205,9 +204,12 @@ pub fn record_run(
                     recorder.log(step, time_s, LogLevel::Warning, overlap_warning(s.max_overlap_ratio, scene))?;
                 }
                 let mut outcome = flatten(s);
-                // Wall-clock figures differ between identical runs: printed, never recorded.
-                outcome.remove("wall_time_s");
-                outcome.remove("steps_per_s");
+                // Wall-clock figures differ between identical runs, and the neighbour-list
+                // rebuilds between a run and its resumed twin (a resume rebuilds): printed,
+                // never recorded.
+                for key in ["wall_time_s", "steps_per_s", "neighbour_rebuilds"] {
+                    outcome.remove(key);
+                }
                 recorder.metadata("outcome", outcome)?;
             }
             Err(e) => {
@@ -215,7 +217,7 @@ pub fn record_run(
                 recorder.metadata("outcome", [("error".to_string(), e.to_string())].into())?;
             }
         }
-        recorder.finish(&impact.world, dt).map(|_| ())
+        recorder.finish_with(&impact.world, dt, Some(impact.monitors())).map(|_| ())
     };
     let closed = close();
     // The run's own error comes first: when it is the recorder's (a full disk), what the

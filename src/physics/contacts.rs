@@ -84,28 +84,44 @@ pub struct ContactSet {
 /// `second = wall_body(wall_index)`.
 pub type SpringRecord = (u32, u32, f64);
 
+/// The largest normal force of an open contact as `(first, second, peak_normal_n)`, for
+/// checkpoints (walls as in [`SpringRecord`]).
+pub type PeakRecord = (u32, u32, f64);
+
 impl ContactSet {
     /// All non-zero springs, sorted by (first, second).
     pub fn springs(&self, projectile: Option<usize>) -> Vec<SpringRecord> {
+        self.records(projectile, |m| m.spring_m)
+    }
+
+    /// The peak normal force of every open contact, sorted by (first, second); empty unless
+    /// contact events are detected (only then are peaks kept).
+    pub fn open_contacts(&self, projectile: Option<usize>) -> Vec<PeakRecord> {
+        self.records(projectile, |m| m.peak_normal_n)
+    }
+
+    /// `(first, second, value)` of every candidate whose `value` is non-zero, sorted.
+    fn records(&self, projectile: Option<usize>, value: impl Fn(&ContactMemory) -> f64) -> Vec<(u32, u32, f64)> {
         let mut out = Vec::new();
         for i in 0..self.bed.first.len().saturating_sub(1) {
             for k in self.bed.first[i] as usize..self.bed.first[i + 1] as usize {
-                if self.bed.memory[k].spring_m != 0.0 {
-                    out.push((i as u32, self.bed.second[k], self.bed.memory[k].spring_m));
+                let v = value(&self.bed.memory[k]);
+                if v != 0.0 {
+                    out.push((i as u32, self.bed.second[k], v));
                 }
             }
         }
         if let Some(p) = projectile {
             for (j, m) in self.projectile.index.iter().zip(&self.projectile.memory) {
-                if m.spring_m != 0.0 {
-                    out.push(((*j).min(p as u32), (*j).max(p as u32), m.spring_m));
+                if value(m) != 0.0 {
+                    out.push(((*j).min(p as u32), (*j).max(p as u32), value(m)));
                 }
             }
         }
         for (w, list) in self.walls.iter().enumerate() {
             for (j, m) in list.index.iter().zip(&list.memory) {
-                if m.spring_m != 0.0 {
-                    out.push((*j, wall_body(w), m.spring_m));
+                if value(m) != 0.0 {
+                    out.push((*j, wall_body(w), value(m)));
                 }
             }
         }
@@ -116,39 +132,40 @@ impl ContactSet {
     /// A contact set holding exactly `springs` (as written by [`ContactSet::springs`]), to be
     /// turned into full candidate lists by the next neighbour rebuild, which keeps them.
     pub fn from_springs(springs: &[SpringRecord], bed_len: usize, projectile: Option<usize>, wall_count: usize) -> Self {
-        let mut set = ContactSet { walls: vec![PartnerList::default(); wall_count], ..ContactSet::default() };
-        let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); bed_len];
-        let mut projectile_partners = Vec::new();
+        Self::from_memory(springs, &[], bed_len, projectile, wall_count)
+    }
+
+    /// [`from_springs`](Self::from_springs) with the peaks of the open contacts too (as
+    /// written by [`ContactSet::open_contacts`]): a run restarted with them reports the
+    /// contacts it continues as the uninterrupted run does.
+    pub fn from_memory(springs: &[SpringRecord], peaks: &[PeakRecord], bed_len: usize, projectile: Option<usize>, wall_count: usize) -> Self {
+        let mut memory: std::collections::BTreeMap<(u32, u32), ContactMemory> = std::collections::BTreeMap::new();
         for &(a, b, spring_m) in springs {
-            let memory = ContactMemory { spring_m, peak_normal_n: 0.0 };
+            memory.entry((a, b)).or_default().spring_m = spring_m;
+        }
+        for &(a, b, peak_normal_n) in peaks {
+            memory.entry((a, b)).or_default().peak_normal_n = peak_normal_n;
+        }
+        let mut set = ContactSet { walls: vec![PartnerList::default(); wall_count], ..ContactSet::default() };
+        let mut rows: Vec<Vec<(u32, ContactMemory)>> = vec![Vec::new(); bed_len];
+        // In (first, second) order: every list below fills sorted ascending.
+        for ((a, b), m) in memory {
             let wall = (u32::MAX - b) as usize;
             if wall < wall_count {
-                let list = &mut set.walls[wall];
-                list.index.push(a);
-                list.memory.push(memory);
+                set.walls[wall].index.push(a);
+                set.walls[wall].memory.push(m);
             } else if Some(b as usize) == projectile || Some(a as usize) == projectile {
-                projectile_partners.push((a.min(b), memory));
+                set.projectile.index.push(a.min(b));
+                set.projectile.memory.push(m);
             } else if (a as usize) < bed_len {
-                rows[a as usize].push((b, spring_m));
+                rows[a as usize].push((b, m));
             }
         }
-        projectile_partners.sort_by_key(|p| p.0);
-        for (j, m) in projectile_partners {
-            set.projectile.index.push(j);
-            set.projectile.memory.push(m);
-        }
-        for list in &mut set.walls {
-            let mut pairs: Vec<(u32, ContactMemory)> = list.index.iter().copied().zip(list.memory.iter().copied()).collect();
-            pairs.sort_by_key(|p| p.0);
-            list.index = pairs.iter().map(|p| p.0).collect();
-            list.memory = pairs.iter().map(|p| p.1).collect();
-        }
         set.bed.first.push(0);
-        for mut row in rows {
-            row.sort_by_key(|r| r.0);
-            for (j, spring_m) in row {
+        for row in rows {
+            for (j, m) in row {
                 set.bed.second.push(j);
-                set.bed.memory.push(ContactMemory { spring_m, peak_normal_n: 0.0 });
+                set.bed.memory.push(m);
             }
             set.bed.first.push(set.bed.second.len() as u32);
         }

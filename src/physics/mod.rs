@@ -19,7 +19,7 @@ pub mod stepper;
 pub mod walls;
 
 pub use contact_forces::ContactForceRecord;
-pub use contacts::{ContactEvent, ContactEventKind, ContactMemory, ContactSet, SpringRecord};
+pub use contacts::{ContactEvent, ContactEventKind, ContactMemory, ContactSet, PeakRecord, SpringRecord};
 pub use energy::EnergyLedger;
 pub use error::StepError;
 pub use forces::{ForceContext, PairLaws};

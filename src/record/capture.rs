@@ -2,7 +2,8 @@
 
 use glam::DVec2;
 
-use crate::physics::{ContactEvent, ContactForceRecord, EnergyLedger, Particles, SpringRecord, StepView, World};
+use crate::physics::{ContactEvent, ContactForceRecord, EnergyLedger, Particles, PeakRecord, SpringRecord, StepView, World};
+use crate::run::ImpactMonitors;
 
 
 /// Step index and exact simulated time of a message.
@@ -95,10 +96,15 @@ pub struct CheckpointData {
     pub particles: Particles,
     /// Non-zero tangential springs.
     pub springs: Vec<SpringRecord>,
+    /// Peak normal force of each open contact (empty unless contact events are detected).
+    pub open_contacts: Vec<PeakRecord>,
     /// Energy ledger.
     pub ledger: EnergyLedger,
     /// Calm steps of each disc towards sleeping (empty without sleeping).
     pub calm_steps: Vec<u32>,
+    /// An impact's running monitors after this step (`None` outside impacts, and in
+    /// checkpoints recorded before plunge carried them).
+    pub impact: Option<ImpactMonitors>,
 }
 
 impl CheckpointData {
@@ -109,8 +115,10 @@ impl CheckpointData {
             dt_s: view.dt_s,
             particles: view.particles.clone(),
             springs: view.contacts.springs(view.particles.projectile()),
+            open_contacts: view.contacts.open_contacts(view.particles.projectile()),
             ledger: *view.ledger,
             calm_steps: view.calm_steps.to_vec(),
+            impact: None,
         }
     }
 
@@ -120,7 +128,7 @@ impl CheckpointData {
         let projectile = self.particles.projectile();
         let bed_len = self.particles.bed_len();
         World {
-            contacts: crate::physics::ContactSet::from_springs(&self.springs, bed_len, projectile, wall_count),
+            contacts: crate::physics::ContactSet::from_memory(&self.springs, &self.open_contacts, bed_len, projectile, wall_count),
             particles: self.particles,
             step: self.header.step,
             ledger: self.ledger,
@@ -159,6 +167,14 @@ pub enum LogLevel {
     Error,
 }
 
+/// Whether messages of `topic` are written in chunks of their own: the bulky ones (frames,
+/// viewer scenes, contact events and forces, checkpoints), so that a reader of the projectile
+/// track and the ledger (`plunge-stats`) never decompresses them.
+pub(crate) fn own_chunk(topic: &str) -> bool {
+    use plunge_schemas::topics;
+    [topics::PARTICLES_STATE, topics::PARTICLES_SCENE, topics::CONTACTS, topics::CONTACT_FORCES, topics::CHECKPOINT].contains(&topic)
+}
+
 /// A message for the writer thread.
 #[derive(Debug)]
 pub(crate) enum Packet {
@@ -169,6 +185,8 @@ pub(crate) enum Packet {
     ContactForces(ContactForcesData),
     Checkpoint(Box<CheckpointData>),
     Log { header: RecordHeader, level: LogLevel, message: String },
+    /// A message of another recording, written as it is (a resumed run's first part).
+    Copied { topic: String, log_time_ns: u64, data: Vec<u8> },
     Metadata { name: String, metadata: std::collections::BTreeMap<String, String> },
     Finish,
 }
@@ -177,6 +195,10 @@ impl Packet {
     /// Whether the packet is large (a frame, contact events or forces, a checkpoint): sent
     /// to the writer at once rather than batched with small ones.
     pub(crate) fn is_bulk(&self) -> bool {
-        matches!(self, Self::Frame { .. } | Self::Contacts(_) | Self::ContactForces(_) | Self::Checkpoint(_))
+        match self {
+            Self::Frame { .. } | Self::Contacts(_) | Self::ContactForces(_) | Self::Checkpoint(_) => true,
+            Self::Copied { topic, .. } => own_chunk(topic),
+            _ => false,
+        }
     }
 }

@@ -290,6 +290,10 @@ pub fn contact_forces(fbb: &mut FlatBufferBuilder<'_>, c: &ContactForcesData) ->
 /// `plunge.Checkpoint` (exact f64).
 pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8> {
     fbb.reset();
+    // Every scalar written, even one equal to its default: a −0.0 equals the default 0.0, and
+    // left out it would read back as +0.0 (a restart is bit for bit only with its sign). Only here: the
+    // builder is shared with the other messages' encoders.
+    fbb.force_defaults(true);
     let p = &c.particles;
     let mut column = |values: &mut dyn Iterator<Item = f64>| {
         let v: Vec<f64> = values.collect();
@@ -308,9 +312,29 @@ pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8
     let torque = column(&mut p.contact_torque_n_m.iter().copied());
     let springs: Vec<pb::Spring> = c.springs.iter().map(|(a, b, s)| pb::Spring::new(*a, *b, *s)).collect();
     let springs = fbb.create_vector(&springs);
+    let open_contacts = (!c.open_contacts.is_empty()).then(|| {
+        let open: Vec<pb::OpenContact> = c.open_contacts.iter().map(|(a, b, f)| pb::OpenContact::new(*a, *b, *f)).collect();
+        fbb.create_vector(&open)
+    });
     let sleeping = !c.calm_steps.is_empty();
     let asleep = sleeping.then(|| fbb.create_vector(&p.asleep));
     let calm_steps = sleeping.then(|| fbb.create_vector(&c.calm_steps));
+    let impact = c.impact.map(|m| {
+        pb::ImpactMonitors::create(
+            fbb,
+            &pb::ImpactMonitorsArgs {
+                first_contact_s: m.descent.first_contact_s,
+                arrest_since_s: m.descent.arrest_since_s,
+                descent_over: m.descent.over,
+                max_depth_m: m.descent.max_depth_m,
+                time_of_max_depth_s: m.descent.time_of_max_depth_s,
+                peak_deceleration_m_per_s2: m.peak_deceleration_m_per_s2,
+                max_overlap_ratio: m.max_overlap_ratio,
+                launch_total_energy_j: m.launch_total_energy_j,
+                asleep_disc_steps: m.asleep_disc_steps,
+            },
+        )
+    });
     let l = &c.ledger;
     let root = pb::Checkpoint::create(
         fbb,
@@ -341,8 +365,11 @@ pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8
             calm_steps,
             slept_j: l.slept_j,
             lever_arm_work_j: l.lever_arm_work_j,
+            impact,
+            open_contacts,
         },
     );
     fbb.finish(root, None);
+    fbb.force_defaults(false);
     fbb.finished_data().to_vec()
 }

@@ -28,6 +28,9 @@ pub enum RecordError {
         /// The writer's error.
         source: Box<RecordError>,
     },
+    /// A copied message is on a topic this recording has no channel for.
+    #[error("no channel for the topic {0} of a copied message (the recordings were made with different options)")]
+    UnknownTopic(String),
     /// The writer thread panicked.
     #[error("the recording writer thread panicked")]
     WriterPanicked,

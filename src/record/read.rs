@@ -11,6 +11,8 @@ use super::capture::{CheckpointData, RecordHeader};
 use super::metadata::{OUTCOME, SETTLED, SETTLED_STEP, STOP_REASON};
 use super::error::RecordError;
 use crate::physics::{DiscSpec, EnergyLedger, Particles};
+use crate::run::ImpactMonitors;
+use plunge_tools::analysis::descent::DescentState;
 
 /// The checkpoint at `step` (or the last one) of the recording at `path`. Only the chunks
 /// holding `/checkpoint` are decompressed (through plunge-tools' reader), not the frames.
@@ -151,6 +153,10 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
         dt_s: c.dt_s(),
         particles,
         springs,
+        open_contacts: c
+            .open_contacts()
+            .map(|o| o.iter().map(|o| (o.first(), o.second(), o.peak_normal_force_n())).collect())
+            .unwrap_or_default(),
         ledger: EnergyLedger {
             kinetic_j: c.kinetic_j(),
             rotational_j: c.rotational_j(),
@@ -162,5 +168,18 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
             lever_arm_work_j: c.lever_arm_work_j(),
         },
         calm_steps,
+        impact: c.impact().map(|m| ImpactMonitors {
+            descent: DescentState {
+                first_contact_s: m.first_contact_s(),
+                arrest_since_s: m.arrest_since_s(),
+                over: m.descent_over(),
+                max_depth_m: m.max_depth_m(),
+                time_of_max_depth_s: m.time_of_max_depth_s(),
+            },
+            peak_deceleration_m_per_s2: m.peak_deceleration_m_per_s2(),
+            max_overlap_ratio: m.max_overlap_ratio(),
+            launch_total_energy_j: m.launch_total_energy_j(),
+            asleep_disc_steps: m.asleep_disc_steps(),
+        }),
     })
 }

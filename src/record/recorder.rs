@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 
 use crate::physics::{StepSink, StepView, World};
+use crate::run::{ImpactMonitors, ImpactSink};
 
 use super::capture::{
     CheckpointData, ContactBatch, ContactForcesData, EnergyData, FrameData, LogLevel, Packet, ProjectileData, RecordHeader,
@@ -51,6 +52,9 @@ pub struct Recorder {
     max_overlap_since_sample: f64,
     /// The last step the recorder saw (at `start` or in `end_step`); a failed step is not seen.
     seen_step: Option<u64>,
+    /// An impact's checkpoint of the step just taken, waiting for the impact's monitors after
+    /// that step ([`ImpactSink::observed`]); sent without them before anything else is.
+    pending_checkpoint: Option<Box<CheckpointData>>,
 }
 
 impl Recorder {
@@ -65,11 +69,14 @@ impl Recorder {
         attachments: Vec<(String, String, Vec<u8>)>,
     ) -> Result<Self, RecordError> {
         let every = |s: f64| RecorderOptions::steps(s, dt_s);
+        let sample_every = every(options.sample_interval_s);
         let recorder = Self {
             frame_every: every(options.frame_interval_s),
             viewer_every: every(options.viewer_interval_s),
-            sample_every: every(options.sample_interval_s),
-            checkpoint_every: options.checkpoint_interval_s.map(every),
+            sample_every,
+            // On a sample step, so that a run resumed there carries nothing over from the
+            // steps since the previous sample (see `max_overlap_since_sample`).
+            checkpoint_every: options.checkpoint_interval_s.map(|s| sample_every.saturating_mul(RecorderOptions::steps(s, dt_s * sample_every as f64))),
             contact_events: options.contact_events,
             contact_forces: options.contact_forces,
             projectile,
@@ -77,6 +84,7 @@ impl Recorder {
             start_total_j: None,
             max_overlap_since_sample: 0.0,
             seen_step: None,
+            pending_checkpoint: None,
             path: path.to_path_buf(),
             writer: WriterThread::spawn(RecordingStart {
                 path: path.to_path_buf(),
@@ -99,24 +107,60 @@ impl Recorder {
         self.checkpoint(&view)
     }
 
-    /// Records an exact checkpoint of the state in `view`.
+    /// Records an exact checkpoint of the state in `view`; an impact's waits for the
+    /// impact's monitors ([`ImpactSink::observed`]).
     pub fn checkpoint(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
-        self.writer.send(Packet::Checkpoint(Box::new(CheckpointData::capture(view))))
+        self.send_pending_checkpoint()?;
+        let checkpoint = Box::new(CheckpointData::capture(view));
+        if self.projectile.is_some() {
+            self.pending_checkpoint = Some(checkpoint);
+            Ok(())
+        } else {
+            self.writer.send(Packet::Checkpoint(checkpoint))
+        }
+    }
+
+    fn send_pending_checkpoint(&mut self) -> Result<(), RecordError> {
+        match self.pending_checkpoint.take() {
+            Some(checkpoint) => self.writer.send(Packet::Checkpoint(checkpoint)),
+            None => Ok(()),
+        }
+    }
+
+    /// Continues a recording whose first part, up to the state of `world` (the checkpoint a
+    /// run resumes from), was copied in with [`copy`](Self::copy): nothing is recorded for
+    /// that step again, and energy balances count from the launch's total energy.
+    pub fn continue_after(&mut self, world: &World, launch_total_energy_j: f64) {
+        self.start_total_j = Some(launch_total_energy_j);
+        self.seen_step = Some(world.step);
+    }
+
+    /// Writes a message of another recording as it is, on this recording's channel of `topic`.
+    pub fn copy(&mut self, topic: &str, log_time_ns: u64, data: Vec<u8>) -> Result<(), RecordError> {
+        self.writer.send(Packet::Copied { topic: topic.to_string(), log_time_ns, data })
     }
 
     /// Writes a `/log` message.
     pub fn log(&mut self, step: u64, time_s: f64, level: LogLevel, message: impl Into<String>) -> Result<(), RecordError> {
+        self.send_pending_checkpoint()?;
         self.writer.send(Packet::Log { header: RecordHeader { step, time_s }, level, message: message.into() })
     }
 
     /// Writes a metadata record.
     pub fn metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) -> Result<(), RecordError> {
+        self.send_pending_checkpoint()?;
         self.writer.send(Packet::Metadata { name: name.to_string(), metadata })
     }
 
     /// Records the final frame, samples and checkpoint of `world`, then finishes the file.
-    pub fn finish(mut self, world: &World, dt_s: f64) -> Result<RecordingSummary, RecordError> {
+    pub fn finish(self, world: &World, dt_s: f64) -> Result<RecordingSummary, RecordError> {
+        self.finish_with(world, dt_s, None)
+    }
+
+    /// [`finish`](Self::finish), the final checkpoint carrying an impact's `monitors`.
+    pub fn finish_with(mut self, world: &World, dt_s: f64, monitors: Option<ImpactMonitors>) -> Result<RecordingSummary, RecordError> {
         let view = world.view(dt_s, &[]);
+        self.send_pending_checkpoint()?;
         self.flush_contacts()?;
         // What end_step already wrote for this step is not written twice; a step it never
         // saw (the one that failed) gets everything.
@@ -130,7 +174,8 @@ impl Recorder {
             self.writer.send(Packet::Frame { frame: Box::new(FrameData::capture(&view)), particles: frame, scene })?;
         }
         if unseen || self.checkpoint_every.is_none_or(|k| world.step % k != 0) {
-            self.checkpoint(&view)?;
+            let checkpoint = CheckpointData { impact: monitors, ..CheckpointData::capture(&view) };
+            self.writer.send(Packet::Checkpoint(Box::new(checkpoint)))?;
         }
         self.close()
     }
@@ -143,6 +188,7 @@ impl Recorder {
 
     /// Finishes the file without a final state (the last state recorded stays the last).
     pub fn close(mut self) -> Result<RecordingSummary, RecordError> {
+        self.send_pending_checkpoint()?;
         self.flush_contacts()?;
         let WriteStats { messages, message_bytes } = self.writer.finish()?;
         let file_bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
@@ -197,6 +243,7 @@ impl StepSink for Recorder {
     }
 
     fn end_step(&mut self, view: &StepView<'_>) -> Result<(), RecordError> {
+        self.send_pending_checkpoint()?;
         let step = view.step;
         self.seen_step = Some(step);
         if self.contact_events && !view.contact_events.is_empty() {
@@ -206,7 +253,10 @@ impl StepSink for Recorder {
         self.max_overlap_since_sample = self.max_overlap_since_sample.max(view.tally.max_overlap_ratio);
         let frame = step % self.frame_every == 0;
         let scene = step % self.viewer_every == 0;
-        if frame || self.batch.events.len() >= MAX_BATCHED_EVENTS {
+        let checkpoint = self.checkpoint_every.is_some_and(|k| step % k == 0);
+        // Flushed at a checkpoint too: a run resumed there has no events of its first part to
+        // carry over.
+        if frame || checkpoint || self.batch.events.len() >= MAX_BATCHED_EVENTS {
             self.flush_contacts()?;
         }
         if step % self.sample_every == 0 {
@@ -219,10 +269,25 @@ impl StepSink for Recorder {
             let header = RecordHeader { step, time_s: view.time_s };
             self.writer.send(Packet::ContactForces(ContactForcesData { header, forces: view.contact_forces.to_vec() }))?;
         }
-        if self.checkpoint_every.is_some_and(|k| step % k == 0) {
+        if checkpoint {
             self.checkpoint(view)?;
         }
         Ok(())
+    }
+}
+
+impl ImpactSink for Recorder {
+    /// Sends the checkpoint of step `step`, if one waits, with the impact's monitors.
+    fn observed(&mut self, step: u64, monitors: impl FnOnce() -> ImpactMonitors) -> Result<(), RecordError> {
+        match self.pending_checkpoint.take() {
+            Some(mut checkpoint) => {
+                if checkpoint.header.step == step {
+                    checkpoint.impact = Some(monitors());
+                }
+                self.writer.send(Packet::Checkpoint(checkpoint))
+            }
+            None => Ok(()),
+        }
     }
 }
 

@@ -11,7 +11,7 @@ use flatbuffers::FlatBufferBuilder;
 use mcap::records::MessageHeader;
 use plunge_schemas::{topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
-use super::capture::Packet;
+use super::capture::{own_chunk, Packet};
 use plunge_tools::output::PartialFile;
 use super::encode::{self, ViewerGeometry};
 use super::error::RecordError;
@@ -59,11 +59,12 @@ struct Channels {
 }
 
 impl Channels {
-    fn header(&mut self, topic: &str, log_time: u64) -> MessageHeader {
-        let k = self.ids.iter().position(|(t, _)| *t == topic).unwrap_or(0);
+    /// The header of the next message on `topic`'s channel.
+    fn header(&mut self, topic: &str, log_time: u64) -> Result<MessageHeader, RecordError> {
+        let k = self.ids.iter().position(|(t, _)| *t == topic).ok_or_else(|| RecordError::UnknownTopic(topic.to_string()))?;
         let sequence = self.sequences[k];
         self.sequences[k] += 1;
-        MessageHeader { channel_id: self.ids[k].1, sequence, log_time, publish_time: log_time }
+        Ok(MessageHeader { channel_id: self.ids[k].1, sequence, log_time, publish_time: log_time })
     }
 }
 
@@ -116,7 +117,7 @@ impl WriterThread {
         }
         let mut fbb = FlatBufferBuilder::new();
         let tf = encode::static_transform(&mut fbb);
-        writer.write_to_known_channel(&channels.header(topics::TF, 0), &tf)?;
+        writer.write_to_known_channel(&channels.header(topics::TF, 0)?, &tf)?;
         let (sender, receiver) = sync_channel(QUEUE_DEPTH);
         let handle = std::thread::Builder::new()
             .name("plunge-recorder".into())
@@ -240,7 +241,15 @@ fn write_loop(
     let mut put = |writer: &mut mcap::Writer<BufWriter<File>>, topic: &str, t: u64, bytes: &[u8]| {
         stats.messages += 1;
         stats.message_bytes += bytes.len() as u64;
-        writer.write_to_known_channel(&channels.header(topic, t), bytes)
+        let own = own_chunk(topic);
+        if own {
+            writer.flush()?;
+        }
+        writer.write_to_known_channel(&channels.header(topic, t)?, bytes)?;
+        if own {
+            writer.flush()?;
+        }
+        Ok::<(), RecordError>(())
     };
     // A disconnected sender (the stepper thread died) finishes the file like `Finish`.
     for packet in receiver.iter().flatten() {
@@ -248,41 +257,26 @@ fn write_loop(
             Packet::Frame { frame, particles, scene } => {
                 let t = log_time(frame.header.time_s);
                 if particles {
-                    writer.flush()?;
                     put(&mut writer, topics::PARTICLES_STATE, t, &encode::particle_frame(&mut fbb, &frame))?;
                 }
                 if scene {
-                    writer.flush()?;
                     put(&mut writer, topics::PARTICLES_SCENE, t, &encode::scene_update(&mut fbb, &frame, t, &geometry))?;
                 }
-                writer.flush()?;
             }
             Packet::Projectile(s) => {
                 put(&mut writer, topics::PROJECTILE_STATE, log_time(s.header.time_s), &encode::projectile(&mut fbb, &s))?
             }
             Packet::Energy(e) => put(&mut writer, topics::ENERGY, log_time(e.header.time_s), &encode::energy(&mut fbb, &e))?,
-            // Contact batches get chunks of their own, so that a reader of the projectile track
-            // and the ledger (`plunge-stats`) never decompresses them.
-            Packet::Contacts(c) => {
-                writer.flush()?;
-                put(&mut writer, topics::CONTACTS, log_time(c.header.time_s), &encode::contacts(&mut fbb, &c))?;
-                writer.flush()?;
-            }
-            // In chunks of their own, as contact events.
+            Packet::Contacts(c) => put(&mut writer, topics::CONTACTS, log_time(c.header.time_s), &encode::contacts(&mut fbb, &c))?,
             Packet::ContactForces(c) => {
-                writer.flush()?;
-                put(&mut writer, topics::CONTACT_FORCES, log_time(c.header.time_s), &encode::contact_forces(&mut fbb, &c))?;
-                writer.flush()?;
+                put(&mut writer, topics::CONTACT_FORCES, log_time(c.header.time_s), &encode::contact_forces(&mut fbb, &c))?
             }
-            Packet::Checkpoint(c) => {
-                writer.flush()?;
-                put(&mut writer, topics::CHECKPOINT, log_time(c.header.time_s), &encode::checkpoint(&mut fbb, &c))?;
-                writer.flush()?;
-            }
+            Packet::Checkpoint(c) => put(&mut writer, topics::CHECKPOINT, log_time(c.header.time_s), &encode::checkpoint(&mut fbb, &c))?,
             Packet::Log { header, level, message } => {
                 let t = log_time(header.time_s);
                 put(&mut writer, topics::LOG, t, &encode::log(&mut fbb, t, level, &message))?
             }
+            Packet::Copied { topic, log_time_ns, data } => put(&mut writer, &topic, log_time_ns, &data)?,
             Packet::Metadata { name, metadata } => writer.write_metadata(&mcap::records::Metadata { name, metadata })?,
             Packet::Finish => break,
         }

@@ -12,6 +12,7 @@ use crate::physics::{ContactSet, DiscSpec, Particles, StepError, StepSink, Stepp
 use crate::scene::Scene;
 
 use plunge_tools::analysis::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
+use super::monitors::ImpactMonitors;
 use super::summary::RunSummary;
 use super::surface::{highest_top_under_m, surface_height_m};
 
@@ -39,6 +40,18 @@ pub struct Impact {
     /// Σ over observed steps of the discs asleep.
     asleep_disc_steps: u64,
 }
+
+/// A step sink of an impact, told after each step's observation where the impact's monitors
+/// stand (a recorder puts them into that step's checkpoint).
+pub trait ImpactSink: StepSink {
+    /// Called once per step after the stop rules observed step `step`; `monitors` gives their
+    /// state (built only when called).
+    fn observed(&mut self, _step: u64, _monitors: impl FnOnce() -> ImpactMonitors) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+impl ImpactSink for () {}
 
 /// Where a running impact is, reported now and then by [`Impact::run_with_progress`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,18 +119,18 @@ impl Impact {
     }
 
     /// Continues an impact from a restored `world` (a checkpoint) of `scene`, measuring depth
-    /// from `surface_m`. The stop rule starts afresh: first contact and max depth count from
-    /// the resumed step on.
-    pub fn resume(scene: &Scene, mut world: World, surface_m: f64) -> Option<Self> {
+    /// from `surface_m`, with the `monitors` the checkpoint carries: it stops and reports as
+    /// the uninterrupted run would have.
+    pub fn resume(scene: &Scene, mut world: World, surface_m: f64, monitors: &ImpactMonitors) -> Option<Self> {
         let projectile = world.particles.projectile()?;
         let mut stepper = Stepper::new(impact_stepper_config(scene));
         stepper.resume(&mut world);
         Some(Self {
-            rule: FirstDescent::new(descent_params(scene)),
-            total_start_j: world.ledger.total_j(),
-            max_overlap_ratio: 0.0,
-            peak_deceleration_m_per_s2: 0.0,
-            asleep_disc_steps: 0,
+            rule: FirstDescent::restored(descent_params(scene), monitors.descent),
+            total_start_j: monitors.launch_total_energy_j,
+            max_overlap_ratio: monitors.max_overlap_ratio,
+            peak_deceleration_m_per_s2: monitors.peak_deceleration_m_per_s2,
+            asleep_disc_steps: monitors.asleep_disc_steps,
             scene: scene.clone(),
             stepper,
             world,
@@ -126,14 +139,25 @@ impl Impact {
         })
     }
 
+    /// What the impact has observed so far (what a checkpoint carries).
+    pub fn monitors(&self) -> ImpactMonitors {
+        ImpactMonitors {
+            descent: self.rule.state(),
+            peak_deceleration_m_per_s2: self.peak_deceleration_m_per_s2,
+            max_overlap_ratio: self.max_overlap_ratio,
+            launch_total_energy_j: self.total_start_j,
+            asleep_disc_steps: self.asleep_disc_steps,
+        }
+    }
+
     /// Steps until a stop rule fires or `interrupt` is set, showing every step to `sink`.
-    pub fn run<S: StepSink>(&mut self, sink: &mut S, interrupt: &AtomicBool) -> Result<RunSummary, ImpactError<S::Error>> {
+    pub fn run<S: ImpactSink>(&mut self, sink: &mut S, interrupt: &AtomicBool) -> Result<RunSummary, ImpactError<S::Error>> {
         self.run_with_progress(sink, interrupt, None)
     }
 
     /// [`Impact::run`], calling `progress.1` with where the impact is whenever `progress.0`
     /// of wall-clock time has passed since the last call (or the start).
-    pub fn run_with_progress<S: StepSink>(
+    pub fn run_with_progress<S: ImpactSink>(
         &mut self,
         sink: &mut S,
         interrupt: &AtomicBool,
@@ -147,7 +171,9 @@ impl Impact {
                 break StopReason::Interrupted;
             }
             self.stepper.step(&mut self.world, sink)?;
-            if let Some(reason) = self.observe() {
+            let stop = self.observe();
+            sink.observed(self.world.step, || self.monitors()).map_err(StepError::Sink)?;
+            if let Some(reason) = stop {
                 break reason;
             }
             if let Some((every, report)) = progress.as_mut().filter(|_| self.world.step % PROGRESS_CHECK_STEPS == 0) {
@@ -225,7 +251,8 @@ impl Impact {
             dissipated_normal_j: ledger.dissipated_normal_j,
             dissipated_friction_j: ledger.dissipated_friction_j,
             lever_arm_work_j: ledger.lever_arm_work_j,
-            mean_asleep_fraction: self.asleep_disc_steps as f64 / (steps.max(1) * p.bed_len().max(1) as u64) as f64,
+            // Since launch (step 0), as the monitors are, also for a resumed run.
+            mean_asleep_fraction: self.asleep_disc_steps as f64 / (self.world.step.max(1) * p.bed_len().max(1) as u64) as f64,
             dt_s: scene.time.dt_s,
             steps_per_contact: scene.time.steps_per_contact,
             steps: self.world.step,

@@ -3,11 +3,13 @@
 
 pub mod identity;
 pub mod impact;
+pub mod monitors;
 pub mod names;
 pub mod summary;
 pub mod sweep;
 pub mod surface;
 
-pub use impact::{Impact, ImpactError, ImpactProgress};
+pub use impact::{Impact, ImpactError, ImpactProgress, ImpactSink};
+pub use monitors::ImpactMonitors;
 pub use plunge_tools::analysis::descent::StopReason;
 pub use summary::RunSummary;

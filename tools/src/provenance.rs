@@ -32,7 +32,7 @@ pub fn incomplete(metadata: &Metadata, stop_reason: StopReason) -> Option<String
     }
     if let Some(step) = get(RUN, RESUMED_AT_STEP) {
         let parent = get(RUN, "bed_file").map_or("its parent", String::as_str);
-        return Some(format!("resumed from {parent} at step {step}: its samples start there"));
+        return Some(format!("resumed from {parent} at step {step}: its samples start there (the tail an older plunge resume wrote)"));
     }
     if !metadata.contains_key(OUTCOME) {
         return Some("no outcome record: the recording was cut before its end (a crash, a kill, a full disk), so it is not a whole run".into());
@@ -183,7 +183,7 @@ mod tests {
         let recovered = metadata(&[(RUN, &[]), (SLICE_METADATA, &[(SLICE_RECOVERED, "true")])]);
         assert!(reason(&recovered, StopReason::Arrested).starts_with("recovered"));
         let resumed = metadata(&[(RUN, &[(RESUMED_AT_STEP, "1200"), ("bed_file", "cut.mcap")])]);
-        assert_eq!(reason(&resumed, StopReason::Arrested), "resumed from cut.mcap at step 1200: its samples start there");
+        assert_eq!(reason(&resumed, StopReason::Arrested), "resumed from cut.mcap at step 1200: its samples start there (the tail an older plunge resume wrote)");
         // A recording cut before its end has no outcome record.
         let cut = metadata(&[(RUN, &[("kind", "impact")])]);
         assert!(reason(&cut, StopReason::NotArrested).starts_with("no outcome record"));

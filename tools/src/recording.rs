@@ -124,6 +124,15 @@ impl Recording {
         Ok((out, None))
     }
 
+    /// Every message, in log-time order (ties in file order), one at a time: a read that ends
+    /// at damage (an unfinished file read with `allow_unfinished`) ends with its error.
+    pub fn every_message(&self) -> impl Iterator<Item = Result<RecordedMessage, RecordingError>> + '_ {
+        self.file.messages(&crate::replay::MessageFilter::all()).map(|m| {
+            m.map(|m| RecordedMessage { topic: m.channel.topic.clone(), sequence: m.sequence, log_time_ns: m.log_time, data: m.data.into_owned() })
+                .map_err(RecordingError::from)
+        })
+    }
+
     /// The first and the last message of `topic`. With a summary only the chunks that can
     /// hold them are read (the ones with the earliest start and the latest end time).
     pub fn first_and_last(&self, topic: &str) -> Result<(RecordedMessage, RecordedMessage), RecordingError> {

@@ -511,8 +511,45 @@ class Checkpoint(object):
             return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
         return 0.0
 
+    # The impact's running monitors after this step; absent outside impact runs.
+    # Checkpoint
+    def Impact(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(56))
+        if o != 0:
+            x = self._tab.Indirect(o + self._tab.Pos)
+            from plunge.ImpactMonitors import ImpactMonitors
+            obj = ImpactMonitors()
+            obj.Init(self._tab.Bytes, x)
+            return obj
+        return None
+
+    # Every open contact with its peak normal force, sorted by pair; absent when contact events are not recorded.
+    # Checkpoint
+    def OpenContacts(self, j):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(58))
+        if o != 0:
+            x = self._tab.Vector(o)
+            x += flatbuffers.number_types.UOffsetTFlags.py_type(j) * 16
+            from plunge.OpenContact import OpenContact
+            obj = OpenContact()
+            obj.Init(self._tab.Bytes, x)
+            return obj
+        return None
+
+    # Checkpoint
+    def OpenContactsLength(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(58))
+        if o != 0:
+            return self._tab.VectorLen(o)
+        return 0
+
+    # Checkpoint
+    def OpenContactsIsNone(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(58))
+        return o == 0
+
 def CheckpointStart(builder):
-    builder.StartObject(26)
+    builder.StartObject(28)
 
 def Start(builder):
     CheckpointStart(builder)
@@ -756,6 +793,24 @@ def CheckpointAddLeverArmWorkJ(builder, leverArmWorkJ):
 
 def AddLeverArmWorkJ(builder, leverArmWorkJ):
     CheckpointAddLeverArmWorkJ(builder, leverArmWorkJ)
+
+def CheckpointAddImpact(builder, impact):
+    builder.PrependUOffsetTRelativeSlot(26, flatbuffers.number_types.UOffsetTFlags.py_type(impact), 0)
+
+def AddImpact(builder, impact):
+    CheckpointAddImpact(builder, impact)
+
+def CheckpointAddOpenContacts(builder, openContacts):
+    builder.PrependUOffsetTRelativeSlot(27, flatbuffers.number_types.UOffsetTFlags.py_type(openContacts), 0)
+
+def AddOpenContacts(builder, openContacts):
+    CheckpointAddOpenContacts(builder, openContacts)
+
+def CheckpointStartOpenContactsVector(builder, numElems):
+    return builder.StartVector(16, numElems, 8)
+
+def StartOpenContactsVector(builder, numElems):
+    return CheckpointStartOpenContactsVector(builder, numElems)
 
 def CheckpointEnd(builder):
     return builder.EndObject()

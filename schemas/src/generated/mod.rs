@@ -56,6 +56,10 @@ pub mod plunge {
   use super::*;
   mod spring_generated;
   pub use self::spring_generated::*;
+  mod open_contact_generated;
+  pub use self::open_contact_generated::*;
+  mod impact_monitors_generated;
+  pub use self::impact_monitors_generated::*;
   mod checkpoint_generated;
   pub use self::checkpoint_generated::*;
   mod contact_event_generated;

@@ -91,10 +91,50 @@ pub struct FirstDescent {
     pub max_depth: (f64, f64),
 }
 
+/// Where a [`FirstDescent`] stands: what it has seen, enough to restore it (a resumed run).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DescentState {
+    /// Time of the first projectile–bed contact (s).
+    pub first_contact_s: Option<f64>,
+    /// Since when the projectile has moved slower than the arrest threshold (s).
+    pub arrest_since_s: Option<f64>,
+    /// Whether the first descent has ended.
+    pub over: bool,
+    /// Deepest point of the first descent so far (m; −∞ before any observation).
+    pub max_depth_m: f64,
+    /// When it was reached (s).
+    pub time_of_max_depth_s: f64,
+}
+
 impl FirstDescent {
     /// A rule with `params`.
     pub fn new(params: DescentParams) -> Self {
-        Self { params, first_contact_s: None, arrest_since_s: None, over: false, max_depth: (f64::NEG_INFINITY, 0.0) }
+        Self::restored(
+            params,
+            DescentState { first_contact_s: None, arrest_since_s: None, over: false, max_depth_m: f64::NEG_INFINITY, time_of_max_depth_s: 0.0 },
+        )
+    }
+
+    /// A rule with `params` that has seen what `state` says.
+    pub fn restored(params: DescentParams, state: DescentState) -> Self {
+        Self {
+            params,
+            first_contact_s: state.first_contact_s,
+            arrest_since_s: state.arrest_since_s,
+            over: state.over,
+            max_depth: (state.max_depth_m, state.time_of_max_depth_s),
+        }
+    }
+
+    /// What the rule has seen so far.
+    pub fn state(&self) -> DescentState {
+        DescentState {
+            first_contact_s: self.first_contact_s,
+            arrest_since_s: self.arrest_since_s,
+            over: self.over,
+            max_depth_m: self.max_depth.0,
+            time_of_max_depth_s: self.max_depth.1,
+        }
     }
 
     /// Whether the first descent has ended.

@@ -46,6 +46,8 @@ impl<'a> Checkpoint<'a> {
   pub const VT_CALM_STEPS: ::flatbuffers::VOffsetT = 50;
   pub const VT_SLEPT_J: ::flatbuffers::VOffsetT = 52;
   pub const VT_LEVER_ARM_WORK_J: ::flatbuffers::VOffsetT = 54;
+  pub const VT_IMPACT: ::flatbuffers::VOffsetT = 56;
+  pub const VT_OPEN_CONTACTS: ::flatbuffers::VOffsetT = 58;
 
   #[inline]
   pub unsafe fn init_from_table(table: ::flatbuffers::Table<'a>) -> Self {
@@ -68,6 +70,8 @@ impl<'a> Checkpoint<'a> {
     builder.add_dt_s(args.dt_s);
     builder.add_time_s(args.time_s);
     builder.add_step(args.step);
+    if let Some(x) = args.open_contacts { builder.add_open_contacts(x); }
+    if let Some(x) = args.impact { builder.add_impact(x); }
     if let Some(x) = args.calm_steps { builder.add_calm_steps(x); }
     if let Some(x) = args.asleep { builder.add_asleep(x); }
     if let Some(x) = args.springs { builder.add_springs(x); }
@@ -295,6 +299,22 @@ impl<'a> Checkpoint<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<f64>(Checkpoint::VT_LEVER_ARM_WORK_J, Some(0.0)).unwrap()}
   }
+  /// The impact's running monitors after this step; absent outside impact runs.
+  #[inline]
+  pub fn impact(&self) -> Option<ImpactMonitors<'a>> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<::flatbuffers::ForwardsUOffset<ImpactMonitors>>(Checkpoint::VT_IMPACT, None)}
+  }
+  /// Every open contact with its peak normal force, sorted by pair; absent when contact events are not recorded.
+  #[inline]
+  pub fn open_contacts(&self) -> Option<::flatbuffers::Vector<'a, OpenContact>> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'a, OpenContact>>>(Checkpoint::VT_OPEN_CONTACTS, None)}
+  }
 }
 
 impl ::flatbuffers::Verifiable for Checkpoint<'_> {
@@ -329,6 +349,8 @@ impl ::flatbuffers::Verifiable for Checkpoint<'_> {
      .visit_field::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'_, u32>>>("calm_steps", Self::VT_CALM_STEPS, false)?
      .visit_field::<f64>("slept_j", Self::VT_SLEPT_J, false)?
      .visit_field::<f64>("lever_arm_work_j", Self::VT_LEVER_ARM_WORK_J, false)?
+     .visit_field::<::flatbuffers::ForwardsUOffset<ImpactMonitors>>("impact", Self::VT_IMPACT, false)?
+     .visit_field::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'_, OpenContact>>>("open_contacts", Self::VT_OPEN_CONTACTS, false)?
      .finish();
     Ok(())
   }
@@ -360,6 +382,8 @@ pub struct CheckpointArgs<'a> {
     pub calm_steps: Option<::flatbuffers::WIPOffset<::flatbuffers::Vector<'a, u32>>>,
     pub slept_j: f64,
     pub lever_arm_work_j: f64,
+    pub impact: Option<::flatbuffers::WIPOffset<ImpactMonitors<'a>>>,
+    pub open_contacts: Option<::flatbuffers::WIPOffset<::flatbuffers::Vector<'a, OpenContact>>>,
 }
 impl<'a> Default for CheckpointArgs<'a> {
   #[inline]
@@ -391,6 +415,8 @@ impl<'a> Default for CheckpointArgs<'a> {
       calm_steps: None,
       slept_j: 0.0,
       lever_arm_work_j: 0.0,
+      impact: None,
+      open_contacts: None,
     }
   }
 }
@@ -505,6 +531,14 @@ impl<'a: 'b, 'b, A: ::flatbuffers::Allocator + 'a> CheckpointBuilder<'a, 'b, A> 
     self.fbb_.push_slot::<f64>(Checkpoint::VT_LEVER_ARM_WORK_J, lever_arm_work_j, 0.0);
   }
   #[inline]
+  pub fn add_impact(&mut self, impact: ::flatbuffers::WIPOffset<ImpactMonitors<'b >>) {
+    self.fbb_.push_slot_always::<::flatbuffers::WIPOffset<ImpactMonitors>>(Checkpoint::VT_IMPACT, impact);
+  }
+  #[inline]
+  pub fn add_open_contacts(&mut self, open_contacts: ::flatbuffers::WIPOffset<::flatbuffers::Vector<'b , OpenContact>>) {
+    self.fbb_.push_slot_always::<::flatbuffers::WIPOffset<_>>(Checkpoint::VT_OPEN_CONTACTS, open_contacts);
+  }
+  #[inline]
   pub fn new(_fbb: &'b mut ::flatbuffers::FlatBufferBuilder<'a, A>) -> CheckpointBuilder<'a, 'b, A> {
     let start = _fbb.start_table();
     CheckpointBuilder {
@@ -548,6 +582,8 @@ impl ::core::fmt::Debug for Checkpoint<'_> {
       ds.field("calm_steps", &self.calm_steps());
       ds.field("slept_j", &self.slept_j());
       ds.field("lever_arm_work_j", &self.lever_arm_work_j());
+      ds.field("impact", &self.impact());
+      ds.field("open_contacts", &self.open_contacts());
       ds.finish()
   }
 }

@@ -1,0 +1,134 @@
+//! `plunge resume` yields the whole run: the parent's messages up to the checkpoint and the
+//! continuation, recorded as the parent was. Its messages, summary and statistics are the
+//! uninterrupted run's, bit for bit, from any checkpoint (the run is deterministic).
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use common::{describe, output, plunge_cmd, run_ok, small_scene_path, TempDir};
+use plunge_schemas::metadata::{CONTINUED_FROM_FILE, CONTINUED_FROM_STEP};
+use plunge_tools::recording::{RecordedMessage, Recording};
+
+fn open(path: &Path) -> Recording {
+    Recording::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn messages(path: &Path) -> Vec<RecordedMessage> {
+    open(path).every_message().map(|m| m.unwrap_or_else(|e| panic!("{}: {e}", path.display()))).collect()
+}
+
+fn metadata(path: &Path) -> BTreeMap<String, BTreeMap<String, String>> {
+    open(path).metadata().expect("metadata")
+}
+
+/// `plunge-stats`' statistics of the run, but the file name.
+fn statistics(path: &Path) -> serde_json::Value {
+    let mut stats = serde_json::to_value(plunge_tools::analysis::analyse(&open(path)).expect("analyse")).expect("json");
+    stats.as_object_mut().expect("an object").remove("file");
+    stats
+}
+
+fn checkpoint_steps(path: &Path) -> Vec<u64> {
+    let rec = open(path);
+    let checkpoints = rec.messages(&[plunge_schemas::topics::CHECKPOINT]).expect("checkpoints");
+    checkpoints.iter().map(|m| plunge_schemas::plunge::root_as_checkpoint(&m.data).expect("checkpoint").step()).collect()
+}
+
+/// Asserts that the recordings `a` and `b` hold the same messages, naming the first that differs.
+fn assert_same_messages(a: &Path, b: &Path, what: &str) {
+    let (a, b) = (messages(a), messages(b));
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!(
+            x == y,
+            "{what}: message {i} differs: {} seq {} at {} ns ({} bytes) vs {} seq {} at {} ns ({} bytes)",
+            x.topic, x.sequence, x.log_time_ns, x.data.len(), y.topic, y.sequence, y.log_time_ns, y.data.len()
+        );
+    }
+    assert_eq!(a.len(), b.len(), "{what}: message count");
+}
+
+/// Asserts that `resumed` is the run `run` recorded, but for the metadata naming its parent.
+fn assert_whole_run(run: &Path, resumed: &Path, step: u64) {
+    let what = format!("resumed at step {step}");
+    assert_same_messages(run, resumed, &what);
+    let (mut ma, mut mb) = (metadata(run), metadata(resumed));
+    let continued = mb.get_mut("run").expect("run metadata");
+    assert_eq!(continued.remove(CONTINUED_FROM_STEP), Some(step.to_string()), "{what}: names its checkpoint");
+    assert_eq!(continued.remove(CONTINUED_FROM_FILE).as_deref(), run.file_name().and_then(|n| n.to_str()), "{what}: names its parent as given");
+    // Equal up to the plunge version that wrote them (the same binary here).
+    ma.values_mut().chain(mb.values_mut()).for_each(|m| m.retain(|k, _| k != "plunge_version"));
+    assert_eq!(ma, mb, "{what}: metadata (scene, run, outcome)");
+    let attachment = |p: &Path| open(p).attachment("scene.toml").expect("attachment");
+    assert_eq!(attachment(run), attachment(resumed), "{what}: scene.toml");
+    assert_eq!(statistics(run), statistics(resumed), "{what}: statistics");
+}
+
+fn prepared(name: &str) -> TempDir {
+    let dir = TempDir::new(name);
+    let scene = small_scene_path();
+    run_ok("prepare", plunge_cmd(dir.path()).arg("prepare").arg("--scene").arg(&scene).args(["-o", "bed.mcap"]));
+    dir
+}
+
+fn run_args<'a>(extra: &[&'a str]) -> Vec<String> {
+    let mut args: Vec<String> = vec!["run".into(), "--scene".into(), small_scene_path().display().to_string()];
+    args.extend(["--bed", "bed.mcap", "-o", "run.mcap", "-v", "20", "--checkpoint-interval-s", "1e-4"].map(String::from));
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args
+}
+
+#[test]
+fn a_run_resumed_from_any_checkpoint_is_the_uninterrupted_run_bit_for_bit() {
+    let dir = prepared("resume-whole");
+    // Contact forces too: the optional channel is continued like the others.
+    run_ok("run", plunge_cmd(dir.path()).args(run_args(&["--contact-forces", "true"])));
+    let run = dir.join("run.mcap");
+    let steps = checkpoint_steps(&run);
+    assert!(steps.len() >= 4, "periodic checkpoints before the final one: {steps:?}");
+    // Every checkpoint but the final one (where the run ended): the start, the middle, the last.
+    for &step in &steps[..steps.len() - 1] {
+        let name = format!("resumed-{step}.mcap");
+        run_ok("resume", plunge_cmd(dir.path()).args(["resume", "run.mcap", "--step", &step.to_string(), "-o", &name]));
+        assert_whole_run(&run, &dir.join(&name), step);
+    }
+    // The final checkpoint has nothing to continue.
+    let out = output("resume at the end", plunge_cmd(dir.path()).args(["resume", "run.mcap", "-o", "end.mcap"]));
+    assert_eq!(out.status.code(), Some(1), "{}", describe("resume at the end", &out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("run.mcap") && stderr.contains("nothing to continue"), "{stderr}");
+    assert!(!dir.join("end.mcap").exists());
+}
+
+#[test]
+fn a_killed_run_resumed_is_the_whole_run_and_one_impact_with_it() {
+    let dir = prepared("resume-killed");
+    // With sleeping discs: their state crosses the checkpoint too.
+    let scene = dir.write("scene.toml", &common::scene_toml(|t| common::set(t, "sleep", "enabled", true)));
+    let mut args = run_args(&[]);
+    args[2] = scene.display().to_string();
+    run_ok("run", plunge_cmd(dir.path()).args(&args));
+    let run = dir.join("run.mcap");
+    // Cut as a killed writer leaves it: no footer, the last chunks gone.
+    let bytes = std::fs::read(&run).expect("run");
+    std::fs::write(dir.join("cut.mcap"), &bytes[..bytes.len() / 2]).expect("write");
+    let out = run_ok("resume cut", plunge_cmd(dir.path()).args(["resume", "cut.mcap", "--allow-unfinished", "-o", "whole.mcap"]));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let step: u64 = stderr
+        .split("resuming from step ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{}", describe("resume", &out)));
+    assert!(step > 0, "resumed after the start");
+    assert_eq!(statistics(&run), statistics(&dir.join("whole.mcap")), "the statistics of the uninterrupted run");
+    assert_same_messages(&run, &dir.join("whole.mcap"), &format!("resumed at step {step} of the cut file"));
+    // A whole run, and the same impact as its parent: plunge-stats counts the two once.
+    use plunge_tools::provenance::{content_key, incomplete};
+    let whole = metadata(&dir.join("whole.mcap"));
+    let stop = plunge_tools::analysis::analyse(&open(&dir.join("whole.mcap"))).expect("analyse").stop_reason;
+    assert_eq!(incomplete(&whole, stop), None, "a resumed run is a complete impact");
+    assert_eq!(content_key(&whole), content_key(&metadata(&run)), "and the same impact as the run");
+    assert!(content_key(&whole).is_some());
+}
