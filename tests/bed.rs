@@ -244,6 +244,21 @@ fn csv_nan_names_line_and_column() {
     assert_eq!((line, column), (2, 2));
 }
 
+/// A byte-order mark before the header (spreadsheets write one) is no part of it; one inside
+/// the file is still an error naming its line.
+#[test]
+fn csv_starting_with_a_byte_order_mark_reads_as_without() {
+    let discs = &small_bed().discs[..3];
+    let plain = csv_bytes(discs);
+    let with_bom = [&b"\xEF\xBB\xBF"[..], &plain].concat();
+    let read = |bytes: &[u8]| csv::read(bytes, 2500.0, 1e-3).expect("reads");
+    assert_eq!(read(&with_bom), read(&plain));
+    let text = String::from_utf8(plain).expect("utf-8");
+    let (header, rest) = text.split_once('\n').expect("a header line");
+    let inside = format!("{header}\n\u{feff}{rest}");
+    assert!(matches!(csv::read(inside.as_bytes(), 2500.0, 1e-3), Err(BedCsvError::Field { line: 2, .. })));
+}
+
 #[test]
 fn csv_empty_file_is_empty() {
     assert!(matches!(csv::read(&b""[..], 1000.0, 1e-3), Err(BedCsvError::Empty)));

@@ -67,6 +67,8 @@ pub fn read_numbered(
     for (index, line) in input.lines().enumerate() {
         let line = line?;
         let line_no = index + 1;
+        // A byte-order mark before the first line (spreadsheets write one) is no field.
+        let line = if index == 0 { line.strip_prefix('\u{feff}').map(str::to_string).unwrap_or(line) } else { line };
         let trimmed = line.trim();
         if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;

@@ -33,7 +33,7 @@ use super::signals;
 #[derive(clap::Args, Debug)]
 pub struct AccuracyCmd {
     /// Base scene TOML [default: the `paper` preset]; its own dt is the reference setting.
-    #[arg(long, short = 's')]
+    #[arg(long)]
     scene: Option<PathBuf>,
     /// Bed seeds of the ensemble.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5")]

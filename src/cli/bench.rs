@@ -63,11 +63,11 @@ impl BenchCmd {
         let kernels: Vec<Kernel> = self
             .kernel
             .iter()
-            .map(|k| match k.as_str() {
-                "simd" => Ok(Kernel::Simd),
-                "unchecked" => Ok(Kernel::Unchecked),
-                "checked" => Ok(Kernel::Checked),
-                other => anyhow::bail!("--kernel: unknown kernel {other:?} (simd, unchecked, checked)"),
+            .map(|k| {
+                Kernel::from_name(k).ok_or_else(|| {
+                    let names: Vec<&str> = Kernel::ALL.iter().map(|k| k.name()).collect();
+                    anyhow::anyhow!("--kernel: unknown kernel {k:?} ({})", names.join(", "))
+                })
             })
             .collect::<anyhow::Result<_>>()?;
         for repetition in 0..self.repeat {
@@ -81,7 +81,7 @@ impl BenchCmd {
                 );
                 if repetition == 0 && mode == &self.recording[0] && name == &self.kernel[0] {
                     plunge_tools::stdoutln!("atoms={}", last.world.particles.len());
-                    plunge_tools::stdoutln!("kernel_in_use={:?}", last.stepper.kernel_in_use(&last.world));
+                    plunge_tools::stdoutln!("kernel_in_use={}", last.stepper.kernel_in_use(&last.world).name());
                     plunge_tools::stdoutln!("neighbour_rebuilds={}", last.stepper.rebuilds());
                     plunge_tools::stdoutln!("candidate_pairs={}", last.world.contacts.bed.second.len());
                     plunge_tools::stdoutln!("contacts={}", last.world.tally.contact_count);

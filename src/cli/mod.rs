@@ -25,8 +25,9 @@ struct Cli {
     command: Command,
     /// Threads of the pool that steps beds of ≥ 20,000 discs in parallel (smaller beds stay
     /// serial); results are bit for bit the same for any number. The pool is shared by the
-    /// simulations that `sweep` and `accuracy` run at once (their --jobs).
-    #[arg(long, global = true, default_value_t = 1)]
+    /// simulations that `sweep` and `accuracy` run at once (their --jobs). Given before the
+    /// command: `plunge --threads 2 run …`.
+    #[arg(long, default_value_t = 1)]
     threads: usize,
 }
 
@@ -43,7 +44,8 @@ enum Command {
     /// Run a sweep (speeds × diameters × densities × seeds) on a local pool, resumably, or as
     /// Slurm job arrays (--slurm); --status reports a sweep folder.
     Sweep(sweep::SweepCmd),
-    /// Time the impact stepper on a bed for a fixed number of steps (no recording).
+    /// Time the impact stepper on a bed for a fixed number of steps, with each recording mode
+    /// and kernel asked for (--recording, --kernel).
     Bench(bench::BenchCmd),
     /// Speed against error: ensemble depths at several dt and stiffnesses vs the scene's own dt.
     Accuracy(accuracy::AccuracyCmd),
@@ -95,7 +97,7 @@ pub fn main() -> std::process::ExitCode {
     let code = match result {
         Ok(code) => code,
         Err(e) => {
-            plunge_tools::stderrln!("error: {e:#}");
+            plunge_tools::stderrln!("error: {}", plunge_tools::command_line::error_text(&e));
             // Work a signal stopped exits as the signal would have (128 + its number).
             signals::exit_status().map_or(std::process::ExitCode::FAILURE, std::process::ExitCode::from)
         }

@@ -14,6 +14,9 @@ pub enum RecordError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The destination cannot take the file (its folder is missing, it is no regular file).
+    #[error("{0}")]
+    Destination(std::io::Error),
     /// A recording could not be read back.
     #[error(transparent)]
     Read(#[from] plunge_tools::recording::RecordingError),

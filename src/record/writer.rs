@@ -83,6 +83,8 @@ impl WriterThread {
     /// metadata, attachments and the static `/tf`, then hands the file to a new thread.
     pub fn spawn(start: RecordingStart) -> Result<Self, RecordError> {
         let partial = PartialFile::new(&start.path);
+        // Checked first on its own: a missing folder is named as given, not by the temporary name.
+        PartialFile::check_destination(&start.path).map_err(RecordError::Destination)?;
         let io = |source| RecordError::Io { path: partial.partial().display().to_string(), source };
         let file = partial.create().map_err(io)?;
         let mut writer = mcap::WriteOptions::new()

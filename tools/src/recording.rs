@@ -18,14 +18,6 @@ pub enum RecordingError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// The MCAP is malformed.
-    #[error("{path}: {source}")]
-    Mcap {
-        /// The file.
-        path: String,
-        /// The MCAP library's error.
-        source: mcap::McapError,
-    },
     /// A message does not decode with its schema.
     #[error("{path}: {topic} message {sequence}: {reason}")]
     Decode {

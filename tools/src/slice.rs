@@ -308,7 +308,7 @@ impl fmt::Display for Damage {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let Self { at, error, input_len, .. } = self;
         if !self.truncated {
-            write!(f, "{at} is damaged ({})", reason(error))?;
+            write!(f, "{at} is damaged ({})", crate::replay::mcap_error_text(error))?;
         } else if at.kind == RecordKind::EndOfInput {
             write!(f, "input ends at byte {input_len}, between records")?;
         } else {
@@ -404,18 +404,6 @@ impl fmt::Display for SliceReport {
     }
 }
 
-/// A reader error on one line: a record that does not parse gets the parser's root cause (with
-/// its position inside the record) instead of its multi-line backtrace.
-fn reason(error: &McapError) -> String {
-    match error {
-        McapError::Parse(parse) => {
-            let cause = parse.root_cause().to_string();
-            format!("record parse failed: {}", cause.split_whitespace().collect::<Vec<_>>().join(" "))
-        }
-        other => other.to_string(),
-    }
-}
-
 /// `n` and the noun, singular for 1.
 fn plural(n: u64, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
@@ -442,7 +430,7 @@ pub enum SliceError {
         seconds: f64,
     },
     /// The input is damaged (and recovery was not asked for).
-    #[error("damaged input: {at}: {}", reason(.error))]
+    #[error("damaged input: {at}: {}", crate::replay::mcap_error_text(.error))]
     Damaged {
         /// The first damaged record.
         at: RecordAt,

@@ -707,12 +707,12 @@ fn the_binary_slices_a_file_end_to_end() {
         assert_eq!(before, expected, "{extra:?}");
     }
 
-    // Usage errors exit with 1; --help names the units.
+    // Usage errors exit with 2, as in every plunge program; --help names the units.
     let usage = std::process::Command::new(bin).arg(&in_path).output().expect("run");
-    assert_eq!(usage.status.code(), Some(1));
+    assert_eq!(usage.status.code(), Some(2));
     let both =
         std::process::Command::new(bin).arg(&in_path).args(["-o", "x.mcap", "-y", "/a", "-n", "/b"]).output().expect("run");
-    assert_eq!(both.status.code(), Some(1));
+    assert_eq!(both.status.code(), Some(2));
     let help = std::process::Command::new(bin).arg("--help").output().expect("run");
     assert!(help.status.success());
     let help = String::from_utf8_lossy(&help.stdout);

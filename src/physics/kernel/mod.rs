@@ -30,6 +30,25 @@ pub enum Kernel {
     Simd,
 }
 
+impl Kernel {
+    /// Every kernel, the reference first.
+    pub const ALL: [Kernel; 3] = [Kernel::Checked, Kernel::Unchecked, Kernel::Simd];
+
+    /// The kernel's name on command lines and in reports (`checked`, `unchecked`, `simd`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Checked => "checked",
+            Kernel::Unchecked => "unchecked",
+            Kernel::Simd => "simd",
+        }
+    }
+
+    /// The kernel called `name` (see [`Kernel::name`]).
+    pub fn from_name(name: &str) -> Option<Kernel> {
+        Kernel::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
 /// Whether this CPU can run [`Kernel::Simd`].
 pub fn simd_available() -> bool {
     #[cfg(target_arch = "x86_64")]

@@ -126,8 +126,8 @@ struct Args {
 
     /// Fixed colour scale of --picture (m/s): the speeds of its bottom and top colours, so
     /// that pictures of different runs compare (default: 0 to this picture's 99th percentile).
-    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, requires = "picture")]
-    speed_range_m_per_s: Option<Vec<f64>>,
+    #[arg(long, value_name = "MIN,MAX", value_parser = plunge_tools::command_line::number_range, requires = "picture")]
+    speed_range_m_per_s: Option<(f64, f64)>,
 
     /// Also report how the file was read (chunks decompressed, …) on stderr.
     #[arg(short, long)]
@@ -148,23 +148,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            plunge_tools::stderrln!("plunge-replay: error: {}", describe(&e));
+            plunge_tools::stderrln!("plunge-replay: error: {}", plunge_tools::command_line::error_text(&e));
             ExitCode::FAILURE
         }
     };
     plunge_tools::console::exit_status(code)
-}
-
-/// The error and its causes, skipping a cause its parent's message already quotes.
-fn describe(e: &anyhow::Error) -> String {
-    let mut text = e.to_string();
-    for cause in e.chain().skip(1) {
-        let cause = cause.to_string();
-        if !text.contains(&cause) {
-            text = format!("{text}: {cause}");
-        }
-    }
-    text
 }
 
 /// A reader that closed stdout early (`| head`) is not an error.
@@ -199,7 +187,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         let options = PictureOptions {
             times_s: args.times.clone(),
             panel_width_px: args.panel_width_px,
-            speed_range_m_per_s: args.speed_range_m_per_s.as_deref().map(|r| (r[0], r[1])),
+            speed_range_m_per_s: args.speed_range_m_per_s,
         };
         let report = draw_picture(&file, path, &options)?;
         for w in &report.warnings {

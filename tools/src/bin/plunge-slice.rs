@@ -96,12 +96,14 @@ impl Args {
 
 fn run(args: &Args) -> anyhow::Result<SliceReport> {
     let options = args.options()?;
+    // A missing folder or an output that is no regular file is named as the user gave it.
+    PartialFile::check_destination(&args.output)?;
     let input = fs::read(&args.input).with_context(|| format!("reading {}", args.input.display()))?;
     refuse_same_file(&args.input, "input", &args.output)?;
     // Written under a temporary name and renamed onto OUT only when complete: a failed or
     // killed slice never leaves half a file under OUT nor destroys the file OUT was.
     let partial = PartialFile::new(&args.output);
-    let file = partial.create().with_context(|| format!("creating {}", partial.partial().display()))?;
+    let file = partial.create().with_context(|| format!("creating {} (the temporary file of {})", partial.partial().display(), args.output.display()))?;
     let mut out = BufWriter::new(file);
     let written = slice(&input, &options, &mut out).map_err(anyhow::Error::from).and_then(|report| {
         out.flush()?;
@@ -143,7 +145,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            plunge_tools::stderrln!("plunge-slice: error: {e:#}");
+            plunge_tools::stderrln!("plunge-slice: error: {}", plunge_tools::command_line::error_text(&e));
             ExitCode::FAILURE
         }
     };

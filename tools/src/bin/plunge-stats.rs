@@ -148,8 +148,16 @@ fn group_value(key: &str, stats: &RunStats, rec: &Recording) -> anyhow::Result<S
             .ok_or_else(|| anyhow::anyhow!("{}: no metadata {key} to group by", rec.path()));
     }
     let value = serde_json::to_value(stats)?;
-    value.get(key).map(|v| v.to_string()).ok_or_else(|| anyhow::anyhow!("--group-by: no column {key:?}"))
+    value.get(key).map(|v| v.to_string()).ok_or_else(|| {
+        let columns: Vec<&str> = value.as_object().map(|o| o.keys().map(String::as_str).collect()).unwrap_or_default();
+        anyhow::Error::new(UnknownColumn(format!("--group-by {key}: no such column (columns: {}; or RECORD.KEY of the metadata)", columns.join(", "))))
+    })
 }
+
+/// A `--group-by` naming no column of the statistics: a usage error, the same for every file.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct UnknownColumn(String);
 
 /// Below this many beds the bootstrap over beds has too few distinct resamples to give a
 /// 95 % interval (8 beds: 6,435).
@@ -272,7 +280,7 @@ fn report_bed_structures(args: &Args) -> ExitCode {
         }) {
             Ok((seed, b)) => rows.push((file.display().to_string(), seed, b)),
             Err(e) => {
-                plunge_tools::stderrln!("error: {}: {e:#}", file.display());
+                plunge_tools::stderrln!("error: {}: {}", file.display(), plunge_tools::command_line::error_text(&e));
                 failed += 1;
             }
         }
@@ -313,7 +321,7 @@ fn main() -> ExitCode {
     let mut failed = 0;
     if let Some(dir) = &args.run_plots {
         if let Err(e) = create_plot_folder("--run-plots", dir) {
-            plunge_tools::stderrln!("error: {e:#}");
+            plunge_tools::stderrln!("error: {}", plunge_tools::command_line::error_text(&e));
             return ExitCode::FAILURE;
         }
     }
@@ -346,8 +354,12 @@ fn main() -> ExitCode {
                 runs.push((group, stats));
                 scenes.push(metadata);
             }
+            Err(e) if e.is::<UnknownColumn>() => {
+                plunge_tools::stderrln!("error: {e}");
+                return ExitCode::from(plunge_tools::command_line::USAGE_ERROR);
+            }
             Err(e) => {
-                plunge_tools::stderrln!("error: {e:#}");
+                plunge_tools::stderrln!("error: {}", plunge_tools::command_line::error_text(&e));
                 failed += 1;
             }
         }
@@ -416,7 +428,7 @@ fn main() -> ExitCode {
             Ok(())
         });
         if let Err(e) = result {
-            plunge_tools::stderrln!("error: {e:#}");
+            plunge_tools::stderrln!("error: {}", plunge_tools::command_line::error_text(&e));
             return ExitCode::FAILURE;
         }
         plunge_tools::stderrln!("wrote {}/{fig2} and {fig3}", dir.display());

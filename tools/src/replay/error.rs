@@ -13,15 +13,6 @@ pub enum ReplayError {
         #[source]
         source: std::io::Error,
     },
-    /// The MCAP structure is damaged or unreadable.
-    #[error("{path}: MCAP: {source}")]
-    Mcap {
-        /// The file.
-        path: String,
-        /// The underlying error.
-        #[source]
-        source: mcap::McapError,
-    },
     /// A message could not be decoded with its channel's schema.
     #[error("{path}: topic {topic}, sequence {sequence}: {reason}")]
     Decode {
@@ -62,3 +53,15 @@ pub enum ReplayError {
 
 /// Shorthand for results of this module.
 pub type Result<T, E = ReplayError> = std::result::Result<T, E>;
+
+/// A reader error on one line: a record that does not parse gets the parser's root cause (with
+/// its position inside the record) instead of its multi-line, coloured backtrace.
+pub fn mcap_error_text(error: &mcap::McapError) -> String {
+    match error {
+        mcap::McapError::Parse(parse) => {
+            let cause = parse.root_cause().to_string();
+            format!("record parse failed: {}", cause.split_whitespace().collect::<Vec<_>>().join(" "))
+        }
+        other => other.to_string(),
+    }
+}

@@ -106,8 +106,9 @@ impl McapFile {
             None
         } else {
             return Err(damaged(
-                "not finished: no footer at its end (cut short, or its writer was killed); --allow-unfinished reads \
-                 the messages before the damage, `plunge-slice --recover` salvages them into a finished file"
+                "not finished: no footer at its end (cut short, or its writer was killed); `plunge-replay \
+                 --allow-unfinished` reads the messages before the damage, `plunge-slice --recover` salvages them into a \
+                 finished file (and `plunge resume --allow-unfinished` continues an impact from its last checkpoint)"
                     .into(),
             ));
         };
@@ -257,11 +258,6 @@ impl McapFile {
         OrderedMessages::new(self, filter.clone())
     }
 
-    /// Wraps an MCAP error with the file name.
-    pub(crate) fn mcap_error(&self, source: mcap::McapError) -> ReplayError {
-        ReplayError::Mcap { path: self.name.clone(), source }
-    }
-
     fn read_metadata(&mut self) -> Result<MetadataRecords> {
         let mut out = BTreeMap::new();
         let bytes = match &self.layout {
@@ -272,7 +268,9 @@ impl McapFile {
                         reason: format!("metadata index `{}` points outside the file (byte {}, length {}): {e}", index.name, index.offset, index.length),
                     })?;
                     let at_start = mcap::records::MetadataIndex { offset: 0, ..index.clone() };
-                    let m = mcap::read::metadata(&record, &at_start).map_err(|e| self.mcap_error(e))?;
+                    let m = mcap::read::metadata(&record, &at_start).map_err(|e| {
+                        self.damaged(format!("metadata record `{}` at byte {}: {}", index.name, index.offset, super::mcap_error_text(&e)))
+                    })?;
                     out.insert(m.name, m.metadata);
                 }
                 return Ok(out);

@@ -49,7 +49,7 @@ pub mod xyz;
 pub use bed_state::{bed_state_at, write_bed_state_csv, BED_STATE_HEADER};
 pub use decode::{decode_message, decode_payload, DecodeOptions};
 pub use decoded::{Decoded, DecodedMessage, ParticleFrame};
-pub use error::{ReplayError, Result};
+pub use error::{mcap_error_text, ReplayError, Result};
 pub use file::{McapFile, MetadataRecords};
 pub use filter::{seconds_to_ns, MessageFilter};
 pub use frames::{FrameCatalogue, RecordedFrame, TIME_TOLERANCE_S};

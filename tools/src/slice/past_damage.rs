@@ -15,7 +15,7 @@ use std::io::{Seek, Write};
 use mcap::records::{self, op, Record};
 use mcap::{parse_record, McapError, MAGIC};
 
-use super::{decode_chunk, reason, ChunkLoss, RecordAt, RecordKind, Slicer, Stop, RECORD_PREFIX};
+use super::{decode_chunk, ChunkLoss, RecordAt, RecordKind, Slicer, Stop, RECORD_PREFIX};
 
 /// Length of the footer record: opcode, length, summary start, summary offset start, CRC.
 const FOOTER_RECORD: usize = RECORD_PREFIX + 8 + 8 + 4;
@@ -76,7 +76,7 @@ impl<W: Write + Seek> Slicer<'_, W> {
                     skipped.push(Skipped {
                         from: at as u64,
                         to: next as u64,
-                        reason: reason(&error),
+                        reason: crate::replay::mcap_error_text(&error),
                         messages_dropped: if let ChunkLoss::Dropped(n) = chunk { n } else { 0 },
                     });
                     at = next;
