@@ -13,7 +13,7 @@ schemas/generate.sh --check
 venv=target/test-venv
 [[ -x $venv/bin/python ]] || python3 -m venv "$venv"
 PIP_DISABLE_PIP_VERSION_CHECK=1 "$venv/bin/python" -m pip install --quiet \
-  'mcap==1.6.*' 'flatbuffers==25.12.19' 'foxglove-schemas-flatbuffer==0.4.*'
+  'mcap==1.6.*' 'flatbuffers==25.12.19' 'foxglove-schemas-flatbuffer==0.4.*' 'numpy>=1.22'
 plunge=${CARGO_TARGET_DIR:-target}/release/plunge   # built by `cargo test --release` above
 recordings=$(mktemp -d "${TMPDIR:-/tmp}/plunge-python.XXXXXX")
 trap 'rm -rf "$recordings"' EXIT
@@ -22,9 +22,10 @@ trap 'rm -rf "$recordings"' EXIT
   -o run.mcap --time-cap-s 5e-4 >/dev/null
 "$venv/bin/python" tests/python/read_recording.py "$recordings/bed.mcap"
 "$venv/bin/python" tests/python/read_recording.py "$recordings/run.mcap"
-# The Python package (schemas/python: generated classes + numpy reader) installs with pip and
-# reads what plunge-replay decodes.
-"$venv/bin/python" -m pip install --quiet ./schemas/python 'numpy>=1.22'
+# The Python package (schemas/python: plunge_mcap, the numpy reader, and the generated classes
+# below it) installs with pip, reads what plunge-replay decodes, and its README's examples run.
+"$venv/bin/python" -m pip install --quiet ./schemas/python
+"$venv/bin/python" tests/python/readme_examples.py schemas/python/README.md "$recordings/run.mcap"
 replay=${CARGO_TARGET_DIR:-target}/release/plunge-replay
 "$replay" "$recordings/run.mcap" -y /projectile/state --format csv > "$recordings/projectile.csv"
 "$replay" "$recordings/run.mcap" -y /energy --format csv > "$recordings/energy.csv"

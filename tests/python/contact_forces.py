@@ -16,7 +16,7 @@ import sys
 
 import numpy as np
 
-from plunge_reader import CONTACT_FORCE_COLUMNS, Recording
+from plunge_mcap import CONTACT_FORCE_COLUMNS, Recording
 
 errors = []
 run, forces_csv = sys.argv[1:3]

@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from plunge_reader import ENERGY_FIELDS, FRAME_COLUMNS, PROJECTILE_FIELDS, Recording
+from plunge_mcap import ENERGY_FIELDS, FRAME_COLUMNS, PROJECTILE_FIELDS, Recording
 
 errors = []
 

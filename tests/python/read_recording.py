@@ -7,7 +7,7 @@ Usage: read_recording.py FILE.mcap
   (every record, chunk and data-section CRCs checked) and the seeking reader (summary,
   indexes, chunk CRCs checked); both must see the same messages;
 - the official `foxglove_schemas_flatbuffer` classes decode /particles/scene, /tf and /log;
-- the classes generated from schemas/fbs/plunge (schemas/python) decode our channels;
+- the classes generated from schemas/fbs/plunge (schemas/python/plunge_mcap/schema) decode our channels;
 - the scene.toml attachment parses with tomllib and gives the disc count.
 
 Exits 1 listing every mismatch; prints a one-line summary.
@@ -31,12 +31,12 @@ from foxglove_schemas_flatbuffer.SceneUpdate import SceneUpdate
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "schemas" / "python"))
 
-from plunge.Checkpoint import Checkpoint  # noqa: E402
-from plunge.ContactEvents import ContactEvents  # noqa: E402
-from plunge.ContactForces import ContactForces  # noqa: E402
-from plunge.Energy import Energy  # noqa: E402
-from plunge.ParticleFrame import ParticleFrame  # noqa: E402
-from plunge.ProjectileState import ProjectileState  # noqa: E402
+from plunge_mcap.schema.Checkpoint import Checkpoint  # noqa: E402
+from plunge_mcap.schema.ContactEvents import ContactEvents  # noqa: E402
+from plunge_mcap.schema.ContactForces import ContactForces  # noqa: E402
+from plunge_mcap.schema.Energy import Energy  # noqa: E402
+from plunge_mcap.schema.ParticleFrame import ParticleFrame  # noqa: E402
+from plunge_mcap.schema.ProjectileState import ProjectileState  # noqa: E402
 
 # Topic -> schema name, written down here rather than read from plunge.
 TOPICS = {

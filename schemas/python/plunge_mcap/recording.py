@@ -1,0 +1,142 @@
+"""`Recording`: a plunge recording read on demand, through its summary and chunk indexes."""
+
+import math
+import os
+from typing import Dict, Iterator, List, Optional
+
+import numpy as np
+from mcap.reader import make_reader
+
+from plunge_mcap import records
+from plunge_mcap.metadata import Value, typed_records
+from plunge_mcap.schema.Energy import Energy
+from plunge_mcap.schema.ProjectileState import ProjectileState
+
+_INTEGER_FIELDS = {"contact_count"}
+
+
+class Recording:
+    """A plunge recording (MCAP). Every reader takes a window of simulated time, `start_s` to
+    `end_s` (s, both included; None: unbounded), found through the chunk indexes (log times
+    are simulated times × `run.viewer_time_scale`) and then exact on the payloads' times."""
+
+    def __init__(self, path):
+        #: The path as given (in messages); the file is reopened by its absolute path.
+        self.path = str(path)
+        self._file = os.path.abspath(self.path)
+        with open(self._file, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None:
+                raise ValueError(f"{self.path}: no summary (an unfinished file? `plunge-slice --recover` mends it)")
+            self.topics: List[str] = sorted({c.topic for c in summary.channels.values()})
+            #: Every metadata record as written (text).
+            self.metadata_text: Dict[str, Dict[str, str]] = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        #: Every metadata record, values typed (numbers, flags, lists; hashes and paths as text).
+        self.metadata: Dict[str, Dict[str, Value]] = typed_records(self.metadata_text)
+        scale = self.metadata.get("run", {}).get("viewer_time_scale", 1.0)
+        #: Log time (ns) per simulated second.
+        self._ns_per_s = 1e9 * (scale if isinstance(scale, (int, float)) and scale > 0 else 1.0)
+
+    def _messages(self, topic: str, start_s: Optional[float] = None, end_s: Optional[float] = None, reverse: bool = False):
+        """Messages of `topic` whose log times can hold simulated times in the window."""
+        start = None if start_s is None else max(0, math.floor(start_s * self._ns_per_s))
+        end = None if end_s is None else max(0, math.ceil(end_s * self._ns_per_s) + 1)
+        with open(self._file, "rb") as f:
+            for _, _, message in make_reader(f).iter_messages(topics=[topic], start_time=start, end_time=end, log_time_order=True, reverse=reverse):
+                yield message
+
+    @staticmethod
+    def _inside(time_s: float, start_s: Optional[float], end_s: Optional[float]) -> bool:
+        return (start_s is None or time_s >= start_s) and (end_s is None or time_s <= end_s)
+
+    def _scalars(self, topic: str, table, fields, start_s, end_s) -> Dict[str, np.ndarray]:
+        rows = []
+        for message in self._messages(topic, start_s, end_s):
+            t = table.GetRootAs(message.data, 0)
+            row = tuple(getattr(t, records.accessor(name))() for name in fields)
+            if self._inside(row[1], start_s, end_s):
+                rows.append(row)
+        columns = list(zip(*rows)) if rows else [() for _ in fields]
+        dtype = lambda name: np.uint64 if name == "step" else np.uint32 if name in _INTEGER_FIELDS else np.float64  # noqa: E731
+        return {name: np.asarray(column, dtype=dtype(name)) for name, column in zip(fields, columns)}
+
+    def projectile(self, start_s: Optional[float] = None, end_s: Optional[float] = None) -> Dict[str, np.ndarray]:
+        """/projectile/state: one array per field of PROJECTILE_FIELDS."""
+        return self._scalars("/projectile/state", ProjectileState, records.PROJECTILE_FIELDS, start_s, end_s)
+
+    def energy(self, start_s: Optional[float] = None, end_s: Optional[float] = None) -> Dict[str, np.ndarray]:
+        """/energy: one array per field of ENERGY_FIELDS."""
+        return self._scalars("/energy", Energy, records.ENERGY_FIELDS, start_s, end_s)
+
+    def contacts(self, start_s: Optional[float] = None, end_s: Optional[float] = None) -> Dict[str, np.ndarray]:
+        """/contacts: every contact begin and end, one array per CONTACT_EVENT_COLUMNS, in time
+        order (the window applies to each event's time)."""
+        # A batch is stamped with the time of its last step and holds the events since the one
+        # before: the window's last events may sit in the first batch stamped after it.
+        batches = []
+        for message in self._messages("/contacts", start_s, None):
+            stamp_s, events = records.contact_events(message)
+            batches.append(events)
+            if end_s is not None and stamp_s >= end_s:
+                break
+        events = np.concatenate(batches) if batches else np.empty(0, dtype=records.CONTACT_EVENT_DTYPE)
+        keep = np.ones(len(events), dtype=bool)
+        if start_s is not None:
+            keep &= events["time_s"] >= start_s
+        if end_s is not None:
+            keep &= events["time_s"] <= end_s
+        return {name: np.ascontiguousarray(events[name][keep]) for name in records.CONTACT_EVENT_COLUMNS}
+
+    def frames(self, start_s: Optional[float] = None, end_s: Optional[float] = None) -> Iterator[records.Frame]:
+        """Every /particles/state frame in the window, in time order."""
+        for message in self._messages("/particles/state", start_s, end_s):
+            frame = records.frame(message)
+            if self._inside(frame.time_s, start_s, end_s):
+                yield frame
+
+    def frame_at(self, time_s: float) -> records.Frame:
+        """The frame at or just before simulated time `time_s` (s), as `plunge-replay --at-s`
+        finds it: only the chunks up to that time are read, from the last one back."""
+        for message in self._messages("/particles/state", None, time_s, reverse=True):
+            if records.frame_time_s(message) <= time_s:
+                return records.frame(message)
+        raise ValueError(f"{self.path}: no /particles/state frame at or before {time_s} s")
+
+    def contact_forces(self, start_s: Optional[float] = None, end_s: Optional[float] = None) -> Iterator[records.ContactForces]:
+        """Every /contacts/forces message in the window (none unless recorded)."""
+        for message in self._messages("/contacts/forces", start_s, end_s):
+            forces = records.contact_forces(message)
+            if self._inside(forces.time_s, start_s, end_s):
+                yield forces
+
+    def checkpoints(self, start_s: Optional[float] = None, end_s: Optional[float] = None) -> Iterator[records.Checkpoint]:
+        """Every /checkpoint in the window: the exact state at its step."""
+        for message in self._messages("/checkpoint", start_s, end_s):
+            checkpoint = records.checkpoint(message)
+            if self._inside(checkpoint.time_s, start_s, end_s):
+                yield checkpoint
+
+    def log(self, start_s: Optional[float] = None, end_s: Optional[float] = None) -> List[records.LogEntry]:
+        """/log: the run's warnings and errors (foxglove.Log), in the window of their log times."""
+        from foxglove_schemas_flatbuffer.Log import Log
+
+        entries = []
+        for message in self._messages("/log", start_s, end_s):
+            t_s = message.log_time / self._ns_per_s
+            if self._inside(t_s, start_s, end_s):
+                log = Log.GetRootAs(message.data, 0)
+                entries.append(records.LogEntry(log_time_ns=message.log_time, level=log.Level(), message=log.Message().decode()))
+        return entries
+
+    def dataframe(self, topic: str, start_s: Optional[float] = None, end_s: Optional[float] = None):
+        """A pandas DataFrame of a per-sample topic (`/projectile/state`, `/energy`, `/contacts`),
+        one row per sample or event. Needs pandas (`pip install 'plunge-mcap[pandas]'`)."""
+        try:
+            import pandas
+        except ImportError as e:
+            raise ImportError("Recording.dataframe needs pandas: pip install 'plunge-mcap[pandas]'") from e
+        readers = {"/projectile/state": self.projectile, "/energy": self.energy, "/contacts": self.contacts}
+        if topic not in readers:
+            raise ValueError(f"{topic}: not a per-sample topic (one of {', '.join(readers)})")
+        return pandas.DataFrame(readers[topic](start_s, end_s))
