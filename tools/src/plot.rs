@@ -171,9 +171,16 @@ pub(crate) fn tick_label(x: f64) -> String {
 
 /// Ticks of a log axis over `lo..hi`: labelled ones at 1, 2 and 5 times the powers of ten
 /// (only 1 over more than 2.5 decades; every grid line on an axis that would have fewer than
-/// two), light grid lines at 1…9 times them.
+/// two), light grid lines at 1…9 times them. An axis of less than a decade gets evenly spaced
+/// ticks instead (1, 2 or 5 × 10ᵏ apart, about six), each labelled: 20, 30, …, 70 m/s rather
+/// than 20 and 50 alone.
 fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
     let decades = (hi / lo).log10();
+    if decades < 1.0 {
+        let step = nice_step((hi - lo) / 6.0);
+        let ticks: Vec<f64> = ((lo / step).ceil() as i64..=(hi / step).floor() as i64).map(|k| k as f64 * step).collect();
+        return (ticks.clone(), ticks);
+    }
     let mantissas: &[f64] = if decades > 2.5 { &[1.0] } else { &[1.0, 2.0, 5.0] };
     let mut bold = Vec::new();
     let mut light = Vec::new();
@@ -195,6 +202,18 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
         bold.clone_from(&light);
     }
     (bold, light)
+}
+
+/// The step of 1, 2 or 5 × 10ᵏ nearest to `raw` (> 0).
+fn nice_step(raw: f64) -> f64 {
+    let power = 10f64.powf(raw.log10().floor());
+    let mantissa = match raw / power {
+        m if m < 1.5 => 1.0,
+        m if m < 3.5 => 2.0,
+        m if m < 7.5 => 5.0,
+        _ => 10.0,
+    };
+    mantissa * power
 }
 
 /// How a point is marked: filled circle (n ≥ 2, with its CI bar), hollow circle (one run, no
@@ -220,8 +239,10 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
     let (body, caption) = root.split_vertically(height - 56);
     let (plot, legend) = body.split_horizontally(width - 300);
     let all: Vec<_> = groups.iter().flat_map(measured).collect();
-    let v_max = all.iter().map(|(p, ..)| p.impact_speed_m_per_s).fold(1.0, f64::max) * 1.1;
-    let v_min = all.iter().map(|(p, ..)| p.impact_speed_m_per_s).fold(f64::INFINITY, f64::min).min(v_max / 2.0) / 1.2;
+    // Every speed, those without an arrested run too (they are marked on the axis).
+    let speeds = || groups.iter().flat_map(|g| g.points.iter().map(|p| p.impact_speed_m_per_s));
+    let v_max = speeds().fold(1.0, f64::max) * 1.1;
+    let v_min = speeds().fold(f64::INFINITY, f64::min).min(v_max / 2.0) / 1.2;
     let d_max = all.iter().map(|(_, m, c)| m + c.unwrap_or(0.0)).fold(1.0, f64::max) * 1.1;
     let d_min = all.iter().map(|(_, m, c)| (m - c.unwrap_or(0.0)).max(m / 2.0).max(1e-3)).fold(f64::INFINITY, f64::min).min(d_max / 2.0) / 1.2;
     let title = if log_axes { "Max depth vs impact speed (log-log, power-law fits)" } else { "Max depth vs impact speed" };
@@ -244,7 +265,8 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
         (20, 6),
     )?;
     caption.draw_text(
-        "number beside a point: runs n (+ not arrested, left out). Hollow: one run, no CI; triangle: some runs not arrested.",
+        "number beside a point: runs n (+ not arrested, left out). Hollow: one run, no CI; triangle: some runs not arrested; \
+         ×: none arrested; a chevron: a bar cut by the axis.",
         &(FONT, 15).into_font().color(&BLACK),
         (20, 28),
     )?;
@@ -283,17 +305,26 @@ where
             let v = p.impact_speed_m_per_s;
             Some(PathElement::new(vec![(v, (m - c).max(d_floor)), (v, m + c)], colour.stroke_width(1)))
         }))?;
+        // A bar cut by the axis ends in a chevron at it.
+        chart.draw_series(points.iter().filter(|(_, m, c)| c.is_some_and(|c| m - c < d_floor)).map(|(p, ..)| {
+            EmptyElement::at((p.impact_speed_m_per_s, d_floor)) + PathElement::new(vec![(-4, -6), (0, 0), (4, -6)], colour.stroke_width(1))
+        }))?;
+        // A speed where no run arrested has no mean: a cross just above the axis with its
+        // count, each group's a row higher.
+        let unmeasured = g.points.iter().filter(|p| p.mean_max_depth_m.is_none() && p.not_arrested > 0);
+        let lift = 14 * k as i32;
+        chart.draw_series(unmeasured.map(|p| {
+            EmptyElement::at((p.impact_speed_m_per_s, d_floor))
+                + Cross::new((0, -7 - lift), 5, colour.stroke_width(2))
+                + Text::new(format!("(+{})", p.not_arrested), (7, -14 - lift), (FONT, 12).into_font().color(&colour))
+        }))?;
         if log_axes {
             if let Some(f) = &g.fit {
-                // Over the fitted speeds only.
+                // Over the fitted speeds only; a power law is straight on log-log axes, so its
+                // two ends draw it exactly (a polyline of many points snaps to a staircase).
                 let (lo, hi) = f.speed_range_m_per_s;
-                let curve: Vec<(f64, f64)> = (0..=50)
-                    .map(|i| {
-                        let v = lo * (hi / lo).powf(f64::from(i) / 50.0);
-                        (v, f.prefactor * v.powf(f.exponent) * 1e3)
-                    })
-                    .collect();
-                chart.draw_series(LineSeries::new(curve, colour.stroke_width(2)))?;
+                let at = |v: f64| (v, f.prefactor * v.powf(f.exponent) * 1e3);
+                chart.draw_series(LineSeries::new([at(lo), at(hi)], colour.stroke_width(2)))?;
             }
         } else {
             let line: Vec<(f64, f64)> = points.iter().map(|(p, m, _)| (p.impact_speed_m_per_s, *m)).collect();
@@ -303,7 +334,12 @@ where
         let font = (FONT, 12).into_font().color(&colour);
         chart.draw_series(points.iter().map(|(p, m, _)| {
             let text = if p.not_arrested > 0 { format!("{} (+{})", p.runs, p.not_arrested) } else { p.runs.to_string() };
-            EmptyElement::at((p.impact_speed_m_per_s, *m)) + Text::new(text, (7, 4), font.clone())
+            // Even groups' counts right of their points, odd groups' left, each pair a line
+            // lower than the one before: coinciding points (the slowest speeds, where depths
+            // are alike) keep readable labels.
+            let row = 4 + 13 * (k / 2) as i32;
+            let x = if k % 2 == 0 { 7 } else { -9 - 7 * text.chars().count() as i32 };
+            EmptyElement::at((p.impact_speed_m_per_s, *m)) + Text::new(text, (x, row), font.clone())
         }))?;
     }
     Ok(())
@@ -351,7 +387,11 @@ mod tests {
         assert_eq!(labels, ["5", "10", "20", "50"]);
         let (bold, _) = log_ticks(0.8, 30.0);
         assert_eq!(bold.iter().map(|&v| tick_label(v)).collect::<Vec<_>>(), ["1", "2", "5", "10", "20"]);
-        assert_eq!(log_ticks(6.0, 9.5).0, [6.0, 7.0, 8.0, 9.0], "a narrow axis labels every grid line");
+        assert_eq!(log_ticks(6.0, 9.5).0, [6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5], "within a decade: evenly spaced");
+        let (bold, light) = log_ticks(16.7, 71.5);
+        assert_eq!(bold.iter().map(|&v| tick_label(v)).collect::<Vec<_>>(), ["20", "30", "40", "50", "60", "70"]);
+        assert_eq!(bold, light, "each grid line labelled");
+        assert_eq!(log_ticks(5.6, 19.0).0.iter().map(|&v| tick_label(v)).collect::<Vec<_>>(), ["6", "8", "10", "12", "14", "16", "18"]);
         assert_eq!(tick_label(0.05), "0.05");
         assert_eq!(tick_label(1.25), "1.25");
         assert_eq!(tick_label(15.0), "15");
