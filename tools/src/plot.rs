@@ -20,7 +20,8 @@ pub struct PlotError {
     pub message: String,
 }
 
-const COLOURS: [RGBColor; 6] = [
+/// Series colours, readable on white (matplotlib's tab10, its first six).
+pub(crate) const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),

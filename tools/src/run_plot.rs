@@ -9,7 +9,7 @@ use plotters::prelude::*;
 
 use crate::analysis::Analysis;
 use crate::figure_file::{write_figure, DrawResult, Figure, FigureFormat};
-use crate::plot::tick_label;
+use crate::plot::{tick_label, COLOURS};
 
 const FONT: &str = "sans-serif";
 const SIZE_PX: (u32, u32) = (1300, 950);
@@ -70,11 +70,15 @@ fn time_panel<DB: DrawingBackend>(
     let (y0, y1) = span(points.iter().map(|p| p.1));
     let mut chart = ChartBuilder::on(area).caption(caption, (FONT, 17)).margin(12).x_label_area_size(45).y_label_area_size(65).build_cartesian_2d(x0..x1, y0..y1)?;
     chart.configure_mesh().max_light_lines(1).x_desc("time since launch (ms)").y_desc(y_desc).axis_desc_style((FONT, 16)).label_style((FONT, 13)).x_label_formatter(&|v| tick_label(*v)).y_label_formatter(&|v| tick_label(*v)).draw()?;
-    chart.draw_series(LineSeries::new(points.iter().copied(), BLUE.stroke_width(2)))?;
+    chart.draw_series(LineSeries::new(points.iter().copied(), COLOURS[0].stroke_width(2)))?;
     if let Some((t, d)) = marked {
-        chart.draw_series(std::iter::once(Circle::new((t, d), 5, RED.filled())))?;
-        let label = Text::new(format!("max {d:.3} mm at {t:.3} ms"), (-190, 12), (FONT, 14).into_font().color(&RED));
-        chart.draw_series(std::iter::once(EmptyElement::at((t, d)) + label))?;
+        chart.draw_series(std::iter::once(Circle::new((t, d), 5, COLOURS[1].filled())))?;
+        // In the lower right corner, which a depth curve leaves empty (it ends near its
+        // deepest point), not beside the point, where the curve runs.
+        let plot = chart.plotting_area().strip_coord_spec();
+        let (w, h) = plot.dim_in_pixel();
+        let label = format!("● max {d:.3} mm at {t:.3} ms");
+        plot.draw_text(&label, &(FONT, 14).into_font().color(&COLOURS[1]), (w as i32 - 230, h as i32 - 28))?;
     }
     Ok(())
 }
@@ -91,13 +95,13 @@ fn drag_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, a: &Analysis) -
         .build_cartesian_2d(x0.max(0.0)..x1, y0..y1)?;
     chart.configure_mesh().max_light_lines(1).x_desc("speed |v_y| (m/s)").y_desc("−dv/dt (m/s²)").axis_desc_style((FONT, 16)).label_style((FONT, 13)).x_label_formatter(&|v| tick_label(*v)).y_label_formatter(&|v| tick_label(*v)).draw()?;
     chart
-        .draw_series(samples.iter().map(|&(v, d)| Circle::new((v, d), 2, BLUE.mix(0.5).filled())))?
+        .draw_series(samples.iter().map(|&(v, d)| Circle::new((v, d), 2, COLOURS[0].mix(0.5).filled())))?
         .label(format!("samples ({})", samples.len()))
-        .legend(|(x, y)| Circle::new((x + 8, y), 3, BLUE.filled()));
+        .legend(|(x, y)| Circle::new((x + 8, y), 3, COLOURS[0].filled()));
     if let Some(f) = a.stats.drag {
         let curve = |law: &dyn Fn(f64) -> f64| (0..=60).map(|k| x0.max(0.0) + (x1 - x0.max(0.0)) * f64::from(k) / 60.0).map(|v| (v, law(v))).collect::<Vec<_>>();
         chart
-            .draw_series(LineSeries::new(curve(&|v| f.alpha_per_m * v * v + f.beta_per_s * v + f.gamma_m_per_s2), RED.stroke_width(2)))?
+            .draw_series(LineSeries::new(curve(&|v| f.alpha_per_m * v * v + f.beta_per_s * v + f.gamma_m_per_s2), COLOURS[1].stroke_width(2)))?
             .label(format!(
                 "αv² + βv + γ: α = {} 1/m, β = {} 1/s, γ = {} m/s² (residual {:.0} %)",
                 tick_label(f.alpha_per_m),
@@ -105,12 +109,12 @@ fn drag_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, a: &Analysis) -
                 tick_label(f.gamma_m_per_s2),
                 100.0 * f.relative_residual
             ))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED.stroke_width(2)));
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], COLOURS[1].stroke_width(2)));
         let p = f.poncelet;
         chart
-            .draw_series(LineSeries::new(curve(&|v| p.alpha_per_m * v * v + p.gamma_m_per_s2), GREEN.stroke_width(1)))?
+            .draw_series(LineSeries::new(curve(&|v| p.alpha_per_m * v * v + p.gamma_m_per_s2), COLOURS[2].stroke_width(2)))?
             .label(format!("Poncelet αv² + γ (residual {:.0} %)", 100.0 * p.relative_residual))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], GREEN));
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], COLOURS[2].stroke_width(2)));
     }
     chart.configure_series_labels().position(SeriesLabelPosition::UpperLeft).label_font((FONT, 12)).background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
     Ok(())
@@ -121,11 +125,11 @@ fn energy_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, a: &Analysis,
     let Some(e0) = a.energy.first() else { return Ok(()) };
     type Term = (&'static str, RGBColor, fn(&crate::analysis::samples::EnergySample) -> f64);
     let terms: [Term; 6] = [
-        ("kinetic + rotational (all discs)", BLUE, |e| e.kinetic_j + e.rotational_j),
-        ("elastic (springs)", MAGENTA, |e| e.elastic_j),
-        ("gravitational (change)", CYAN, |e| e.gravitational_j),
-        ("dissipated: normal damping", RED, |e| e.dissipated_normal_j),
-        ("dissipated: friction", GREEN, |e| e.dissipated_friction_j),
+        ("kinetic + rotational (all discs)", COLOURS[0], |e| e.kinetic_j + e.rotational_j),
+        ("elastic (springs)", COLOURS[3], |e| e.elastic_j),
+        ("gravitational", COLOURS[4], |e| e.gravitational_j),
+        ("dissipated: normal damping", COLOURS[1], |e| e.dissipated_normal_j),
+        ("dissipated: friction", COLOURS[2], |e| e.dissipated_friction_j),
         ("balance error", BLACK, |e| e.balance_error_j),
     ];
     let series: Vec<Vec<(f64, f64)>> = terms
@@ -134,20 +138,22 @@ fn energy_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, a: &Analysis,
         .collect();
     let (x0, x1) = span(a.energy.iter().map(|e| (e.time_s - t0) * 1e3));
     let (y0, y1) = span(series.iter().flatten().map(|p| p.1));
-    let mut chart = ChartBuilder::on(area)
+    // The legend in a strip of its own below the chart: inside, it covered curves.
+    let (area, legend) = area.split_vertically(area.dim_in_pixel().1 - 44);
+    for (k, (label, colour, _)) in terms.iter().enumerate() {
+        let (x, y) = (70 + 210 * (k % 3) as i32, 4 + 20 * (k / 3) as i32);
+        legend.draw(&PathElement::new(vec![(x, y + 7), (x + 18, y + 7)], colour.stroke_width(2)))?;
+        legend.draw_text(label, &(FONT, 12).into_font().color(&BLACK), (x + 24, y))?;
+    }
+    let mut chart = ChartBuilder::on(&area)
         .caption("energy partition: change since launch / launch kinetic energy", (FONT, 17))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(65)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     chart.configure_mesh().max_light_lines(1).x_desc("time since launch (ms)").y_desc("fraction of ½mv₀²").axis_desc_style((FONT, 16)).label_style((FONT, 13)).x_label_formatter(&|v| tick_label(*v)).y_label_formatter(&|v| tick_label(*v)).draw()?;
-    for ((label, colour, _), points) in terms.iter().zip(series) {
-        let colour = *colour;
-        chart
-            .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
-            .label(*label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+    for ((_, colour, _), points) in terms.iter().zip(series) {
+        chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::MiddleRight).label_font((FONT, 12)).background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
     Ok(())
 }
