@@ -690,13 +690,19 @@ impl AccuracyCmd {
             let steps: Vec<&Row> = at.iter().copied().filter(|r| settings.iter().any(|s| s.is_time_step && s.label == r.setting)).collect();
             let name = format!("{} mm, {speed} m/s", diameter * 1e3);
             curves.push(Curve {
-                label: format!("{name} (N = {})", steps.iter().skip(1).map(|r| format!("{:.0}", r.steps_per_contact)).collect::<Vec<_>>().join(", ")),
+                label: name.clone(),
                 points: steps.iter().skip(1).map(|r| (r.mean_wall_time_s, r.relative_error.abs() * 100.0)).collect(),
+                point_labels: steps.iter().skip(1).map(|r| format!("N = {:.0}", r.steps_per_contact)).collect(),
                 reference: false,
             });
             let ci = at[0].ci95_max_depth_m / at[0].mean_max_depth_m * 100.0;
             let (lo, hi) = steps.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(r.mean_wall_time_s), hi.max(r.mean_wall_time_s)));
-            curves.push(Curve { label: format!("{name}: reference ensemble 95 % CI"), points: vec![(lo, ci), (hi, ci)], reference: true });
+            curves.push(Curve {
+                label: format!("{name}: reference ensemble 95 % CI"),
+                points: vec![(lo, ci), (hi, ci)],
+                point_labels: Vec::new(),
+                reference: true,
+            });
         }
         let plot_path = self.out.join("accuracy-error-vs-time.svg");
         loglog_curves(&plot_path, "Max-depth error vs wall time per run", "wall time per run (s)", "|error of the ensemble-mean max depth| (%)", &curves)?;

@@ -56,6 +56,8 @@ pub struct Curve {
     pub label: String,
     /// (x, y) points, both > 0.
     pub points: Vec<(f64, f64)>,
+    /// A short label beside each point (`N = 50`), or none (empty).
+    pub point_labels: Vec<String>,
     /// Draw as a reference line.
     pub reference: bool,
 }
@@ -69,7 +71,7 @@ pub fn loglog_curves(path: &Path, caption: &str, x_desc: &str, y_desc: &str, cur
             draw_loglog(root, self.0, self.1, self.2, self.3)
         }
     }
-    render(path, (900, 640), &LogLog(caption, x_desc, y_desc, curves))
+    render(path, (1200, 680), &LogLog(caption, x_desc, y_desc, curves))
 }
 
 
@@ -81,6 +83,9 @@ fn draw_loglog<DB: DrawingBackend>(
     curves: &[Curve],
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
+    // The legend beside the plot, not over it (inside, it covered points).
+    let (width, _) = root.dim_in_pixel();
+    let (plot, legend) = root.split_horizontally(width - 360);
     let positive = |c: &Curve| c.points.iter().copied().filter(|(x, y)| *x > 0.0 && *y > 0.0).collect::<Vec<_>>();
     let all: Vec<(f64, f64)> = curves.iter().flat_map(positive).collect();
     let range = |values: Vec<f64>| {
@@ -91,11 +96,11 @@ fn draw_loglog<DB: DrawingBackend>(
     let xs = range(all.iter().map(|p| p.0).collect());
     let ys = range(all.iter().map(|p| p.1).collect());
     let ((x_bold, x_light), (y_bold, y_light)) = (log_ticks(xs.start, xs.end), log_ticks(ys.start, ys.end));
-    let mut chart = ChartBuilder::on(root)
-        .caption(caption, (FONT, 22))
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(caption, (FONT, 24))
         .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(75)
+        .x_label_area_size(55)
+        .y_label_area_size(80)
         .build_cartesian_2d(
             xs.log_scale().with_key_points(x_bold).with_light_points(x_light),
             ys.log_scale().with_key_points(y_bold).with_light_points(y_light),
@@ -105,12 +110,13 @@ fn draw_loglog<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .axis_desc_style((FONT, 18))
-        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 20))
+        .label_style((FONT, 17))
         .x_label_formatter(&format)
         .y_label_formatter(&format)
         .draw()?;
     let mut series: usize = 0;
+    let mut y = 60;
     for curve in curves {
         // A reference line takes the colour of the curve before it.
         if !curve.reference {
@@ -119,19 +125,18 @@ fn draw_loglog<DB: DrawingBackend>(
         let colour = COLOURS[series.saturating_sub(1) % COLOURS.len()];
         let points = positive(curve);
         if curve.reference {
-            chart
-                .draw_series(LineSeries::new(points, colour.mix(0.6).stroke_width(1)))?
-                .label(curve.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.mix(0.6)));
+            chart.draw_series(LineSeries::new(points, colour.mix(0.6).stroke_width(1)))?;
+            legend.draw(&PathElement::new(vec![(12, y + 8), (32, y + 8)], colour.mix(0.6).stroke_width(1)))?;
         } else {
             chart.draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?;
-            chart
-                .draw_series(points.iter().map(|(x, y)| Circle::new((*x, *y), 4, colour.filled())))?
-                .label(curve.label.clone())
-                .legend(move |(x, y)| Circle::new((x, y), 4, colour.filled()));
+            chart.draw_series(points.iter().map(|(x, y)| Circle::new((*x, *y), 4, colour.filled())))?;
+            let font = (FONT, 13).into_font().color(&colour);
+            chart.draw_series(curve.point_labels.iter().zip(&points).map(|(text, p)| EmptyElement::at(*p) + Text::new(text.clone(), (6, -16), font.clone())))?;
+            legend.draw(&Circle::new((22, y + 8), 4, colour.filled()))?;
         }
+        legend.draw_text(&curve.label, &(FONT, 15).into_font().color(&BLACK), (40, y))?;
+        y += 24;
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
     Ok(())
 }
 
