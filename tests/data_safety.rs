@@ -9,7 +9,7 @@ mod common;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{describe, output, plunge_cmd, run_ok, scene_toml, set, TempDir};
+use common::{describe, output, plunge_cmd, resumed_from_step, run_ok, scene_toml, set, TempDir};
 
 /// The small scene, written as `scene.toml`, and its bed prepared as `bed.mcap`.
 fn scene_and_bed(name: &str) -> TempDir {
@@ -254,13 +254,7 @@ fn an_unfinished_recording_resumes_only_when_asked() {
         "resume cut --allow-unfinished",
         plunge_cmd(dir.path()).args(["resume", "cut.mcap", "--allow-unfinished", "-o", "resumed.mcap", "--json"]),
     );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let step: u64 = stderr
-        .split("resuming from step ")
-        .nth(1)
-        .and_then(|s| s.split_whitespace().next())
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("{}", describe("resume", &out)));
+    let step = resumed_from_step(&out);
     assert!(step > 0, "resumed from a checkpoint after the start, before the cut ({step})");
     let resumed = plunge_tools::recording::Recording::open(&dir.join("resumed.mcap")).expect("the continuation is whole");
     assert!(resumed.is_finished());

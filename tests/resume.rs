@@ -7,7 +7,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use common::{describe, output, plunge_cmd, run_ok, small_scene_path, TempDir};
+use common::{describe, output, plunge_cmd, resumed_from_step, run_ok, small_scene_path, TempDir};
 use plunge_schemas::metadata::{CONTINUED_FROM_FILE, CONTINUED_FROM_STEP};
 use plunge_tools::recording::{RecordedMessage, Recording};
 
@@ -114,13 +114,7 @@ fn a_killed_run_resumed_is_the_whole_run_and_one_impact_with_it() {
     let bytes = std::fs::read(&run).expect("run");
     std::fs::write(dir.join("cut.mcap"), &bytes[..bytes.len() / 2]).expect("write");
     let out = run_ok("resume cut", plunge_cmd(dir.path()).args(["resume", "cut.mcap", "--allow-unfinished", "-o", "whole.mcap"]));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let step: u64 = stderr
-        .split("resuming from step ")
-        .nth(1)
-        .and_then(|s| s.split_whitespace().next())
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("{}", describe("resume", &out)));
+    let step = resumed_from_step(&out);
     assert!(step > 0, "resumed after the start");
     assert_eq!(statistics(&run), statistics(&dir.join("whole.mcap")), "the statistics of the uninterrupted run");
     assert_same_messages(&run, &dir.join("whole.mcap"), &format!("resumed at step {step} of the cut file"));

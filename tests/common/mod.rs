@@ -73,6 +73,16 @@ pub fn run_ok(what: &str, cmd: &mut Command) -> Output {
     out
 }
 
+/// The checkpoint step a `plunge resume` said it resumed from ("resuming from step N …").
+pub fn resumed_from_step(out: &Output) -> u64 {
+    String::from_utf8_lossy(&out.stderr)
+        .split("resuming from step ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{}", describe("resume", out)))
+}
+
 /// The small scene fixture (60 discs).
 pub fn small_scene_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/small.toml")
