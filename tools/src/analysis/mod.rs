@@ -65,7 +65,7 @@ pub struct RunStats {
     pub energy_left_in_bed: f64,
     /// |energy-balance error| at the end / launch energy.
     pub energy_balance_error: f64,
-    /// Largest overlap / smaller radius over the run (α).
+    /// Largest overlap / smaller radius over the run, δ/r (the table's `overlap`; not eq. 1's α).
     pub max_overlap_ratio: f64,
     /// α above the scene's validity threshold.
     pub overlap_beyond_validity: bool,

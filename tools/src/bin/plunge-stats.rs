@@ -172,7 +172,7 @@ fn distinct_resamples(n: usize) -> u64 {
 fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &str) {
     outln!(out, 
         "{:<10} {:>8} {:>6} {:>9} {:>7} {:>9} {:>14} {:>9} {:>8} {:>8}",
-        "group", "v0_m/s", "seed", "depth_mm", "depth_d", "t_max_ms", "stop", "crater_mm", "alpha", "E_err"
+        "group", "v0_m/s", "seed", "depth_mm", "depth_d", "t_max_ms", "stop", "crater_mm", "overlap", "E_err"
     );
     for (g, r) in runs {
         outln!(out, 
