@@ -56,6 +56,13 @@ pub struct RecordedMessage {
     pub data: Vec<u8>,
 }
 
+impl RecordedMessage {
+    /// The message as the MCAP reader gave it.
+    fn of(m: mcap::Message<'_>) -> Self {
+        Self { topic: m.channel.topic.clone(), sequence: m.sequence, log_time_ns: m.log_time, data: m.data.into_owned() }
+    }
+}
+
 /// A recording opened for analysis: a [`McapFile`](crate::replay::McapFile) (the one
 /// reader of this crate) with the answers the analysis needs.
 pub struct Recording {
@@ -100,17 +107,11 @@ impl Recording {
     /// As [`messages`](Self::messages), but a read that ends at damage (an unfinished file read
     /// with `allow_unfinished`) returns the messages before it, with the damage.
     pub fn messages_before_damage(&self, topics: &[&str]) -> Result<(Vec<RecordedMessage>, Option<RecordingError>), RecordingError> {
-        let filter = crate::replay::MessageFilter::exact_topics(topics);
         let mut out = Vec::new();
-        for m in self.file.messages(&filter) {
+        for m in self.stream(crate::replay::MessageFilter::exact_topics(topics)) {
             match m {
-                Ok(m) => out.push(RecordedMessage {
-                    topic: m.channel.topic.clone(),
-                    sequence: m.sequence,
-                    log_time_ns: m.log_time,
-                    data: m.data.into_owned(),
-                }),
-                Err(e) => return Ok((out, Some(e.into()))),
+                Ok(m) => out.push(m),
+                Err(e) => return Ok((out, Some(e))),
             }
         }
         Ok((out, None))
@@ -119,10 +120,12 @@ impl Recording {
     /// Every message, in log-time order (ties in file order), one at a time: a read that ends
     /// at damage (an unfinished file read with `allow_unfinished`) ends with its error.
     pub fn every_message(&self) -> impl Iterator<Item = Result<RecordedMessage, RecordingError>> + '_ {
-        self.file.messages(&crate::replay::MessageFilter::all()).map(|m| {
-            m.map(|m| RecordedMessage { topic: m.channel.topic.clone(), sequence: m.sequence, log_time_ns: m.log_time, data: m.data.into_owned() })
-                .map_err(RecordingError::from)
-        })
+        self.stream(crate::replay::MessageFilter::all())
+    }
+
+    /// The messages `filter` keeps, in log-time order, one at a time.
+    fn stream(&self, filter: crate::replay::MessageFilter) -> impl Iterator<Item = Result<RecordedMessage, RecordingError>> + '_ {
+        self.file.messages(&filter).map(|m| m.map(RecordedMessage::of).map_err(RecordingError::from))
     }
 
     /// The first and the last message of `topic`. With a summary only the chunks that can
@@ -139,14 +142,7 @@ impl Recording {
                 let mut out = Vec::new();
                 for chunk in first.into_iter().chain(last) {
                     let messages = self.file.chunk_messages(chunk)?;
-                    for m in messages.into_iter().filter(|m| m.channel.id == id) {
-                        out.push(RecordedMessage {
-                            topic: topic.to_string(),
-                            sequence: m.sequence,
-                            log_time_ns: m.log_time,
-                            data: m.data.into_owned(),
-                        });
-                    }
+                    out.extend(messages.into_iter().filter(|m| m.channel.id == id).map(RecordedMessage::of));
                 }
                 out.sort_by_key(|m| m.log_time_ns);
                 out
