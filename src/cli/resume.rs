@@ -82,7 +82,7 @@ impl ResumeCmd {
         let dt = scene.time.dt_s;
         let mut recorder = create_recorder_with(&self.output, &scene, options, dt, Some(projectile_context(&impact)), records)?;
         copy_first_part(&recording, step, &mut recorder).with_context(|| format!("{name}: copying its messages up to step {step}"))?;
-        recorder.continue_after(&impact.world, monitors.launch_total_energy_j);
+        recorder.continue_after(&impact.world, monitors.since_launch.launch_total_energy_j);
         let online = run_recorded(&scene, impact, recorder, progress)?;
         report_recorded(&scene, &online, &self.output, self.json)
     }

@@ -328,10 +328,10 @@ pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8
                 descent_over: m.descent.over,
                 max_depth_m: m.descent.max_depth_m,
                 time_of_max_depth_s: m.descent.time_of_max_depth_s,
-                peak_deceleration_m_per_s2: m.peak_deceleration_m_per_s2,
-                max_overlap_ratio: m.max_overlap_ratio,
-                launch_total_energy_j: m.launch_total_energy_j,
-                asleep_disc_steps: m.asleep_disc_steps,
+                peak_deceleration_m_per_s2: m.since_launch.peak_deceleration_m_per_s2,
+                max_overlap_ratio: m.since_launch.max_overlap_ratio,
+                launch_total_energy_j: m.since_launch.launch_total_energy_j,
+                asleep_disc_steps: m.since_launch.asleep_disc_steps,
             },
         )
     });

@@ -11,7 +11,7 @@ use super::capture::{CheckpointData, RecordHeader};
 use super::metadata::{OUTCOME, SETTLED, SETTLED_STEP, STOP_REASON};
 use super::error::RecordError;
 use crate::physics::{DiscSpec, EnergyLedger, Particles};
-use crate::run::ImpactMonitors;
+use crate::run::monitors::{ImpactMonitors, SinceLaunch};
 use plunge_tools::analysis::descent::DescentState;
 
 /// The checkpoint at `step` (or the last one) of the recording at `path`. Only the chunks
@@ -176,10 +176,12 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
                 max_depth_m: m.max_depth_m(),
                 time_of_max_depth_s: m.time_of_max_depth_s(),
             },
-            peak_deceleration_m_per_s2: m.peak_deceleration_m_per_s2(),
-            max_overlap_ratio: m.max_overlap_ratio(),
-            launch_total_energy_j: m.launch_total_energy_j(),
-            asleep_disc_steps: m.asleep_disc_steps(),
+            since_launch: SinceLaunch {
+                peak_deceleration_m_per_s2: m.peak_deceleration_m_per_s2(),
+                max_overlap_ratio: m.max_overlap_ratio(),
+                launch_total_energy_j: m.launch_total_energy_j(),
+                asleep_disc_steps: m.asleep_disc_steps(),
+            },
         }),
     })
 }

@@ -12,7 +12,7 @@ use crate::physics::{ContactSet, DiscSpec, Particles, StepError, StepSink, Stepp
 use crate::scene::Scene;
 
 use plunge_tools::analysis::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
-use super::monitors::ImpactMonitors;
+use super::monitors::{ImpactMonitors, SinceLaunch};
 use super::summary::RunSummary;
 use super::surface::{highest_top_under_m, surface_height_m};
 
@@ -34,11 +34,7 @@ pub struct Impact {
     pub projectile: usize,
     scene: Scene,
     rule: FirstDescent,
-    peak_deceleration_m_per_s2: f64,
-    max_overlap_ratio: f64,
-    total_start_j: f64,
-    /// Σ over observed steps of the discs asleep.
-    asleep_disc_steps: u64,
+    since_launch: SinceLaunch,
 }
 
 /// A step sink of an impact, told after each step's observation where the impact's monitors
@@ -106,10 +102,12 @@ impl Impact {
         stepper.prime(&mut world);
         Self {
             rule: FirstDescent::new(descent_params(scene)),
-            total_start_j: world.ledger.total_j(),
-            max_overlap_ratio: world.tally.max_overlap_ratio,
-            peak_deceleration_m_per_s2: 0.0,
-            asleep_disc_steps: 0,
+            since_launch: SinceLaunch {
+                launch_total_energy_j: world.ledger.total_j(),
+                max_overlap_ratio: world.tally.max_overlap_ratio,
+                peak_deceleration_m_per_s2: 0.0,
+                asleep_disc_steps: 0,
+            },
             scene: scene.clone(),
             stepper,
             world,
@@ -127,10 +125,7 @@ impl Impact {
         stepper.resume(&mut world);
         Some(Self {
             rule: FirstDescent::restored(descent_params(scene), monitors.descent),
-            total_start_j: monitors.launch_total_energy_j,
-            max_overlap_ratio: monitors.max_overlap_ratio,
-            peak_deceleration_m_per_s2: monitors.peak_deceleration_m_per_s2,
-            asleep_disc_steps: monitors.asleep_disc_steps,
+            since_launch: monitors.since_launch,
             scene: scene.clone(),
             stepper,
             world,
@@ -141,13 +136,7 @@ impl Impact {
 
     /// What the impact has observed so far (what a checkpoint carries).
     pub fn monitors(&self) -> ImpactMonitors {
-        ImpactMonitors {
-            descent: self.rule.state(),
-            peak_deceleration_m_per_s2: self.peak_deceleration_m_per_s2,
-            max_overlap_ratio: self.max_overlap_ratio,
-            launch_total_energy_j: self.total_start_j,
-            asleep_disc_steps: self.asleep_disc_steps,
-        }
+        ImpactMonitors { descent: self.rule.state(), since_launch: self.since_launch }
     }
 
     /// Steps until a stop rule fires or `interrupt` is set, showing every step to `sink`.
@@ -208,11 +197,10 @@ impl Impact {
         let (y, r) = (p.position_m[i].y, p.radius_m[i]);
         let mass = p.mass_kg[i];
         let dt = self.scene.time.dt_s;
-        self.peak_deceleration_m_per_s2 = self
-            .peak_deceleration_m_per_s2
-            .max(p.contact_force_n[i].y / mass + self.scene.gravity_m_per_s2.y);
-        self.max_overlap_ratio = self.max_overlap_ratio.max(self.world.tally.max_overlap_ratio);
-        self.asleep_disc_steps += self.world.sleep.asleep_count() as u64;
+        let seen = &mut self.since_launch;
+        seen.peak_deceleration_m_per_s2 = seen.peak_deceleration_m_per_s2.max(p.contact_force_n[i].y / mass + self.scene.gravity_m_per_s2.y);
+        seen.max_overlap_ratio = seen.max_overlap_ratio.max(self.world.tally.max_overlap_ratio);
+        seen.asleep_disc_steps += self.world.sleep.asleep_count() as u64;
         self.rule.observe(ProjectileProbe {
             time_s: self.world.step as f64 * dt,
             depth_m: self.surface_m - (y - r),
@@ -240,11 +228,11 @@ impl Impact {
             first_contact_s: self.rule.first_contact_s,
             final_depth_m: self.surface_m - (p.position_m[i].y - p.radius_m[i]),
             stop_reason: reason,
-            peak_deceleration_m_per_s2: self.peak_deceleration_m_per_s2,
-            max_overlap_ratio: self.max_overlap_ratio,
-            overlap_beyond_validity: self.max_overlap_ratio > scene.stop.overlap_warning_ratio,
+            peak_deceleration_m_per_s2: self.since_launch.peak_deceleration_m_per_s2,
+            max_overlap_ratio: self.since_launch.max_overlap_ratio,
+            overlap_beyond_validity: self.since_launch.max_overlap_ratio > scene.stop.overlap_warning_ratio,
             energy_balance_error: if launch_energy_j > 0.0 {
-                (ledger.total_j() - self.total_start_j).abs() / launch_energy_j
+                (ledger.total_j() - self.since_launch.launch_total_energy_j).abs() / launch_energy_j
             } else {
                 0.0
             },
@@ -252,7 +240,7 @@ impl Impact {
             dissipated_friction_j: ledger.dissipated_friction_j,
             lever_arm_work_j: ledger.lever_arm_work_j,
             // Since launch (step 0), as the monitors are, also for a resumed run.
-            mean_asleep_fraction: self.asleep_disc_steps as f64 / (self.world.step.max(1) * p.bed_len().max(1) as u64) as f64,
+            mean_asleep_fraction: self.since_launch.asleep_disc_steps as f64 / (self.world.step.max(1) * p.bed_len().max(1) as u64) as f64,
             dt_s: scene.time.dt_s,
             steps_per_contact: scene.time.steps_per_contact,
             steps: self.world.step,

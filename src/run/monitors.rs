@@ -9,6 +9,13 @@ use plunge_tools::analysis::descent::DescentState;
 pub struct ImpactMonitors {
     /// The first-descent stop rule.
     pub descent: DescentState,
+    /// The extremes and sums of the summary.
+    pub since_launch: SinceLaunch,
+}
+
+/// What an impact keeps since its launch for its summary.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SinceLaunch {
     /// Largest upward acceleration of the projectile so far (m/s²).
     pub peak_deceleration_m_per_s2: f64,
     /// Largest overlap / smaller radius of its pair so far.
