@@ -25,6 +25,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from stats_layout import ci95_half_width_max_depth_m, exponent_ci95  # noqa: E402
+
 # Sweep name → (label, preparation family); the families get one marker each.
 STUDY = {
     "pour-prep-mu0.6": ("pour, preparation μ = 0.6", "pour"),
@@ -62,7 +64,7 @@ def load(out, name):
         at35 = next(p for p in group["points"] if p["impact_speed_m_per_s"] == 35)
         not_arrested = sum(p["not_arrested"] for p in group["points"])
         runs = sum(p["runs"] for p in group["points"])
-        return f["exponent"], f["exponent_ci95"], at35["mean_max_depth_m"], at35["ci95_max_depth_m"], runs, not_arrested
+        return f["exponent"], exponent_ci95(f), at35["mean_max_depth_m"], ci95_half_width_max_depth_m(at35), runs, not_arrested
 
     return {
         "beds": len(structures),

@@ -347,3 +347,53 @@ fn the_same_impact_on_the_same_bed_is_counted_once() {
     assert!(!refused.status.success() && String::from_utf8_lossy(&refused.stderr).contains("slice"), "{}", String::from_utf8_lossy(&refused.stderr));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `plunge-stats --compare`'s grouping and exponent difference on two real experiments of the
+/// small scene: as it is (A) and with a projectile twice as dense (B), each at 10, 20 and 40 m/s
+/// on the beds of seeds 1–3 (the same bed files: the projectile is not in the preparation).
+/// The experiments are found from the recordings' scenes alone and labelled by the one key in
+/// which they differ; their beds pair by seed; the difference is that of the two groups' fits.
+#[test]
+fn compare_finds_two_real_experiments_and_pairs_their_beds() {
+    use plunge_tools::stats::{exponent_difference, group_stats, FitOptions, Resampling};
+    let dir = temp_dir("compare");
+    let dense = dir.join("dense.toml");
+    std::fs::write(&dense, common::scene_toml(|t| common::set(t, "projectile", "density_kg_per_m3", 5000.0))).expect("scene");
+    let mut files = Vec::new();
+    for (name, scene) in [("a", fixture("scenes/small.toml")), ("b", dense)] {
+        for seed in [1, 2, 3] {
+            for v in [10, 20, 40] {
+                let out = format!("{name}-seed{seed}-v{v}.mcap");
+                let bed = dir.join(format!("bed-seed{seed}.mcap"));
+                let mut cmd = plunge();
+                cmd.current_dir(&dir).arg("run").arg("--scene").arg(&scene).args(["--seed", &seed.to_string(), "-v", &v.to_string(), "-o", &out]);
+                if bed.exists() {
+                    cmd.arg("--bed").arg(&bed);
+                }
+                run_ok(&mut cmd);
+                files.push(dir.join(out));
+            }
+        }
+    }
+    let recordings: Vec<_> = files.iter().map(|f| plunge_tools::recording::Recording::open(f).expect("open")).collect();
+    let metadata: Vec<_> = recordings.iter().map(|r| r.metadata().expect("metadata")).collect();
+    let runs: Vec<_> = recordings.iter().map(|r| plunge_tools::analysis::analyse(r).expect("analyse")).collect();
+    let experiments = plunge_tools::compare::experiments(&metadata);
+    assert_eq!(experiments.len(), 2, "{experiments:?}");
+    assert_eq!(experiments[0].runs, (0..9).collect::<Vec<_>>());
+    assert_eq!(experiments[1].runs, (9..18).collect::<Vec<_>>());
+    for (e, value) in experiments.iter().zip(["2500.0", "5000.0"]) {
+        let differs: Vec<(&str, &str)> = e.differs_in.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+        assert_eq!(differs, [("projectile.density_kg_per_m3", value)], "{} (its mass follows: not a difference of its own)", e.name);
+    }
+    assert_eq!(runs[0].bed, runs[9].bed, "one bed for seed 1 in both experiments");
+    let group = |k: usize| experiments[k].runs.iter().map(|&i| &runs[i]).collect::<Vec<_>>();
+    let options = FitOptions::default();
+    let exponent = |k: usize| group_stats(&experiments[k].name, &group(k), &options).fit.expect("a fit").exponent;
+    let d = exponent_difference(&group(0), &group(1), &options).expect("both fitted");
+    assert_eq!((d.resampling, d.beds), (Resampling::PairedBySeed, (3, 3)));
+    assert!((d.difference - (exponent(1) - exponent(0))).abs() < 1e-12, "{d:?}");
+    let ci = d.ci95.expect("a CI over three beds");
+    assert!(ci.low < ci.high, "three different beds give a spread: {ci:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -17,7 +17,7 @@ use plunge::scene::file::{LawFile, ProjectileFile, SceneFile, SleepFile, TimeFil
 use plunge::scene::{Scene, SceneError};
 use plunge_tools::output::PartialFile;
 use plunge_tools::plot::{loglog_curves, Curve};
-use plunge_tools::stats::{power_law, t95, BOOTSTRAP_RESAMPLES};
+use plunge_tools::stats::{percentile_interval, power_law, t95, Interval, BOOTSTRAP_RESAMPLES};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -130,7 +130,8 @@ struct Row {
     /// Beds with a run of both (the paired comparison's n).
     pairs: usize,
     mean_max_depth_m: f64,
-    ci95_max_depth_m: f64,
+    /// Half-width of the 95 % CI of the mean (m).
+    ci95_half_width_max_depth_m: f64,
     /// (mean − reference mean) / reference mean.
     relative_error: f64,
     /// Mean paired (same-bed) difference, relative to the reference mean: the bias.
@@ -202,7 +203,7 @@ fn compare(results: &[RunResult], label: &str, against: &str, speed: f64, diamet
         runs: runs.len(),
         pairs: pairs.len(),
         mean_max_depth_m: mean,
-        ci95_max_depth_m: ci,
+        ci95_half_width_max_depth_m: ci,
         relative_error: (mean - ref_mean) / ref_mean,
         paired_relative_error: paired_mean,
         paired_ci95_relative: paired_ci,
@@ -236,10 +237,10 @@ struct ExponentRow {
     /// the same definition at every step, so the pairs compare like with like).
     exponent: f64,
     /// 95 % bootstrap CI of b over beds (2.5 and 97.5 percentiles).
-    exponent_ci95: (f64, f64),
+    exponent_ci95: Option<Interval>,
     /// b − b of the reference, and its 95 % CI from the same resamples (paired by bed).
     difference_from_reference: f64,
-    difference_ci95: (f64, f64),
+    difference_ci95: Option<Interval>,
 }
 
 /// b per setting and size, with bootstrap CIs over beds; each resample draws beds once and
@@ -289,24 +290,13 @@ fn exponent_rows(settings: &[Setting], diameters: &[f64], results: &[RunResult])
                 steps_per_contact: results.iter().find(|r| r.setting == setting.label).map_or(f64::NAN, |r| r.steps_per_contact),
                 beds: beds.len(),
                 exponent: b,
-                exponent_ci95: percentiles(resampled),
+                exponent_ci95: percentile_interval(resampled),
                 difference_from_reference: b - fit(&table[0], &beds),
-                difference_ci95: percentiles(differences),
+                difference_ci95: percentile_interval(differences),
             });
         }
     }
     rows
-}
-
-/// The 2.5 and 97.5 percentiles of `x` (NaNs left out).
-fn percentiles(mut x: Vec<f64>) -> (f64, f64) {
-    x.retain(|v| v.is_finite());
-    if x.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    x.sort_by(f64::total_cmp);
-    let at = |q: f64| x[((q * (x.len() - 1) as f64).round() as usize).min(x.len() - 1)];
-    (at(0.025), at(0.975))
 }
 
 /// Name of the journal of finished runs in the output folder.
@@ -615,7 +605,7 @@ impl AccuracyCmd {
                 r.impact_speed_m_per_s,
                 r.pairs,
                 r.mean_max_depth_m * 1e3,
-                r.ci95_max_depth_m * 1e3,
+                r.ci95_half_width_max_depth_m * 1e3,
                 r.paired_relative_error * 100.0,
                 r.paired_ci95_relative * 100.0,
                 if bias_within(r, 0.01) { "yes" } else { "no" },
@@ -640,16 +630,14 @@ impl AccuracyCmd {
             for e in exponents {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:+.4} [{:+.4}, {:+.4}] |",
+                    "| {} | {} | {} | {:.3} {} | {:+.4} {} |",
                     e.setting,
                     e.projectile_diameter_m * 1e3,
                     e.beds,
                     e.exponent,
-                    e.exponent_ci95.0,
-                    e.exponent_ci95.1,
+                    e.exponent_ci95.map_or("[no CI]".to_string(), |i| format!("[{:.3}, {:.3}]", i.low, i.high)),
                     e.difference_from_reference,
-                    e.difference_ci95.0,
-                    e.difference_ci95.1
+                    e.difference_ci95.map_or("[no CI]".to_string(), |i| format!("[{:+.4}, {:+.4}]", i.low, i.high))
                 );
             }
         }
@@ -668,7 +656,7 @@ impl AccuracyCmd {
                     r.projectile_diameter_m * 1e3,
                     r.impact_speed_m_per_s,
                     r.mean_max_depth_m * 1e3,
-                    r.ci95_max_depth_m * 1e3,
+                    r.ci95_half_width_max_depth_m * 1e3,
                     without.map_or(f64::NAN, |w| w.mean_max_depth_m * 1e3),
                     r.relative_error * 100.0,
                     r.paired_ci95_relative * 100.0,
@@ -695,7 +683,7 @@ impl AccuracyCmd {
                 point_labels: steps.iter().skip(1).map(|r| format!("N = {:.0}", r.steps_per_contact)).collect(),
                 reference: false,
             });
-            let ci = at[0].ci95_max_depth_m / at[0].mean_max_depth_m * 100.0;
+            let ci = at[0].ci95_half_width_max_depth_m / at[0].mean_max_depth_m * 100.0;
             let (lo, hi) = steps.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(r.mean_wall_time_s), hi.max(r.mean_wall_time_s)));
             curves.push(Curve {
                 label: format!("{name}: reference ensemble 95 % CI"),

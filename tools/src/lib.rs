@@ -4,6 +4,7 @@
 //! - [`recording`]: open an MCAP, read only the chunks that hold the wanted topics, metadata;
 //! - [`analysis`]: per-run statistics (depth, stop, crater, energy partition, drag-law fit);
 //! - [`stats`]: ensembles (mean ± 95 % CI), power-law fits with bootstrap CIs, local slopes;
+//! - [`compare`]: experiments side by side, named by the scene keys in which they differ;
 //! - [`figure_file`]: SVG/PNG figures rendered in memory and written whole;
 //! - [`run_plot`]: the figure of one run (depth, velocity, drag law, energy over time);
 //! - [`plot`]: the paper's Figures 2 and 3 as SVG/PNG;
@@ -16,6 +17,7 @@
 
 pub mod analysis;
 pub mod command_line;
+pub mod compare;
 pub mod console;
 pub mod figure_file;
 pub mod number;

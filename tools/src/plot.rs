@@ -36,16 +36,17 @@ fn render(path: &Path, size_px: (u32, u32), figure: &impl Figure) -> Result<(), 
     write_figure(path, format, size_px, figure).map_err(|message| PlotError { path: path.display().to_string(), message })
 }
 
-/// Draws Figure 2 (`log_axes == false`) or Figure 3 (`true`) of `groups` (grouped by the key
-/// `group_by`, which names the groups in the legend) into `path`.
-pub fn depth_vs_speed(groups: &[GroupStats], group_by: &str, path: &Path, log_axes: bool) -> Result<(), PlotError> {
-    struct DepthVsSpeed<'a>(&'a [GroupStats], &'a str, bool);
+/// Draws Figure 2 (`log_axes == false`) or Figure 3 (`true`) of `groups` into `path`, each
+/// group named in the legend by its entry of `names` (lines split at `\n`; e.g.
+/// [`group_label`]s).
+pub fn depth_vs_speed(groups: &[GroupStats], names: &[String], path: &Path, log_axes: bool) -> Result<(), PlotError> {
+    struct DepthVsSpeed<'a>(&'a [GroupStats], &'a [String], bool);
     impl Figure for DepthVsSpeed<'_> {
         fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
             draw(root, self.0, self.1, self.2)
         }
     }
-    render(path, (1150, 700), &DepthVsSpeed(groups, group_by, log_axes))
+    render(path, (1150, 700), &DepthVsSpeed(groups, names, log_axes))
 }
 
 /// One labelled series of a [`loglog_curves`] plot; a `reference` is drawn as a thin line
@@ -142,7 +143,7 @@ fn draw_loglog<DB: DrawingBackend>(
 
 /// The points of `g` with a mean (at least one run counted): (point, mean, CI half-width), in mm.
 fn measured(g: &GroupStats) -> Vec<(&SpeedPoint, f64, Option<f64>)> {
-    g.points.iter().filter_map(|p| Some((p, p.mean_max_depth_m? * 1e3, p.ci95_max_depth_m.map(|c| c * 1e3)))).collect()
+    g.points.iter().filter_map(|p| Some((p, p.mean_max_depth_m? * 1e3, p.ci95_half_width_max_depth_m.map(|c| c * 1e3)))).collect()
 }
 
 /// A group's name for a reader: `D = 2 mm` for a projectile diameter, `name = value` with
@@ -239,7 +240,7 @@ fn marker<DB: DrawingBackend>(
 
 const FONT: &str = "sans-serif";
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats], group_by: &str, log_axes: bool) -> DrawResult<DB> {
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats], names: &[String], log_axes: bool) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let (width, height) = root.dim_in_pixel();
     let (body, caption) = root.split_vertically(height - 56);
@@ -264,7 +265,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
     } else {
         axes_and_series(&mut builder.build_cartesian_2d(0.0..v_max, 0.0..d_max)?, groups, 0.0, false, 1)?;
     }
-    legend_panel(&legend, groups, group_by)?;
+    legend_panel(&legend, groups, names)?;
     caption.draw_text(
         "Points: mean max depth of the arrested runs at one speed; bars: 95 % CI of the mean (Student t);",
         &(FONT, 15).into_font().color(&BLACK),
@@ -351,18 +352,24 @@ where
     Ok(())
 }
 
-/// The legend beside the plot: each group's marker, name and fitted exponent.
-fn legend_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, groups: &[GroupStats], group_by: &str) -> DrawResult<DB> {
+/// The legend beside the plot: each group's marker, name (one line per line of it) and
+/// fitted exponent.
+fn legend_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, groups: &[GroupStats], names: &[String]) -> DrawResult<DB> {
     let mut y = 80;
-    for (k, g) in groups.iter().enumerate() {
+    for (k, (g, name)) in groups.iter().zip(names).enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
         area.draw(&Circle::new((16, y + 8), 6, colour.filled()))?;
-        area.draw_text(&group_label(group_by, &g.group), &(FONT, 18).into_font().color(&BLACK), (30, y))?;
+        let mut lines = name.lines();
+        area.draw_text(lines.next().unwrap_or_default(), &(FONT, 18).into_font().color(&BLACK), (30, y))?;
+        for line in lines {
+            y += 18;
+            area.draw_text(line, &(FONT, 13).into_font().color(&BLACK), (30, y + 4))?;
+        }
         let fit = match &g.fit {
             Some(f) => {
                 let (lo, hi) = f.speed_range_m_per_s;
                 let ci = match f.exponent_ci95 {
-                    Some((a, b)) => format!(" [{a:.2}, {b:.2}]"),
+                    Some(i) => format!(" [{:.2}, {:.2}]", i.low, i.high),
                     None => String::new(),
                 };
                 let two = if f.points == 2 { ", 2 points" } else { "" };

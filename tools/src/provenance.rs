@@ -139,6 +139,12 @@ pub fn keys_of_grouping(group_by: &str) -> Vec<String> {
 /// both scenes chose automatically (`time.choice = "auto"`) follows from the contacts too.
 /// `None` when they are the same experiment.
 pub fn scene_difference(first: &Metadata, second: &Metadata, allowed: &[String]) -> Option<SceneDifference> {
+    scene_differences(first, second, allowed).into_iter().next()
+}
+
+/// Every key in which the `scene` records of two runs differ, as [`scene_difference`] counts
+/// differences, the bed protocol first and the others in key order.
+pub fn scene_differences(first: &Metadata, second: &Metadata, allowed: &[String]) -> Vec<SceneDifference> {
     let empty = BTreeMap::new();
     let a = first.get(SCENE).unwrap_or(&empty);
     let b = second.get(SCENE).unwrap_or(&empty);
@@ -150,11 +156,19 @@ pub fn scene_difference(first: &Metadata, second: &Metadata, allowed: &[String])
     keys.into_iter()
         .filter(|key| *key != SCENE_IMPACT_SPEED && *key != SCENE_SEED && !derived(key) && !allowed.contains(key) && !inert(key, a, b))
         .filter(|key| !(*key == "time.dt_s" && auto("time") || *key == "settle.step.dt_s" && auto("settle.step")))
-        .find(|key| scene_value(a, key) != scene_value(b, key))
-        .map(|key| {
-            let value = |s: &BTreeMap<String, String>| scene_value(s, key).unwrap_or("absent").to_string();
-            SceneDifference { key: key.clone(), first: value(a), second: value(b) }
-        })
+        .filter(|key| scene_value(a, key) != scene_value(b, key))
+        .map(|key| SceneDifference { key: key.clone(), first: scene_value_or_absent(a, key), second: scene_value_or_absent(b, key) })
+        .collect()
+}
+
+/// A `scene` key's value in a recording's metadata (with the value recordings made before
+/// the key existed had), or `absent`.
+pub fn scene_value_of(metadata: &Metadata, key: &str) -> String {
+    metadata.get(SCENE).map_or_else(|| "absent".to_string(), |scene| scene_value_or_absent(scene, key))
+}
+
+fn scene_value_or_absent(scene: &BTreeMap<String, String>, key: &str) -> String {
+    scene_value(scene, key).unwrap_or("absent").to_string()
 }
 
 #[cfg(test)]

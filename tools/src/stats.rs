@@ -50,7 +50,7 @@ pub struct SpeedPoint {
     /// Sample standard deviation (m; `None` below two runs).
     pub std_max_depth_m: Option<f64>,
     /// Half-width of the 95 % CI of the mean, Student t (m; `None` below two runs).
-    pub ci95_max_depth_m: Option<f64>,
+    pub ci95_half_width_max_depth_m: Option<f64>,
     /// Whether the point is in the power-law fit (it has runs and is in the speed range).
     pub in_fit: bool,
 }
@@ -62,8 +62,8 @@ pub struct PowerLaw {
     pub prefactor: f64,
     /// Exponent b.
     pub exponent: f64,
-    /// 95 % bootstrap CI of b over bed seeds (2.5 and 97.5 percentiles); `None` with one seed.
-    pub exponent_ci95: Option<(f64, f64)>,
+    /// 95 % bootstrap CI of b over beds (2.5 and 97.5 percentiles); `None` with one bed.
+    pub exponent_ci95: Option<Interval>,
     /// R² of the log-log fit.
     pub r_squared: f64,
     /// Speeds in the fit; with two the line passes through both (R² = 1 says nothing).
@@ -81,8 +81,26 @@ pub struct GroupStats {
     pub points: Vec<SpeedPoint>,
     /// The power-law fit, with two fitted speeds or more.
     pub fit: Option<PowerLaw>,
-    /// (geometric mean speed (m/s), local exponent) between neighbouring speeds.
-    pub local_slopes: Vec<(f64, f64)>,
+    /// The local exponent between each pair of neighbouring speeds.
+    pub local_slopes: Vec<LocalSlope>,
+}
+
+/// A confidence interval: its lower and upper ends.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Interval {
+    /// Lower end.
+    pub low: f64,
+    /// Upper end.
+    pub high: f64,
+}
+
+/// d ln(depth) / d ln(v) between two neighbouring speeds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LocalSlope {
+    /// Geometric mean of the two speeds (m/s).
+    pub geometric_mean_speed_m_per_s: f64,
+    /// ln(d₂/d₁) / ln(v₂/v₁).
+    pub exponent: f64,
 }
 
 /// Two-sided 95 % Student-t quantile for `dof` degrees of freedom (the 0.975 quantile, from
@@ -122,9 +140,12 @@ pub fn power_law(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
     line_fit(&x, &y).map(|(a, b, r2)| (a.exp(), b, r2))
 }
 
-/// The statistics of one group of runs. Runs are matched across speeds by bed seed for the
-/// bootstrap (one resample draws beds, and every speed uses the runs on those beds).
-pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> GroupStats {
+/// The ensemble of a group's runs at each speed, and the runs each fitted speed averages
+/// (by speed, ascending).
+type Ensemble<'a> = (Vec<SpeedPoint>, Vec<(f64, Vec<&'a RunStats>)>);
+
+/// Each speed's point, and the fitted speeds with the runs their means take.
+fn ensemble<'a>(runs: &[&'a RunStats], options: &FitOptions) -> Ensemble<'a> {
     let mut by_speed: BTreeMap<u64, Vec<&RunStats>> = BTreeMap::new();
     for r in runs {
         by_speed.entry(r.impact_speed_m_per_s.to_bits()).or_default().push(r);
@@ -145,25 +166,36 @@ pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> Gro
                 not_arrested: all.iter().filter(|r| r.stop_reason != StopReason::Arrested).count(),
                 mean_max_depth_m: mean,
                 std_max_depth_m: std,
-                ci95_max_depth_m: std.map(|s| t95(n - 1) * s / (n as f64).sqrt()),
+                ci95_half_width_max_depth_m: std.map(|s| t95(n - 1) * s / (n as f64).sqrt()),
                 // A speed where most runs did not arrest says more about the cap than the law.
                 in_fit: n > 0 && options.in_range(*v) && (options.include_not_arrested || 2 * n >= all.len()),
             }
         })
         .collect();
-    let fitted: Vec<(f64, Vec<&RunStats>)> = speeds
+    let fitted = speeds
         .iter()
         .zip(&points)
         .filter(|(_, p)| p.in_fit)
         .map(|((v, all), _)| (*v, all.iter().filter(counted).copied().collect()))
         .collect();
-    // Log space: only positive speeds and depths can be fitted.
-    let means: Vec<(f64, f64)> = points
+    (points, fitted)
+}
+
+/// The fitted points' (speed, mean depth) that log space can take (both positive).
+fn fitted_means(points: &[SpeedPoint]) -> Vec<(f64, f64)> {
+    points
         .iter()
         .filter(|p| p.in_fit)
         .filter_map(|p| Some((p.impact_speed_m_per_s, p.mean_max_depth_m?)))
         .filter(|(v, d)| *v > 0.0 && *d > 0.0)
-        .collect();
+        .collect()
+}
+
+/// The statistics of one group of runs. Runs are matched across speeds by bed for the
+/// bootstrap (one resample draws beds, and every speed uses the runs on those beds).
+pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> GroupStats {
+    let (points, fitted) = ensemble(runs, options);
+    let means = fitted_means(&points);
     let fit = power_law(&means).map(|(prefactor, exponent, r_squared)| PowerLaw {
         prefactor,
         exponent,
@@ -176,51 +208,165 @@ pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> Gro
     let local_slopes = all_means
         .windows(2)
         .filter(|w| w[0].1 > 0.0 && w[1].1 > 0.0)
-        .map(|w| ((w[0].0 * w[1].0).sqrt(), (w[1].1 / w[0].1).ln() / (w[1].0 / w[0].0).ln()))
+        .map(|w| LocalSlope {
+            geometric_mean_speed_m_per_s: (w[0].0 * w[1].0).sqrt(),
+            exponent: (w[1].1 / w[0].1).ln() / (w[1].0 / w[0].0).ln(),
+        })
         .collect();
     GroupStats { group: group.to_string(), points, fit, local_slopes }
 }
 
-/// 95 % CI of the exponent by resampling beds (by [`RunStats::bed`]) with replacement (fixed RNG seed, so
-/// the same runs give the same interval).
-fn bootstrap_exponent(speeds: &[(f64, Vec<&RunStats>)]) -> Option<(f64, f64)> {
-    // Beds in the order of their seeds (so that beds with one seed each resample exactly as
-    // by seed), each once.
-    let mut by_seed: Vec<(u64, &str)> = speeds.iter().flat_map(|(_, rs)| rs.iter().map(|r| (r.seed, r.bed.as_str()))).collect();
-    by_seed.sort_unstable();
-    let mut seeds: Vec<&str> = Vec::new();
-    for (_, bed) in by_seed {
-        if !seeds.contains(&bed) {
-            seeds.push(bed);
-        }
-    }
-    if seeds.len() < 2 || speeds.len() < 2 {
-        return None;
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut exponents = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
-    for _ in 0..BOOTSTRAP_RESAMPLES {
-        let draw: Vec<&str> = (0..seeds.len()).map(|_| seeds[rng.random_range(0..seeds.len())]).collect();
-        let means: Vec<(f64, f64)> = speeds
+/// The depths of a group's fitted runs by resampling unit (a bed; a bed seed when two
+/// groups are paired) and fitted speed: what one bootstrap draw of units averages.
+struct DepthsByUnit {
+    speeds: Vec<f64>,
+    /// `depths[unit][speed]`: the depths of the unit's runs at that speed, in input order.
+    depths: Vec<Vec<Vec<f64>>>,
+}
+
+impl DepthsByUnit {
+    /// The table of `units`, a run belonging to the unit `is_of` says.
+    fn new<K>(fitted: &[(f64, Vec<&RunStats>)], units: &[K], is_of: impl Fn(&RunStats, &K) -> bool) -> Self {
+        let depths = units
             .iter()
-            .filter_map(|(v, rs)| {
-                // Every run of a drawn bed counts (several runs of one bed, as `--allow-mixed`
-                // lets in, all count in the means too).
-                let depths: Vec<f64> =
-                    draw.iter().flat_map(|s| rs.iter().filter(move |r| r.bed == *s)).map(|r| r.max_depth_m).collect();
+            .map(|u| fitted.iter().map(|(_, rs)| rs.iter().filter(|r| is_of(r, u)).map(|r| r.max_depth_m).collect()).collect())
+            .collect();
+        Self { speeds: fitted.iter().map(|(v, _)| *v).collect(), depths }
+    }
+
+    /// The power-law exponent of the means over the drawn units; every run of a drawn unit
+    /// counts (several runs of one bed, as `--allow-mixed` lets in, all count in the means).
+    fn exponent(&self, draw: &[usize]) -> Option<f64> {
+        let means: Vec<(f64, f64)> = self
+            .speeds
+            .iter()
+            .enumerate()
+            .filter_map(|(s, v)| {
+                let depths: Vec<f64> = draw.iter().flat_map(|&u| self.depths[u][s].iter().copied()).collect();
                 (!depths.is_empty()).then(|| (*v, depths.iter().sum::<f64>() / depths.len() as f64))
             })
             .collect();
-        if let Some((_, b, _)) = power_law(&means) {
-            exponents.push(b);
+        power_law(&means).map(|(_, b, _)| b)
+    }
+}
+
+/// The beds of fitted runs, each once, in the order of their seeds (so that beds with one
+/// seed each resample exactly as by seed).
+fn beds_by_seed<'a>(fitted: &[(f64, Vec<&'a RunStats>)]) -> Vec<&'a str> {
+    let mut by_seed: Vec<(u64, &str)> = fitted.iter().flat_map(|(_, rs)| rs.iter().map(|r| (r.seed, r.bed.as_str()))).collect();
+    by_seed.sort_unstable();
+    let mut beds: Vec<&str> = Vec::new();
+    for (_, bed) in by_seed {
+        if !beds.contains(&bed) {
+            beds.push(bed);
         }
     }
-    if exponents.is_empty() {
+    beds
+}
+
+/// `n` units drawn with replacement.
+fn draw(rng: &mut ChaCha8Rng, n: usize) -> Vec<usize> {
+    (0..n).map(|_| rng.random_range(0..n)).collect()
+}
+
+/// The 2.5 and 97.5 percentiles of `values`, NaNs and infinities left out (`None` without a
+/// finite value).
+pub fn percentile_interval(mut values: Vec<f64>) -> Option<Interval> {
+    values.retain(|v| v.is_finite());
+    if values.is_empty() {
         return None;
     }
-    exponents.sort_by(|a, b| a.total_cmp(b));
-    let at = |q: f64| exponents[((q * (exponents.len() - 1) as f64).round() as usize).min(exponents.len() - 1)];
-    Some((at(0.025), at(0.975)))
+    values.sort_by(|a, b| a.total_cmp(b));
+    let at = |q: f64| values[((q * (values.len() - 1) as f64).round() as usize).min(values.len() - 1)];
+    Some(Interval { low: at(0.025), high: at(0.975) })
+}
+
+/// 95 % CI of the exponent by resampling beds (by [`RunStats::bed`]) with replacement (fixed RNG seed, so
+/// the same runs give the same interval).
+fn bootstrap_exponent(fitted: &[(f64, Vec<&RunStats>)]) -> Option<Interval> {
+    let beds = beds_by_seed(fitted);
+    if beds.len() < 2 || fitted.len() < 2 {
+        return None;
+    }
+    let table = DepthsByUnit::new(fitted, &beds, |r, bed| r.bed == *bed);
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let exponents = (0..BOOTSTRAP_RESAMPLES).filter_map(|_| table.exponent(&draw(&mut rng, beds.len()))).collect();
+    percentile_interval(exponents)
+}
+
+/// How the bootstrap of an exponent difference draws beds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Resampling {
+    /// Both groups have runs on the same bed seeds, one bed per seed in each: a draw takes
+    /// the same seeds for both (what they share, a pour's random start say, cancels).
+    PairedBySeed,
+    /// Each group's beds drawn on their own.
+    Independent,
+}
+
+/// The difference of two groups' power-law exponents, b(other) − b(baseline).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ExponentDifference {
+    /// b(other) − b(baseline), of the two fits.
+    pub difference: f64,
+    /// Its 95 % bootstrap CI over beds; `None` below two beds in either group.
+    pub ci95: Option<Interval>,
+    /// How beds were drawn.
+    pub resampling: Resampling,
+    /// Beds (resampling units) of the baseline and of the other group.
+    pub beds: (usize, usize),
+}
+
+/// b(other) − b(baseline) with its bootstrap CI (paired by bed seed where both groups are on
+/// the same seeds, independent otherwise); `None` when either group has no fit.
+pub fn exponent_difference(baseline: &[&RunStats], other: &[&RunStats], options: &FitOptions) -> Option<ExponentDifference> {
+    let (base_points, base_fitted) = ensemble(baseline, options);
+    let (other_points, other_fitted) = ensemble(other, options);
+    let (_, b_base, _) = power_law(&fitted_means(&base_points))?;
+    let (_, b_other, _) = power_law(&fitted_means(&other_points))?;
+    let (base_beds, other_beds) = (beds_by_seed(&base_fitted), beds_by_seed(&other_fitted));
+    let seeds = |fitted: &[(f64, Vec<&RunStats>)], beds: usize| {
+        let mut seeds: Vec<u64> = fitted.iter().flat_map(|(_, rs)| rs.iter().map(|r| r.seed)).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        // One bed per seed (a CSV bed's seed is a label several beds may share).
+        (seeds.len() == beds).then_some(seeds)
+    };
+    let paired = match (seeds(&base_fitted, base_beds.len()), seeds(&other_fitted, other_beds.len())) {
+        (Some(a), Some(b)) if a == b => Some(a),
+        _ => None,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let differences: Vec<f64> = match &paired {
+        Some(seeds) => {
+            let base = DepthsByUnit::new(&base_fitted, seeds, |r, seed| r.seed == *seed);
+            let other = DepthsByUnit::new(&other_fitted, seeds, |r, seed| r.seed == *seed);
+            (0..BOOTSTRAP_RESAMPLES)
+                .filter_map(|_| {
+                    let units = draw(&mut rng, seeds.len());
+                    Some(other.exponent(&units)? - base.exponent(&units)?)
+                })
+                .collect()
+        }
+        None => {
+            let base = DepthsByUnit::new(&base_fitted, &base_beds, |r, bed| r.bed == *bed);
+            let other = DepthsByUnit::new(&other_fitted, &other_beds, |r, bed| r.bed == *bed);
+            (0..BOOTSTRAP_RESAMPLES)
+                .filter_map(|_| {
+                    let (b, o) = (draw(&mut rng, base_beds.len()), draw(&mut rng, other_beds.len()));
+                    Some(other.exponent(&o)? - base.exponent(&b)?)
+                })
+                .collect()
+        }
+    };
+    let enough = base_beds.len() >= 2 && other_beds.len() >= 2;
+    Some(ExponentDifference {
+        difference: b_other - b_base,
+        ci95: percentile_interval(differences).filter(|_| enough),
+        resampling: if paired.is_some() { Resampling::PairedBySeed } else { Resampling::Independent },
+        beds: (base_beds.len(), other_beds.len()),
+    })
 }
 
 #[cfg(test)]

@@ -15,7 +15,7 @@ use plunge_tools::analysis::descent::StopReason;
 use plunge_tools::analysis::surface::SurfaceDefinition;
 use plunge_tools::analysis::{analyse, analyse_in_full_with, RunStats};
 use plunge_tools::recording::Recording;
-use plunge_tools::stats::{group_stats, t95, FitOptions};
+use plunge_tools::stats::{group_stats, t95, FitOptions, Interval};
 
 // ---------------------------------------------------------------------------------------
 // Deterministic noise.
@@ -69,11 +69,13 @@ struct Scene {
     seed: u64,
     overlap_threshold: f64,
     outcome: Option<&'static str>,
+    /// More `scene` keys (another experiment's).
+    extra: Vec<(&'static str, &'static str)>,
 }
 
 impl Scene {
     fn new(speed: f64, seed: u64) -> Self {
-        Self { speed, seed, overlap_threshold: 0.05, outcome: None }
+        Self { speed, seed, overlap_threshold: 0.05, outcome: None, extra: Vec::new() }
     }
 
     fn metadata(&self) -> Vec<(String, BTreeMap<String, String>)> {
@@ -95,6 +97,8 @@ impl Scene {
             ("stop.time_cap_s", "1.0".to_string()),
             ("stop.overlap_warning_ratio", self.overlap_threshold.to_string()),
         ]);
+        let mut scene = scene;
+        scene.extend(self.extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
         let run = map(&[("surface_height_m", SURFACE_M.to_string()), ("kind", "impact".to_string())]);
         let mut out = vec![("scene".to_string(), scene), ("run".to_string(), run)];
         if let Some(reason) = self.outcome {
@@ -638,6 +642,17 @@ fn stop_reason_comes_from_the_outcome_else_from_the_samples() {
 // 2. and 3. Ensembles: power law with bootstrap CI, grouped statistics.
 
 const SPEEDS: [f64; 4] = [5.0, 10.0, 20.0, 40.0];
+
+/// A run of `scene` that decelerates uniformly to `depth` (m) after a short free fall.
+fn descent_fixture(scene: Scene, depth: f64) -> Fixture {
+    let v = scene.speed;
+    let (pre, t_c) = free_fall(v, 3, 1e-5);
+    let descent = constant_deceleration(v, depth, t_c, 100);
+    let projectile = impact_samples(pre, &descent, &mut |_| 1.0, 40);
+    let t_end = projectile.last().expect("samples").t;
+    let energy = plain_energy(&scene, t_end);
+    Fixture { scene, projectile, energy, frames: frames(t_end, &|_| 0.0) }
+}
 const SEEDS: [u64; 5] = [11, 12, 13, 14, 15];
 const PREFACTOR: f64 = 0.002;
 const EXPONENT: f64 = 0.5;
@@ -650,14 +665,7 @@ fn power_law_runs(amplitude: f64) -> Vec<RunStats> {
     for seed in SEEDS {
         for v in SPEEDS.iter().rev() {
             let depth = PREFACTOR * v.powf(EXPONENT) * (1.0 + amplitude * rng.symmetric());
-            let scene = Scene::new(*v, seed);
-            let (pre, t_c) = free_fall(*v, 3, 1e-5);
-            let descent = constant_deceleration(*v, depth, t_c, 100);
-            let projectile = impact_samples(pre, &descent, &mut |_| 1.0, 40);
-            let t_end = projectile.last().expect("samples").t;
-            let energy = plain_energy(&scene, t_end);
-            let fixture = Fixture { scene, projectile, energy, frames: frames(t_end, &|_| 0.0) };
-            let s = fixture.analyse();
+            let s = descent_fixture(Scene::new(*v, seed), depth).analyse();
             assert_eq!(s.max_depth_m, depth, "speed {v} seed {seed}");
             assert_eq!((s.seed, s.impact_speed_m_per_s), (seed, *v));
             assert_eq!(s.stop_reason, StopReason::Arrested);
@@ -676,7 +684,7 @@ fn power_law_exponent_and_its_bootstrap_interval() {
     let g = group_stats("D = 4 mm", &refs, &FitOptions::default());
     assert_eq!(g.group, "D = 4 mm");
     let fit = g.fit.expect("a power-law fit");
-    let (lo, hi) = fit.exponent_ci95.expect("a bootstrap CI");
+    let Interval { low: lo, high: hi } = fit.exponent_ci95.expect("a bootstrap CI");
     assert!(lo <= fit.exponent && fit.exponent <= hi, "b = {} outside [{lo}, {hi}]", fit.exponent);
     assert!(lo <= EXPONENT && EXPONENT <= hi, "true b = {EXPONENT} outside [{lo}, {hi}]");
     // A real interval, not a vacuous one.
@@ -691,7 +699,7 @@ fn power_law_exponent_and_its_bootstrap_interval() {
     assert!((fit.exponent - EXPONENT).abs() < 1e-12, "b = {}", fit.exponent);
     assert!(close(fit.prefactor, PREFACTOR, 1e-11), "A = {}", fit.prefactor);
     assert!((fit.r_squared - 1.0).abs() < 1e-12, "R² = {}", fit.r_squared);
-    let (lo, hi) = fit.exponent_ci95.expect("a bootstrap CI");
+    let Interval { low: lo, high: hi } = fit.exponent_ci95.expect("a bootstrap CI");
     assert!((lo - EXPONENT).abs() < 1e-12 && (hi - EXPONENT).abs() < 1e-12, "CI [{lo}, {hi}]");
 }
 
@@ -738,15 +746,15 @@ fn grouped_statistics_match_a_hand_computation() {
         assert_eq!(p.runs, 5);
         assert_close("mean", p.mean_max_depth_m.expect("mean"), mean, 1e-12);
         assert_close("std", p.std_max_depth_m.expect("std"), std, 1e-12);
-        assert_close("ci95", p.ci95_max_depth_m.expect("ci"), ci, 1e-12);
+        assert_close("ci95", p.ci95_half_width_max_depth_m.expect("ci"), ci, 1e-12);
         assert!(std > 0.0);
         means.push(mean);
     }
     assert_eq!(g.local_slopes.len(), SPEEDS.len() - 1);
-    for (k, (at, slope)) in g.local_slopes.iter().enumerate() {
+    for (k, slope) in g.local_slopes.iter().enumerate() {
         let (v1, v2) = (SPEEDS[k], SPEEDS[k + 1]);
-        assert_close("slope speed", *at, (v1 * v2).sqrt(), 1e-12);
-        assert_close("local slope", *slope, (means[k + 1] / means[k]).ln() / (v2 / v1).ln(), 1e-12);
+        assert_close("slope speed", slope.geometric_mean_speed_m_per_s, (v1 * v2).sqrt(), 1e-12);
+        assert_close("local slope", slope.exponent, (means[k + 1] / means[k]).ln() / (v2 / v1).ln(), 1e-12);
     }
 
     // Round numbers: depths 1…5 mm at 5 m/s and 2…6 mm at 10 m/s, given out of order.
@@ -770,11 +778,11 @@ fn grouped_statistics_match_a_hand_computation() {
     assert_eq!((p.impact_speed_m_per_s, p.runs), (5.0, 5));
     assert_close("mean", p.mean_max_depth_m.expect("mean"), 3e-3, 1e-12);
     assert_close("std", p.std_max_depth_m.expect("std"), 2.5f64.sqrt() * 1e-3, 1e-12);
-    assert_close("ci95", p.ci95_max_depth_m.expect("ci"), t95(4) / 2f64.sqrt() * 1e-3, 1e-12);
+    assert_close("ci95", p.ci95_half_width_max_depth_m.expect("ci"), t95(4) / 2f64.sqrt() * 1e-3, 1e-12);
     assert_close("mean at 10 m/s", g.points[1].mean_max_depth_m.expect("mean"), 4e-3, 1e-12);
     assert_eq!(g.local_slopes.len(), 1);
-    assert_close("slope speed", g.local_slopes[0].0, 50f64.sqrt(), 1e-12);
-    assert_close("local slope", g.local_slopes[0].1, (4.0f64 / 3.0).ln() / 2f64.ln(), 1e-12);
+    assert_close("slope speed", g.local_slopes[0].geometric_mean_speed_m_per_s, 50f64.sqrt(), 1e-12);
+    assert_close("local slope", g.local_slopes[0].exponent, (4.0f64 / 3.0).ln() / 2f64.ln(), 1e-12);
 }
 
 #[test]
@@ -819,7 +827,7 @@ fn runs_that_were_not_arrested_are_counted_but_kept_out_of_means_and_fits() {
     let g = group_stats("g", &refs, &FitOptions::default());
     let p5 = &g.points[0];
     assert_eq!((p5.impact_speed_m_per_s, p5.runs, p5.not_arrested, p5.in_fit), (5.0, 0, 5, false));
-    assert_eq!((p5.mean_max_depth_m, p5.ci95_max_depth_m), (None, None));
+    assert_eq!((p5.mean_max_depth_m, p5.ci95_half_width_max_depth_m), (None, None));
     let fit = g.fit.expect("fit");
     assert_eq!((fit.points, fit.speed_range_m_per_s), (3, (10.0, 40.0)));
 }
@@ -842,7 +850,7 @@ fn the_fit_speed_range_selects_points_and_a_one_run_point_has_no_ci() {
     // One seed: points without spread have no CI (not a CI of zero).
     let one: Vec<&RunStats> = runs.iter().filter(|r| r.seed == SEEDS[0]).collect();
     let g = group_stats("g", &one, &FitOptions::default());
-    assert!(g.points.iter().all(|p| p.runs == 1 && p.std_max_depth_m.is_none() && p.ci95_max_depth_m.is_none()));
+    assert!(g.points.iter().all(|p| p.runs == 1 && p.std_max_depth_m.is_none() && p.ci95_half_width_max_depth_m.is_none()));
     assert_eq!(g.fit.expect("fit").exponent_ci95, None);
 }
 
@@ -1089,7 +1097,7 @@ fn every_run_of_a_bed_counts_in_the_bootstrap_and_mostly_unarrested_speeds_are_n
     }));
     let refs: Vec<&RunStats> = both.iter().collect();
     let fit = group_stats("mixed", &refs, &FitOptions::default()).fit.expect("fit");
-    let (lo, hi) = fit.exponent_ci95.expect("CI");
+    let Interval { low: lo, high: hi } = fit.exponent_ci95.expect("CI");
     assert!(fit.exponent > EXPONENT + 0.01, "b = {}", fit.exponent);
     assert!(lo <= fit.exponent && fit.exponent <= hi && hi - lo > 1e-3, "b = {} outside or at a point CI [{lo}, {hi}]", fit.exponent);
 
@@ -1107,4 +1115,96 @@ fn every_run_of_a_bed_counts_in_the_bootstrap_and_mostly_unarrested_speeds_are_n
     // Averaged in on request, it is fitted again.
     let g = group_stats("capped", &refs, &FitOptions { include_not_arrested: true, ..FitOptions::default() });
     assert!(g.points[0].in_fit && g.fit.expect("fit").points == 4);
+}
+
+// ---------------------------------------------------------------------------------------
+// 7. Experiments compared.
+
+/// `--compare`: two experiments on the same five bed seeds, B's bed–bed contacts four times
+/// stiffer (its damping moved with them), B's depths following b = 0.6 where A's follow 0.5,
+/// and each bed's deviation at a speed the same in both (a bed deep in A is deep in B). Paired
+/// by seed, every resample's two means differ by the same factors, so the difference of
+/// exponents is 0.1 in every resample; drawn independently (B's seeds relabelled), the
+/// interval has the beds' spread.
+#[test]
+fn compare_shows_experiments_side_by_side_with_the_difference_of_their_exponents() {
+    const SOFT: [(&str, &str); 2] = [("contact.bed_bed.normal_stiffness_n_per_m", "1241.9460000000001"), ("contact.bed_bed.normal_damping_n_s_per_m", "0.0211")];
+    const STIFF: [(&str, &str); 2] = [("contact.bed_bed.normal_stiffness_n_per_m", "4967.784"), ("contact.bed_bed.normal_damping_n_s_per_m", "0.0421")];
+    let mut rng = SplitMix64(0xC0FFEE);
+    let mut soft = Vec::new();
+    let mut stiff = Vec::new();
+    let mut relabelled = Vec::new();
+    for seed in SEEDS {
+        for v in SPEEDS {
+            let deviation = 1.0 + 0.05 * rng.symmetric();
+            let file = |exponent: f64, keys: &[(&'static str, &'static str)], seed: u64| {
+                let scene = Scene { outcome: Some("arrested"), extra: keys.to_vec(), ..Scene::new(v, seed) };
+                descent_fixture(scene, PREFACTOR * v.powf(exponent) * deviation).write()
+            };
+            soft.push(file(0.5, &SOFT, seed));
+            stiff.push(file(0.6, &STIFF, seed));
+            relabelled.push(file(0.6, &STIFF, seed + 100));
+        }
+    }
+    let stats = |sets: &[&[TempFile]], extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_plunge-stats"))
+            .args(sets.iter().flat_map(|set| set.iter().map(|f| &f.0)))
+            .args(extra)
+            .output()
+            .expect("run plunge-stats")
+    };
+    // Without --compare they are refused as a mix; by the stiffness alone too (the damping moved).
+    let mixed = stats(&[&soft, &stiff], &[]);
+    assert_eq!(mixed.status.code(), Some(1), "{}", String::from_utf8_lossy(&mixed.stderr));
+    let by_stiffness = stats(&[&soft, &stiff], &["--group-by", "scene.contact.bed_bed.normal_stiffness_n_per_m"]);
+    let stderr = String::from_utf8_lossy(&by_stiffness.stderr);
+    assert!(by_stiffness.status.code() == Some(1) && stderr.contains("scene.contact.bed_bed.normal_damping_n_s_per_m"), "{stderr}");
+    // --compare names what differs, fits each and pairs the beds.
+    let json = |sets: &[&[TempFile]]| {
+        let out = stats(sets, &["--compare", "--json"]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("json")
+    };
+    let report = json(&[&soft, &stiff]);
+    assert_eq!(report["layout"], "plunge-stats/2");
+    assert_eq!(report["group_by"], "experiment");
+    let experiments = report["experiments"].as_array().expect("experiments");
+    assert_eq!(experiments.len(), 2);
+    assert_eq!((experiments[0]["name"].as_str(), experiments[1]["name"].as_str()), (Some("A"), Some("B")));
+    for (e, keys) in experiments.iter().zip([SOFT, STIFF]) {
+        let differs: BTreeMap<String, String> = serde_json::from_value(e["differs_in"].clone()).expect("differs_in");
+        assert_eq!(differs, keys.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect::<BTreeMap<_, _>>());
+        assert_eq!(e["runs"].as_array().expect("runs").len(), SEEDS.len() * SPEEDS.len());
+    }
+    let exponent = |k: usize| report["groups"][k]["fit"]["exponent"].as_f64().expect("exponent");
+    assert!((exponent(0) - 0.5).abs() < 0.02 && (exponent(1) - 0.6).abs() < 0.02, "b = {} and {}", exponent(0), exponent(1));
+    let difference = &report["exponent_differences"][0];
+    assert_eq!((difference["experiment"].as_str(), difference["baseline"].as_str()), (Some("B"), Some("A")));
+    assert_eq!(difference["resampling"], "paired_by_seed");
+    assert!((difference["difference"].as_f64().expect("difference") - (exponent(1) - exponent(0))).abs() < 1e-12);
+    let ci = |d: &serde_json::Value| (d["ci95"]["low"].as_f64().expect("low"), d["ci95"]["high"].as_f64().expect("high"));
+    let (low, high) = ci(difference);
+    assert!((low - 0.1).abs() < 1e-9 && (high - 0.1).abs() < 1e-9, "paired: every resample's difference is 0.1, CI [{low}, {high}]");
+    let independent = json(&[&soft, &relabelled]);
+    let difference = &independent["exponent_differences"][0];
+    assert_eq!(difference["resampling"], "independent");
+    let (low, high) = ci(difference);
+    assert!(low < 0.1 && 0.1 < high && high - low > 0.01, "independent: the beds' spread, CI [{low}, {high}]");
+    // The readable report says which experiment is which and what the difference is.
+    let table = stats(&[&soft, &stiff], &["--compare"]);
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(text.contains("B      20 runs  contact.bed_bed.normal_damping_n_s_per_m = 0.0421, contact.bed_bed.normal_stiffness_n_per_m = 4967.78"), "{text}");
+    assert!(text.contains("experiment = B") && text.contains("b(B) − b(A) = +0.1000, 95 % CI [+0.1000, +0.1000] (paired by bed seed, 5 beds)"), "{text}");
+    // Figures: one series per experiment, named by what differs.
+    let dir = unique_path();
+    let plotted = stats(&[&soft, &stiff], &["--compare", "--plot", dir.to_str().expect("utf-8 path")]);
+    assert!(plotted.status.success(), "{}", String::from_utf8_lossy(&plotted.stderr));
+    let svg = std::fs::read_to_string(dir.join("fig3-depth-vs-speed-loglog.svg")).expect("figure 3");
+    assert!(svg.contains("bed_bed.normal_stiffness_n_per_m = 4967.78") && svg.contains("bed_bed.normal_stiffness_n_per_m = 1241.95"), "legend");
+    std::fs::remove_dir_all(&dir).ok();
+    // --compare decides the groups: with --group-by or --allow-mixed it is a usage error.
+    for other in [&["--group-by", "seed"][..], &["--allow-mixed"]] {
+        let refused = stats(&[&soft], &[&["--compare"][..], other].concat());
+        assert_eq!(refused.status.code(), Some(2), "{other:?}: {}", String::from_utf8_lossy(&refused.stderr));
+    }
 }

@@ -14,7 +14,8 @@ use plunge_tools::figure_file::FigureFormat;
 use plunge_tools::provenance;
 use plunge_tools::recording::Recording;
 use plunge_tools::run_plot::write_run_figure;
-use plunge_tools::stats::{group_stats, FitOptions, GroupStats};
+use plunge_tools::compare::{experiments, Experiment};
+use plunge_tools::stats::{exponent_difference, group_stats, ExponentDifference, FitOptions, GroupStats};
 
 /// Penetration-depth statistics of plunge impact recordings (SI units; depths in m unless a
 /// column says mm).
@@ -76,6 +77,13 @@ struct Args {
     /// naming the first differing scene key.
     #[arg(long)]
     allow_mixed: bool,
+    /// Compare experiments side by side: runs grouped by their scene (all of it but the impact
+    /// speed and the seed), named A, B, … in the order of their first files and labelled by
+    /// the scene keys in which they differ; one series each in the tables and figures, and
+    /// each exponent's difference from A's with its 95 % bootstrap CI over beds (paired by
+    /// bed seed when both experiments ran on the same seeds).
+    #[arg(long, conflicts_with_all = ["group_by", "allow_mixed"])]
+    compare: bool,
 }
 
 impl Args {
@@ -168,6 +176,46 @@ fn distinct_resamples(n: usize) -> u64 {
     (1..=n as u64).fold(1u64, |c, k| c.saturating_mul(n as u64 - 1 + k) / k)
 }
 
+/// The version of `--json`'s layout (its `layout` field): 2 names CI half-widths and
+/// intervals apart (`ci95_half_width_max_depth_m`; `exponent_ci95: {low, high}`) and labels
+/// the local slopes; 1 (no `layout` field) had `ci95_max_depth_m`, `[low, high]` pairs.
+const JSON_LAYOUT: &str = "plunge-stats/2";
+
+/// An experiment's exponent against the first experiment's.
+#[derive(serde::Serialize)]
+struct NamedDifference<'a> {
+    experiment: &'a str,
+    baseline: &'a str,
+    #[serde(flatten)]
+    difference: &'a ExponentDifference,
+}
+
+/// `--compare`'s part of the readable report: what each experiment is, before the tables.
+fn print_experiments(out: &mut String, experiments: &[Experiment]) {
+    outln!(out, "experiments (runs grouped by scene; the scene keys in which they differ):");
+    for e in experiments {
+        outln!(out, "  {:<4} {:>4} runs  {}", e.name, e.runs.len(), e.description());
+    }
+    outln!(out, "");
+}
+
+/// `--compare`'s exponent differences, after the groups.
+fn print_differences(out: &mut String, differences: &[NamedDifference<'_>]) {
+    if differences.is_empty() {
+        return;
+    }
+    outln!(out, "\nexponent differences (95 % bootstrap CI over beds, {} resamples):", plunge_tools::stats::BOOTSTRAP_RESAMPLES);
+    for d in differences {
+        let x = d.difference;
+        let ci = x.ci95.map_or("no CI (fewer than two beds)".to_string(), |i| format!("95 % CI [{:+.4}, {:+.4}]", i.low, i.high));
+        let how = match x.resampling {
+            plunge_tools::stats::Resampling::PairedBySeed => format!("paired by bed seed, {} beds", x.beds.0),
+            plunge_tools::stats::Resampling::Independent => format!("independent, {} and {} beds", x.beds.0, x.beds.1),
+        };
+        outln!(out, "  b({}) − b({}) = {:+.4}, {ci} ({how})", d.experiment, d.baseline, x.difference);
+    }
+}
+
 /// The readable report: the per-run table, warnings, then each group's points and fit.
 fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &str) {
     outln!(out, 
@@ -201,7 +249,7 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
     }
     for g in groups {
         outln!(out, "\n{group_by} = {}", g.group);
-        outln!(out, "  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}", "v0_m/s", "n", "not_arrested", "mean_depth_mm", "ci95_mm", "fit");
+        outln!(out, "  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}", "v0_m/s", "n", "not_arrested", "mean_depth_mm", "±ci95_mm", "fit");
         for p in &g.points {
             outln!(out, 
                 "  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}",
@@ -209,7 +257,7 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
                 p.runs,
                 p.not_arrested,
                 mm(p.mean_max_depth_m, 4),
-                mm(p.ci95_max_depth_m, 4),
+                mm(p.ci95_half_width_max_depth_m, 4),
                 if p.in_fit { "yes" } else { "no" }
             );
         }
@@ -231,7 +279,7 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
                     f.speed_range_m_per_s.0,
                     f.speed_range_m_per_s.1,
                     f.exponent,
-                    f.exponent_ci95.map_or(" (one seed: no CI)".to_string(), |(lo, hi)| format!(", 95 % CI [{lo:.4}, {hi:.4}]")),
+                    f.exponent_ci95.map_or(" (one bed: no CI)".to_string(), |i| format!(", 95 % CI [{:.4}, {:.4}]", i.low, i.high)),
                     f.r_squared
                 );
                 if f.points == 2 {
@@ -241,7 +289,7 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
             None => outln!(out, "  power law: needs two fitted speeds or more"),
         }
         if !g.local_slopes.is_empty() {
-            let slopes: Vec<String> = g.local_slopes.iter().map(|(v, s)| format!("{v:.1} m/s: {s:.3}")).collect();
+            let slopes: Vec<String> = g.local_slopes.iter().map(|s| format!("{:.1} m/s: {:.3}", s.geometric_mean_speed_m_per_s, s.exponent)).collect();
             outln!(out, "  local slopes: {}", slopes.join(", "));
         }
     }
@@ -364,7 +412,7 @@ fn main() -> ExitCode {
             }
         }
     }
-    if !args.allow_mixed {
+    if !args.allow_mixed && !args.compare {
         let allowed = provenance::keys_of_grouping(&args.group_by);
         let mixed = scenes.iter().zip(&runs).skip(1).find_map(|(scene, (_, run))| {
             provenance::scene_difference(&scenes[0], scene, &allowed).map(|d| (run, d))
@@ -378,43 +426,78 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     }
-    let mut labels: Vec<String> = runs.iter().map(|(g, _)| g.clone()).collect();
-    labels.sort();
-    labels.dedup();
-    let groups: Vec<GroupStats> = labels
+    let experiments = args.compare.then(|| experiments(&scenes));
+    // Each group's label and runs, in the order the report shows them.
+    let grouping: Vec<(String, Vec<&RunStats>)> = match &experiments {
+        Some(experiments) => {
+            for e in experiments {
+                for &i in &e.runs {
+                    runs[i].0.clone_from(&e.name);
+                }
+            }
+            experiments.iter().map(|e| (e.name.clone(), e.runs.iter().map(|&i| &runs[i].1).collect())).collect()
+        }
+        None => {
+            let mut labels: Vec<String> = runs.iter().map(|(g, _)| g.clone()).collect();
+            labels.sort();
+            labels.dedup();
+            labels.into_iter().map(|label| {
+                let members = runs.iter().filter(|(g, _)| *g == label).map(|(_, r)| r).collect();
+                (label, members)
+            }).collect()
+        }
+    };
+    let heading = if args.compare { "experiment" } else { args.group_by.as_str() };
+    let groups: Vec<GroupStats> = grouping
         .iter()
-        .map(|label| {
-            let members: Vec<&RunStats> = runs.iter().filter(|(g, _)| g == label).map(|(_, r)| r).collect();
-            let mut seeds: Vec<&str> = members.iter().map(|r| r.bed.as_str()).collect();
-            seeds.sort_unstable();
-            seeds.dedup();
-            if (2..FEW_BEDS).contains(&seeds.len()) {
+        .map(|(label, members)| {
+            let mut beds: Vec<&str> = members.iter().map(|r| r.bed.as_str()).collect();
+            beds.sort_unstable();
+            beds.dedup();
+            if (2..FEW_BEDS).contains(&beds.len()) {
                 plunge_tools::stderrln!(
-                    "warning: {} = {label}: the exponent's bootstrap CI resamples only {} beds ({} distinct resamples): read it as a rough range, not a 95 % interval",
-                    args.group_by,
-                    seeds.len(),
-                    distinct_resamples(seeds.len())
+                    "warning: {heading} = {label}: the exponent's bootstrap CI resamples only {} beds ({} distinct resamples): read it as a rough range, not a 95 % interval",
+                    beds.len(),
+                    distinct_resamples(beds.len())
                 );
             }
-            group_stats(label, &members, &args.fit_options())
+            group_stats(label, members, &args.fit_options())
         })
         .collect();
+    let differences: Vec<(usize, ExponentDifference)> = match grouping.split_first() {
+        Some((baseline, others)) if args.compare => others
+            .iter()
+            .enumerate()
+            .filter_map(|(k, (_, members))| Some((k + 1, exponent_difference(&baseline.1, members, &args.fit_options())?)))
+            .collect(),
+        _ => Vec::new(),
+    };
+    let differences: Vec<NamedDifference<'_>> =
+        differences.iter().map(|(k, d)| NamedDifference { experiment: &grouping[*k].0, baseline: &grouping[0].0, difference: d }).collect();
     let mut out = String::new();
     if args.json {
         let all: Vec<&RunStats> = runs.iter().map(|(_, r)| r).collect();
         let left_out: Vec<_> = left_out.iter().map(|(file, reason)| serde_json::json!({ "file": file, "reason": reason })).collect();
-        outln!(
-            out,
-            "{}",
-            serde_json::json!({ "group_by": args.group_by, "fit_options": args.fit_options(), "surface": args.surface, "runs": all, "left_out": left_out, "groups": groups })
-        );
+        let mut json = serde_json::json!({
+            "layout": JSON_LAYOUT, "group_by": heading, "fit_options": args.fit_options(), "surface": args.surface,
+            "runs": all, "left_out": left_out, "groups": groups
+        });
+        if let Some(experiments) = &experiments {
+            json["experiments"] = serde_json::json!(experiments);
+            json["exponent_differences"] = serde_json::json!(differences);
+        }
+        outln!(out, "{json}");
     } else if args.csv {
         outln!(out, "{CSV_COLUMNS}");
         for (_, r) in &runs {
             outln!(out, "{}", csv_row(r));
         }
     } else {
-        print_table(&mut out, &runs, &groups, &args.group_by);
+        if let Some(experiments) = &experiments {
+            print_experiments(&mut out, experiments);
+        }
+        print_table(&mut out, &runs, &groups, heading);
+        print_differences(&mut out, &differences);
     }
     if !print_report(&out) {
         return ExitCode::FAILURE;
@@ -422,9 +505,22 @@ fn main() -> ExitCode {
     if let Some(dir) = &args.plot {
         let extension = args.format.extension();
         let (fig2, fig3) = (format!("fig2-depth-vs-speed.{extension}"), format!("fig3-depth-vs-speed-loglog.{extension}"));
+        let names: Vec<String> = match &experiments {
+            Some(experiments) => experiments
+                .iter()
+                .map(|e| {
+                    let against = differences.iter().find(|d| d.experiment == e.name).map(|d| {
+                        let ci = d.difference.ci95.map_or(String::new(), |i| format!(" [{:+.2}, {:+.2}]", i.low, i.high));
+                        format!("\nb − b({}) = {:+.3}{ci}", d.baseline, d.difference.difference)
+                    });
+                    e.legend_name() + &against.unwrap_or_default()
+                })
+                .collect(),
+            None => groups.iter().map(|g| plunge_tools::plot::group_label(&args.group_by, &g.group)).collect(),
+        };
         let result = create_plot_folder("--plot", dir).and_then(|()| {
-            plunge_tools::plot::depth_vs_speed(&groups, &args.group_by, &dir.join(&fig2), false)?;
-            plunge_tools::plot::depth_vs_speed(&groups, &args.group_by, &dir.join(&fig3), true)?;
+            plunge_tools::plot::depth_vs_speed(&groups, &names, &dir.join(&fig2), false)?;
+            plunge_tools::plot::depth_vs_speed(&groups, &names, &dir.join(&fig3), true)?;
             Ok(())
         });
         if let Err(e) = result {
