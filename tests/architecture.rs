@@ -1,6 +1,8 @@
 //! The dependency rules of DESIGN.md §3, checked on the sources: physics imports nothing of
-//! scenes, recordings, MCAP or FlatBuffers; the recorder knows no contact law; the tools and
-//! schemas crates never depend on the simulator.
+//! scenes, recordings, MCAP or FlatBuffers; the recorder knows no contact law; the layers are
+//! schemas → format → {simulator library, tools} → the `plunge` program: the simulator library
+//! and the tools both read and write recordings through `plunge-format`, neither depends on
+//! the other, and only the program (src/main.rs, src/cli) uses both.
 
 use std::path::Path;
 
@@ -51,18 +53,56 @@ fn the_recorder_knows_no_contact_law() {
     }
 }
 
+/// The `[dependencies]` table of a manifest.
+fn dependency_table(manifest: &str) -> toml::Table {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(manifest);
+    let value: toml::Value = toml::from_str(&std::fs::read_to_string(path).expect("manifest")).expect("manifest TOML");
+    value.get("dependencies").and_then(|d| d.as_table()).cloned().unwrap_or_default()
+}
+
+/// A bare `plunge::` path is the simulator crate (`plunge_schemas::plunge::…` is the schemas'
+/// namespace).
+const SIMULATOR_PATHS: [&str; 5] = ["use plunge::", " plunge::", "(plunge::", "<plunge::", "&plunge::"];
+
 #[test]
-fn tools_and_schemas_never_depend_on_the_simulator() {
+fn tools_schemas_and_format_never_depend_on_the_simulator() {
     let tools = dependencies("tools/Cargo.toml");
-    assert!(tools.contains(&"plunge-schemas".to_string()), "tools should read recordings through plunge-schemas");
+    assert!(tools.contains(&"plunge-format".to_string()), "tools should read recordings through plunge-format");
     assert!(!tools.contains(&"plunge".to_string()), "plunge-tools depends on the simulator: {tools:?}");
     let schemas = dependencies("schemas/Cargo.toml");
-    assert!(!schemas.iter().any(|d| d == "plunge" || d == "plunge-tools"), "plunge-schemas depends on {schemas:?}");
-    for (path, text) in sources("tools/src") {
-        // `plunge_schemas::plunge::…` is the schemas' namespace; a bare `plunge::` path
-        // would be the simulator crate.
-        for pattern in ["use plunge::", " plunge::", "(plunge::", "<plunge::", "&plunge::"] {
-            assert!(!text.contains(pattern), "{path} uses the simulator crate ({pattern:?})");
+    assert!(!schemas.iter().any(|d| d.starts_with("plunge")), "plunge-schemas depends on {schemas:?}");
+    let format = dependencies("format/Cargo.toml");
+    assert!(!format.iter().any(|d| d == "plunge" || d == "plunge-tools"), "plunge-format depends on {format:?}");
+    for dir in ["tools/src", "format/src"] {
+        for (path, text) in sources(dir) {
+            for pattern in SIMULATOR_PATHS {
+                assert!(!text.contains(pattern), "{path} uses the simulator crate ({pattern:?})");
+            }
         }
+    }
+    for (path, text) in sources("format/src") {
+        assert!(!text.contains("plunge_tools"), "{path} uses the tools");
+    }
+}
+
+/// The simulator library reads and writes recordings through plunge-format only; the tools are
+/// an optional dependency that only the `cli` feature (the `plunge` program) turns on.
+#[test]
+fn the_simulator_library_never_depends_on_the_tools() {
+    let table = dependency_table("Cargo.toml");
+    assert!(table.contains_key("plunge-format"), "the simulator should read recordings through plunge-format");
+    let tools = table.get("plunge-tools").and_then(|t| t.as_table()).expect("plunge-tools, for the program");
+    assert_eq!(tools.get("optional").and_then(|o| o.as_bool()), Some(true), "plunge-tools must be optional: only the program uses it");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
+    let manifest: toml::Value = toml::from_str(&std::fs::read_to_string(path).expect("manifest")).expect("manifest TOML");
+    let cli: Vec<&str> = manifest["features"]["cli"].as_array().expect("feature cli").iter().filter_map(|v| v.as_str()).collect();
+    assert_eq!(cli, ["dep:plunge-tools"]);
+    let bins = manifest["bin"].as_array().expect("[[bin]]");
+    assert!(bins.iter().all(|b| b["required-features"].as_array().is_some_and(|f| f.iter().any(|f| f.as_str() == Some("cli")))), "the program needs cli");
+    for (path, text) in sources("src") {
+        if path.contains("/src/cli/") || path.ends_with("/src/main.rs") {
+            continue;
+        }
+        assert!(!text.contains("plunge_tools"), "{path} (the simulator library) uses the tools");
     }
 }

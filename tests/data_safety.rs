@@ -82,10 +82,10 @@ fn two_runs_onto_one_path_leave_one_whole_recording() {
         assert!(out.status.success(), "{}", describe("concurrent run", &out));
     }
     // Each writer wrote its own temporary file; the one renamed last is whole and finished.
-    let recording = plunge_tools::recording::Recording::open(&dir.join("same.mcap")).expect("readable");
+    let recording = plunge_format::recording::Recording::open(&dir.join("same.mcap")).expect("readable");
     assert!(recording.is_finished(), "the recording has its summary");
     assert!(recording.metadata().expect("metadata").contains_key("outcome"), "and its outcome");
-    assert!(plunge_tools::output::PartialFile::leftovers(&dir.join("same.mcap")).is_empty(), "no temporary file is left");
+    assert!(plunge_format::output::PartialFile::leftovers(&dir.join("same.mcap")).is_empty(), "no temporary file is left");
 }
 
 #[test]
@@ -135,8 +135,8 @@ fn sigint_during_settling_stops_promptly_and_the_file_is_no_bed() {
     // The recording is finished (nothing recorded is lost), says it is no bed, and keeps its
     // temporary name, so that it never replaces a bed.
     assert!(!dir.join("bed.mcap").exists(), "no bed under the bed's name");
-    let kept = plunge_tools::output::PartialFile::leftovers(&dir.join("bed.mcap")).pop().expect("the kept recording");
-    let recording = plunge_tools::recording::Recording::open(&kept).expect("readable");
+    let kept = plunge_format::output::PartialFile::leftovers(&dir.join("bed.mcap")).pop().expect("the kept recording");
+    let recording = plunge_format::recording::Recording::open(&kept).expect("readable");
     assert!(recording.is_finished(), "the stopped preparation's recording has its summary");
     std::fs::rename(&kept, dir.join("stopped.mcap")).expect("rename");
     let out = output("run on it", plunge_cmd(dir.path()).args(run_args("stopped.mcap", "run.mcap")));
@@ -256,7 +256,7 @@ fn an_unfinished_recording_resumes_only_when_asked() {
     );
     let step = resumed_from_step(&out);
     assert!(step > 0, "resumed from a checkpoint after the start, before the cut ({step})");
-    let resumed = plunge_tools::recording::Recording::open(&dir.join("resumed.mcap")).expect("the continuation is whole");
+    let resumed = plunge_format::recording::Recording::open(&dir.join("resumed.mcap")).expect("the continuation is whole");
     assert!(resumed.is_finished());
 }
 
@@ -287,7 +287,7 @@ fn a_run_takes_its_beds_seed_and_refuses_another_scenes_bed() {
     // Without --seed the run is seed 3, as its default file name and metadata say.
     let mut args = vec!["run", "--scene", "scene.toml", "--bed", "bed.mcap", "--out-dir", ".", "--time-cap-s", "2e-4"];
     run_ok("run on the seed-3 bed", plunge_cmd(dir.path()).args(&args));
-    let run = plunge_tools::recording::Recording::open(&dir.join("run-seed3-v35mps.mcap")).expect("the run is named by the bed's seed");
+    let run = plunge_format::recording::Recording::open(&dir.join("run-seed3-v35mps.mcap")).expect("the run is named by the bed's seed");
     assert_eq!(run.metadata().expect("metadata")["run"]["seed"], "3");
     // Another seed for the same packing is refused.
     args.extend(["--seed", "7", "-o", "seed7.mcap"]);

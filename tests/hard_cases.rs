@@ -38,7 +38,7 @@ use plunge::record::{Recorder, RecorderOptions, ViewerGeometry};
 use plunge::scene::Scene;
 use common::{describe, output, plunge_cmd, run_ok, scene_toml, section, set, TempDir};
 use plunge_schemas::{foxglove as fg, plunge as pb, topics};
-use plunge_tools::recording::Recording;
+use plunge_format::recording::Recording;
 
 // ---------------------------------------------------------------------------------------
 // Helpers: scenes, temporary folders, the CLI (the patterns of tests/recording.rs).

@@ -44,7 +44,7 @@ fn a_panic_while_recording_leaves_the_previous_file_byte_for_byte() {
     });
     assert!(unwound.is_err());
     assert_eq!(std::fs::read(&path).expect("read"), b"the previous, whole recording", "the destination is untouched");
-    let left = plunge_tools::output::PartialFile::leftovers(&path);
+    let left = plunge_format::output::PartialFile::leftovers(&path);
     assert_eq!(left.len(), 1, "the cut recording is kept under its temporary name: {left:?}");
     // It was finished (summary, indexes), so it reads as a valid MCAP.
     let bytes = std::fs::read(&left[0]).expect("partial");
@@ -102,7 +102,7 @@ fn a_closed_pipe_stops_output_quietly_and_the_work_finishes() {
     let (code, stderr) = with_closed(&mut run("no-stdout.mcap"), true);
     assert_eq!(code, Some(0), "run with stdout closed: {stderr}");
     let summary = |name: &str| {
-        let rec = plunge_tools::recording::Recording::open(&dir.join(name)).expect("open");
+        let rec = plunge_format::recording::Recording::open(&dir.join(name)).expect("open");
         let mut value = serde_json::to_value(plunge_tools::analysis::analyse(&rec).expect("analyse")).expect("json");
         value["file"].take();
         value
@@ -150,7 +150,7 @@ fn two_sigints_in_quick_succession_are_one_stop_request_and_the_file_is_finished
         .expect("spawn");
     // Until the settling runs (its recording exists under its temporary name).
     let started = std::time::Instant::now();
-    while plunge_tools::output::PartialFile::leftovers(&dir.join("bed.mcap")).is_empty() {
+    while plunge_format::output::PartialFile::leftovers(&dir.join("bed.mcap")).is_empty() {
         assert!(started.elapsed().as_secs() < 60, "the preparation did not start");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
@@ -163,7 +163,7 @@ fn two_sigints_in_quick_succession_are_one_stop_request_and_the_file_is_finished
     let status = child.wait().expect("wait");
     assert_eq!(status.code(), Some(130), "{stderr}");
     assert!(!stderr.contains("second SIGINT"), "taken as a second request: {stderr}");
-    let kept = plunge_tools::output::PartialFile::leftovers(&dir.join("bed.mcap"));
+    let kept = plunge_format::output::PartialFile::leftovers(&dir.join("bed.mcap"));
     assert_eq!(kept.len(), 1, "{stderr}");
     let bytes = std::fs::read(&kept[0]).expect("kept");
     mcap::Summary::read(&bytes).expect("a finished MCAP").expect("with a summary");
@@ -188,7 +188,7 @@ fn a_failed_write_names_its_reason_and_the_cut_file_which_recovers() {
     assert!(stderr.contains("File too large") && stderr.contains(".partial") && stderr.contains("plunge-slice --recover"), "{stderr}");
     assert!(!stderr.contains("stopped early"), "{stderr}");
     assert!(!dir.join("run.mcap").exists(), "a cut file is never published");
-    let partials: Vec<_> = plunge_tools::output::PartialFile::leftovers(&dir.join("run.mcap"));
+    let partials: Vec<_> = plunge_format::output::PartialFile::leftovers(&dir.join("run.mcap"));
     assert_eq!(partials.len(), 1, "{partials:?}");
     let bytes = std::fs::read(&partials[0]).expect("read the cut file");
     let options = plunge_tools::slice::SliceOptions { recover: true, ..Default::default() };

@@ -873,7 +873,7 @@ fn long_run(dir: &TempDir) -> std::process::Child {
 
 /// The temporary file `run.mcap.<pid>-<k>.partial` of a recording being written, if any.
 fn partial_recording(dir: &TempDir) -> Option<PathBuf> {
-    plunge_tools::output::PartialFile::leftovers(&dir.join("run.mcap")).into_iter().next()
+    plunge_format::output::PartialFile::leftovers(&dir.join("run.mcap")).into_iter().next()
 }
 
 fn signal(child: &mut std::process::Child, name: &str) {

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use common::{describe, output, plunge_cmd, resumed_from_step, run_ok, small_scene_path, TempDir};
 use plunge_schemas::metadata::{CONTINUED_FROM_FILE, CONTINUED_FROM_STEP};
-use plunge_tools::recording::{RecordedMessage, Recording};
+use plunge_format::recording::{RecordedMessage, Recording};
 
 fn open(path: &Path) -> Recording {
     Recording::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))

@@ -2,7 +2,8 @@
 # The test command: everything CI checks, from a fresh clone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo test --release --workspace
+# The `ci` profile (Cargo.toml): release optimisation, no link-time optimisation.
+cargo test --profile ci --workspace
 # The unchecked and AVX2 contact kernels against the checked one in a debug build, where every
 # unchecked access asserts its bound (src/physics/kernel/).
 cargo test -p plunge --test kernel
@@ -14,7 +15,8 @@ venv=target/test-venv
 [[ -x $venv/bin/python ]] || python3 -m venv "$venv"
 PIP_DISABLE_PIP_VERSION_CHECK=1 "$venv/bin/python" -m pip install --quiet \
   'mcap==1.6.*' 'flatbuffers==25.12.19' 'foxglove-schemas-flatbuffer==0.4.*' 'numpy>=1.22'
-plunge=${CARGO_TARGET_DIR:-target}/release/plunge   # built by `cargo test --release` above
+bin=${CARGO_TARGET_DIR:-target}/ci   # the binaries `cargo test --profile ci` built above
+plunge=$bin/plunge
 recordings=$(mktemp -d "${TMPDIR:-/tmp}/plunge-python.XXXXXX")
 trap 'rm -rf "$recordings"' EXIT
 "$plunge" prepare --scene fixtures/scenes/small.toml -o "$recordings/bed.mcap" >/dev/null
@@ -26,7 +28,7 @@ trap 'rm -rf "$recordings"' EXIT
 # below it) installs with pip, reads what plunge-replay decodes, and its README's examples run.
 "$venv/bin/python" -m pip install --quiet ./schemas/python
 "$venv/bin/python" tests/python/readme_examples.py schemas/python/README.md "$recordings/run.mcap"
-replay=${CARGO_TARGET_DIR:-target}/release/plunge-replay
+replay=$bin/plunge-replay
 "$replay" "$recordings/run.mcap" -y /projectile/state --format csv > "$recordings/projectile.csv"
 "$replay" "$recordings/run.mcap" -y /energy --format csv > "$recordings/energy.csv"
 "$replay" "$recordings/run.mcap" --at-s 2e-4 > "$recordings/bed-at.csv" 2>/dev/null
@@ -51,10 +53,10 @@ replay=${CARGO_TARGET_DIR:-target}/release/plunge-replay
 # sampled packing fraction, on the small bed (the CSV of the same scene and seed is the same bed).
 "$venv/bin/python" -m pip install --quiet 'freud-analysis==3.4.*'
 "$plunge" prepare --scene fixtures/scenes/small.toml -o "$recordings/bed.csv" >/dev/null
-"${CARGO_TARGET_DIR:-target}/release/plunge-stats" --bed-structure --json "$recordings/bed.mcap" > "$recordings/structure.json"
+"$bin/plunge-stats" --bed-structure --json "$recordings/bed.mcap" > "$recordings/structure.json"
 "$venv/bin/python" tests/python/structure_freud.py "$recordings/bed.csv" "$recordings/structure.json" 0.01
 # A sliced recording (plunge-slice) is a valid MCAP for the independent reader too.
-"${CARGO_TARGET_DIR:-target}/release/plunge-slice" "$recordings/run.mcap" -o "$recordings/sliced.mcap" --every 2 -n '/contacts'
+"$bin/plunge-slice" "$recordings/run.mcap" -o "$recordings/sliced.mcap" --every 2 -n '/contacts'
 "$venv/bin/python" - "$recordings/sliced.mcap" <<'PY'
 import sys
 from mcap.reader import make_reader
@@ -67,4 +69,4 @@ with open(sys.argv[1], "rb") as f:
     print(f"sliced recording: OK: {summary.statistics.message_count} messages, topics {sorted(topics)}")
 PY
 # Sweeps on a real single-node Slurm (installs slurm-wlm and munge if missing; needs root).
-tests/slurm/run.sh
+tests/slurm/run.sh "${CARGO_TARGET_DIR:-target}" ci

@@ -40,7 +40,7 @@ fn run_summary_equals_the_offline_analysis_of_its_recording() {
         "--json",
     ]));
     let online: serde_json::Value = serde_json::from_str(stdout.trim()).expect("json");
-    let rec = plunge_tools::recording::Recording::open(&dir.join("run.mcap")).expect("open");
+    let rec = plunge_format::recording::Recording::open(&dir.join("run.mcap")).expect("open");
     let offline = serde_json::to_value(plunge_tools::analysis::analyse(&rec).expect("analyse")).expect("json");
     assert_eq!(online["analysis"], offline);
     // And it is a real analysis, not an empty one.
@@ -95,7 +95,7 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_runs() {
     assert!(!cut.exists(), "the redone run's whole recording supersedes the old cut file");
     // Every run is finished and analysable.
     for (path, _) in &after {
-        let rec = plunge_tools::recording::Recording::open(path).expect("open");
+        let rec = plunge_format::recording::Recording::open(path).expect("open");
         assert!(rec.is_finished(), "{} has no summary", path.display());
         plunge_tools::analysis::analyse(&rec).expect("analyse");
     }
@@ -189,7 +189,7 @@ fn status_reports_a_failed_task_and_only_missing_arrays_list_just_the_tasks_to_r
 fn sliced_recordings_are_not_complete_impacts_and_a_copy_or_a_resumed_run_is_a_duplicate() {
     use plunge_tools::analysis::analyse;
     use plunge_tools::provenance::{content_key, incomplete};
-    use plunge_tools::recording::Recording;
+    use plunge_format::recording::Recording;
     let dir = temp_dir("provenance");
     let scene = fixture("scenes/small.toml");
     run_ok(plunge().arg("run").arg("--scene").arg(&scene).arg("--out-dir").arg(&dir).args([
@@ -258,7 +258,7 @@ fn a_sweep_recording_for_analysis_gives_the_statistics_of_the_full_recording() {
         let stats: Vec<serde_json::Value> = runs
             .iter()
             .map(|path| {
-                let rec = plunge_tools::recording::Recording::open(path).expect("open");
+                let rec = plunge_format::recording::Recording::open(path).expect("open");
                 let mut stats = serde_json::to_value(plunge_tools::analysis::analyse(&rec).expect("analyse")).expect("json");
                 // The one field that names the file (in another folder).
                 stats.as_object_mut().expect("an object").remove("file");
@@ -330,7 +330,7 @@ fn the_same_impact_on_the_same_bed_is_counted_once() {
     run(&["-v", "35", "-o", "c.mcap"]);
     assert_ne!(std::fs::read(dir.join("bed-seed1.mcap")).expect("bed"), first_bed, "the bed file was rewritten with other bytes");
     run(&["--bed", "bed-seed1.mcap", "-v", "20", "-o", "d.mcap"]);
-    let metadata = |name: &str| plunge_tools::recording::Recording::open(&dir.join(name)).expect("open").metadata().expect("metadata");
+    let metadata = |name: &str| plunge_format::recording::Recording::open(&dir.join(name)).expect("open").metadata().expect("metadata");
     let (a, d) = (metadata("a.mcap"), metadata("d.mcap"));
     assert_ne!(a["run"]["bed_sha256"], d["run"]["bed_sha256"], "other bed files");
     assert_eq!(a["run"]["bed_content_sha256"], d["run"]["bed_content_sha256"], "one bed");
@@ -375,7 +375,7 @@ fn compare_finds_two_real_experiments_and_pairs_their_beds() {
             }
         }
     }
-    let recordings: Vec<_> = files.iter().map(|f| plunge_tools::recording::Recording::open(f).expect("open")).collect();
+    let recordings: Vec<_> = files.iter().map(|f| plunge_format::recording::Recording::open(f).expect("open")).collect();
     let metadata: Vec<_> = recordings.iter().map(|r| r.metadata().expect("metadata")).collect();
     let runs: Vec<_> = recordings.iter().map(|r| plunge_tools::analysis::analyse(r).expect("analyse")).collect();
     let experiments = plunge_tools::compare::experiments(&metadata);

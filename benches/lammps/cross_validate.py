@@ -27,6 +27,7 @@ Needs: `lmp` (Debian `lammps`), cargo. Python 3.11 standard library only.
 """
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -109,12 +110,29 @@ def first_descent(steps, y, vy):
     return out
 
 
+def nice_ticks(lo, hi, count=6):
+    """Round ticks within lo..hi: the multiples of a step of 1, 2 or 5 × 10^k that gives about
+    `count` of them."""
+    raw = (hi - lo) / count
+    power = 10 ** math.floor(math.log10(raw))
+    step = next(m * power for m in (1, 2, 5, 10) if raw / power <= m * 1.5 or m == 10)
+    first, last = math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9)
+    return [k * step for k in range(first, last + 1)]
+
+
+def tick_text(x):
+    """A tick's label: no trailing zeros, no rounding noise (`0.4`, `2`, `-0.5`)."""
+    text = f"{x:.6f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
 def svg_plot(path, title, series, dt):
-    """A small SVG of depth (mm) against time (ms) for a few named series."""
+    """A small SVG of depth (mm) against time (ms) for a few named series, on round ticks."""
     w, h, m = 640, 400, 60
     xs = [s * dt * 1e3 for _, d in series for s in d]
     ys = [v * 1e3 for _, d in series for v in d.values()]
     x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
+    x_ticks, y_ticks = nice_ticks(x0, x1), nice_ticks(y0, y1)
     px = lambda x: m + (x - x0) / (x1 - x0) * (w - 2 * m)
     py = lambda v: h - m - (v - y0) / (y1 - y0) * (h - 2 * m)
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e"]
@@ -125,10 +143,12 @@ def svg_plot(path, title, series, dt):
              f'<line x1="{m}" y1="{m}" x2="{m}" y2="{h - m}" stroke="black"/>',
              f'<text x="{w / 2}" y="{h - 15}" text-anchor="middle">time after launch (ms)</text>',
              f'<text x="18" y="{h / 2}" text-anchor="middle" transform="rotate(-90 18 {h / 2})">depth of the lowest point (mm)</text>']
-    for k in range(6):
-        tx, ty = x0 + (x1 - x0) * k / 5, y0 + (y1 - y0) * k / 5
-        parts.append(f'<text x="{px(tx):.1f}" y="{h - m + 18}" text-anchor="middle">{tx:.2f}</text>')
-        parts.append(f'<text x="{m - 6}" y="{py(ty) + 4:.1f}" text-anchor="end">{ty:.2f}</text>')
+    for tx in x_ticks:
+        parts.append(f'<line x1="{px(tx):.1f}" y1="{h - m}" x2="{px(tx):.1f}" y2="{h - m + 5}" stroke="black"/>')
+        parts.append(f'<text x="{px(tx):.1f}" y="{h - m + 19}" text-anchor="middle">{tick_text(tx)}</text>')
+    for ty in y_ticks:
+        parts.append(f'<line x1="{m}" y1="{py(ty):.1f}" x2="{w - m}" y2="{py(ty):.1f}" stroke="#dddddd"/>')
+        parts.append(f'<text x="{m - 6}" y="{py(ty) + 4:.1f}" text-anchor="end">{tick_text(ty)}</text>')
     for c, (name, d) in enumerate(series):
         samples = sorted(d.items())
         pts = " ".join(f"{px(s * dt * 1e3):.1f},{py(v * 1e3):.1f}" for s, v in samples[:: max(1, len(samples) // 600)])

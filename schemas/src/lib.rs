@@ -130,6 +130,12 @@ pub mod metadata {
     /// [`SCENE_SEED`] (its `key=value` lines in key order): runs with the same value are one
     /// experiment at other speeds and seeds.
     pub const SCENE_SHA256: &str = "scene_sha256";
+    /// The record every slice (`plunge-slice`) carries: it is a part of another recording
+    /// (its time range, decimation, whether every topic was kept and whether it was recovered
+    /// from a damaged file).
+    pub const SLICE: &str = "plunge_slice";
+    /// Key of [`SLICE`]: "true" when the slice was salvaged from a damaged recording.
+    pub const SLICE_RECOVERED: &str = "recovered_from_damage";
 }
 
 /// The MCAP schema (name and `.bfbs` data) of each recorded root table.

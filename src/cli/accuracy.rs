@@ -15,7 +15,7 @@ use plunge::bed::BedState;
 use plunge::run::{Impact, RunSummary, StopReason};
 use plunge::scene::file::{LawFile, ProjectileFile, SceneFile, SleepFile, TimeFile};
 use plunge::scene::{Scene, SceneError};
-use plunge_tools::output::PartialFile;
+use plunge_format::output::PartialFile;
 use plunge_tools::plot::{loglog_curves, Curve};
 use plunge_tools::stats::{percentile_interval, power_law, t95, Interval, BOOTSTRAP_RESAMPLES};
 use rand::{Rng, SeedableRng};
@@ -330,7 +330,7 @@ impl Journal {
         let mut whole = text.len();
         if !text.is_empty() && !text.ends_with('\n') {
             whole = text.rfind('\n').map_or(0, |i| i + 1);
-            plunge_tools::stderrln!("{}: line {} is cut (a stopped run): dropped", path.display(), text[..whole].lines().count() + 1);
+            plunge_format::stderrln!("{}: line {} is cut (a stopped run): dropped", path.display(), text[..whole].lines().count() + 1);
         }
         for (n, line) in text[..whole].lines().enumerate() {
             let run: RunResult =
@@ -476,7 +476,7 @@ impl AccuracyCmd {
                         Ok(prepare_and_write(&scene, &path, &RecordArgs::default(), false)?.state())
                     }
                 };
-                prepare().map_err(|e| format!("{e:#}"))
+                prepare().map_err(|e| plunge_format::command_line::error_text(&e))
             });
             bed.as_ref().map_err(|e| anyhow::anyhow!("bed of seed {seed}: {e}"))
         };
@@ -495,7 +495,7 @@ impl AccuracyCmd {
         let journal = Journal::open(&self.out.join(JOURNAL_FILE))?;
         let reused = work.iter().filter(|w| journal.done.contains_key(&w.key)).count();
         if reused > 0 {
-            plunge_tools::stderrln!("{reused} of {} runs already in {}: reused", work.len(), journal.path.display());
+            plunge_format::stderrln!("{reused} of {} runs already in {}: reused", work.len(), journal.path.display());
         }
         let bar = indicatif::ProgressBar::new(work.len() as u64);
         bar.inc(reused as u64);
@@ -669,7 +669,7 @@ impl AccuracyCmd {
         }
         let md_path = self.out.join("accuracy.md");
         PartialFile::write(&md_path, md.as_bytes())?;
-        plunge_tools::stdout!("{md}");
+        plunge_format::stdout!("{md}");
         // Error against wall time, one curve per size and speed over the time-step settings,
         // and each one's reference CI as a level.
         let mut curves = Vec::new();
@@ -694,7 +694,7 @@ impl AccuracyCmd {
         }
         let plot_path = self.out.join("accuracy-error-vs-time.svg");
         loglog_curves(&plot_path, "Max-depth error vs wall time per run", "wall time per run (s)", "|error of the ensemble-mean max depth| (%)", &curves)?;
-        plunge_tools::stderrln!("wrote {}, {}, {}", json_path.display(), md_path.display(), plot_path.display());
+        plunge_format::stderrln!("wrote {}, {}, {}", json_path.display(), md_path.display(), plot_path.display());
         Ok(())
     }
 }

@@ -73,21 +73,21 @@ impl BenchCmd {
         for repetition in 0..self.repeat {
             for (mode, (kernel, name)) in self.recording.iter().flat_map(|m| kernels.iter().zip(&self.kernel).map(move |k| (m, k))) {
                 let (seconds, bytes, last) = self.time_mode(&scene, &bed, mode, *kernel, &dir)?;
-                plunge_tools::stdoutln!(
+                plunge_format::stdoutln!(
                     "repeat={repetition} recording={mode} kernel={name} plunge_steps_per_s={:.1} file_mb={:.3} writer_mb_per_s={:.1}",
                     self.steps as f64 / seconds,
                     bytes as f64 / 1e6,
                     bytes as f64 / 1e6 / seconds
                 );
                 if repetition == 0 && mode == &self.recording[0] && name == &self.kernel[0] {
-                    plunge_tools::stdoutln!("atoms={}", last.world.particles.len());
-                    plunge_tools::stdoutln!("kernel_in_use={}", last.stepper.kernel_in_use(&last.world).name());
-                    plunge_tools::stdoutln!("neighbour_rebuilds={}", last.stepper.rebuilds());
-                    plunge_tools::stdoutln!("candidate_pairs={}", last.world.contacts.bed.second.len());
-                    plunge_tools::stdoutln!("contacts={}", last.world.tally.contact_count);
+                    plunge_format::stdoutln!("atoms={}", last.world.particles.len());
+                    plunge_format::stdoutln!("kernel_in_use={}", last.stepper.kernel_in_use(&last.world).name());
+                    plunge_format::stdoutln!("neighbour_rebuilds={}", last.stepper.rebuilds());
+                    plunge_format::stdoutln!("candidate_pairs={}", last.world.contacts.bed.second.len());
+                    plunge_format::stdoutln!("contacts={}", last.world.tally.contact_count);
                     let p = last.projectile;
-                    plunge_tools::stdoutln!("projectile_y_m={}", last.world.particles.position_m[p].y);
-                    plunge_tools::stdoutln!("projectile_vy_m_per_s={}", last.world.particles.velocity_m_per_s[p].y);
+                    plunge_format::stdoutln!("projectile_y_m={}", last.world.particles.position_m[p].y);
+                    plunge_format::stdoutln!("projectile_vy_m_per_s={}", last.world.particles.velocity_m_per_s[p].y);
                 }
             }
         }

@@ -67,17 +67,17 @@ pub fn main() -> std::process::ExitCode {
     // More threads than a few per core only cost memory and wake-ups (results are the same).
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     if cli.threads == 0 || cli.threads > 4 * cores {
-        plunge_tools::stderrln!("error: --threads {}: must be between 1 and {} (4 × the {cores} cores here)", cli.threads, 4 * cores);
+        plunge_format::stderrln!("error: --threads {}: must be between 1 and {} (4 × the {cores} cores here)", cli.threads, 4 * cores);
         return std::process::ExitCode::from(2);
     }
     // The main thread's stack size for the pool thread a command may run on.
     let stack_bytes = 8 << 20;
     if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(cli.threads).stack_size(stack_bytes).build_global() {
-        plunge_tools::stderrln!("error: cannot start {} threads: {e}", cli.threads);
+        plunge_format::stderrln!("error: cannot start {} threads: {e}", cli.threads);
         return std::process::ExitCode::FAILURE;
     }
     if let Err(e) = signals::install() {
-        plunge_tools::stderrln!("warning: cannot install the SIGINT/SIGTERM handlers (a signal will kill the process and leave its recordings unfinished): {e}");
+        plunge_format::stderrln!("warning: cannot install the SIGINT/SIGTERM handlers (a signal will kill the process and leave its recordings unfinished): {e}");
     }
     let done = |r: anyhow::Result<()>| r.map(|()| std::process::ExitCode::SUCCESS);
     // A command that steps one simulation runs on a thread of the pool when there are several,
@@ -97,10 +97,10 @@ pub fn main() -> std::process::ExitCode {
     let code = match result {
         Ok(code) => code,
         Err(e) => {
-            plunge_tools::stderrln!("error: {}", plunge_tools::command_line::error_text(&e));
+            plunge_format::stderrln!("error: {}", plunge_format::command_line::error_text(&e));
             // Work a signal stopped exits as the signal would have (128 + its number).
             signals::exit_status().map_or(std::process::ExitCode::FAILURE, std::process::ExitCode::from)
         }
     };
-    plunge_tools::console::exit_status(code)
+    plunge_format::console::exit_status(code)
 }

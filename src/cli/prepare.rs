@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use plunge::bed::settle::{pour_world, settle, PrepareError};
 use plunge::bed::{self, SettledBed};
-use plunge_tools::output::PartialFile;
+use plunge_format::output::PartialFile;
 use plunge::record::metadata::{settled_bed_outcome, OUTCOME, STOP_REASON};
 use plunge::record::RecorderOptions;
 use plunge::scene::Scene;
@@ -31,7 +31,7 @@ impl PrepareCmd {
         let scene = self.scene.load()?;
         PartialFile::check_destination(&self.output)?;
         let bed = prepare_and_write(&scene, &self.output, &self.record, true)?;
-        plunge_tools::stdoutln!(
+        plunge_format::stdoutln!(
             "settled {} discs in {:.4} s simulated ({} steps), kinetic energy per disc {:.3e} J -> {}",
             bed.world.particles.len(),
             bed.time_s,
@@ -66,20 +66,20 @@ pub fn is_csv(path: &Path) -> bool {
 /// Prepares the bed of `scene` (progress on stderr when `verbose`) and writes it to `path`.
 pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbose: bool) -> anyhow::Result<SettledBed> {
     if verbose {
-        plunge_tools::stderrln!("{}", step_line("settle step", &scene.settle.step));
+        plunge_format::stderrln!("{}", step_line("settle step", &scene.settle.step));
         let start = match scene.settle.protocol {
             plunge::bed::Protocol::Pour => "pouring",
             plunge::bed::Protocol::LatticeDrop => "dropping a jittered lattice of",
             plunge::bed::Protocol::SquareLatticeDrop => "dropping an offset square lattice of",
         };
-        plunge_tools::stderrln!("{start} {} discs (seed {})…", scene.bed.count, scene.seed);
+        plunge_format::stderrln!("{start} {} discs (seed {})…", scene.bed.count, scene.seed);
     }
     let clock = std::time::Instant::now();
     let mut last_report = 0.0;
     let progress = |t: f64, ke: f64| {
         if verbose && t - last_report >= 0.05 {
             last_report = t;
-            plunge_tools::stderrln!("  t = {t:.3} s, kinetic energy per disc {ke:.3e} J");
+            plunge_format::stderrln!("  t = {t:.3} s, kinetic energy per disc {ke:.3e} J");
         }
     };
     let (mut stepper, world) = pour_world(scene)?;
@@ -125,7 +125,7 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbos
         }
     };
     if verbose {
-        plunge_tools::stderrln!("settled in {:.1} s wall time", clock.elapsed().as_secs_f64());
+        plunge_format::stderrln!("settled in {:.1} s wall time", clock.elapsed().as_secs_f64());
     }
     Ok(bed)
 }

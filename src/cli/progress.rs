@@ -47,10 +47,10 @@ impl ProgressRows {
     /// Prints the row of `p`.
     fn print(&mut self, p: &ImpactProgress) {
         if self.rows == 0 {
-            plunge_tools::stderrln!("{:<9}{:>10} {:>10} {:>10} {:>10} {:>10} {:>9}", "progress", "step", "t_ms", "cap_ms", "depth_mm", "vy_m/s", "steps/s");
+            plunge_format::stderrln!("{:<9}{:>10} {:>10} {:>10} {:>10} {:>10} {:>9}", "progress", "step", "t_ms", "cap_ms", "depth_mm", "vy_m/s", "steps/s");
         }
         self.rows += 1;
-        plunge_tools::stderrln!(
+        plunge_format::stderrln!(
             "{:<9}{:>10} {:>10.4} {:>10} {:>10.3} {:>10.3} {:>9.0}",
             "progress",
             p.step,

@@ -10,9 +10,9 @@ use plunge::run::Impact;
 use plunge::scene::Scene;
 use plunge_schemas::metadata::{CONTINUED_FROM_FILE, CONTINUED_FROM_STEP, OUTCOME, RESUMED_AT_STEP, RUN, SCENE};
 use plunge_schemas::topics;
-use plunge_tools::number::number;
-use plunge_tools::output::refuse_same_file;
-use plunge_tools::recording::Recording;
+use plunge_format::number::number;
+use plunge_format::output::refuse_same_file;
+use plunge_format::recording::Recording;
 
 use super::progress::ProgressArgs;
 use super::record_args::{create_recorder_with, recorded_options};
@@ -45,7 +45,7 @@ pub struct ResumeCmd {
 impl ResumeCmd {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
         refuse_same_file(&self.recording, "recording to resume", &self.output)?;
-        plunge_tools::output::PartialFile::check_destination(&self.output)?;
+        plunge_format::output::PartialFile::check_destination(&self.output)?;
         let progress = self.progress.interval()?;
         let name = self.recording.display().to_string();
         let recording = Recording::open_with(&self.recording, self.allow_unfinished)?;
@@ -70,7 +70,7 @@ impl ResumeCmd {
         let monitors = checkpoint.impact.with_context(|| {
             format!("{name}: the checkpoint at step {step} carries no impact monitors (recorded by an older plunge), so the run cannot be continued as a whole run")
         })?;
-        plunge_tools::stderrln!("resuming from step {step} (t = {} s)", number(checkpoint.header.time_s));
+        plunge_format::stderrln!("resuming from step {step} (t = {} s)", number(checkpoint.header.time_s));
         let world = checkpoint.into_world(scene.walls().len());
         let impact = Impact::resume(&scene, world, surface_m, &monitors).context("the checkpoint has no projectile")?;
         // The parent's records (its identity: bed, scene, launch), noting where it was continued.

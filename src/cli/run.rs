@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use plunge::bed::BedState;
-use plunge_tools::output::{refuse_same_file, PartialFile};
+use plunge_format::output::{refuse_same_file, PartialFile};
 use plunge::record::metadata::flatten;
 use plunge::record::read::read_bed;
 use plunge::record::{LogLevel, ProjectileContext, Recorder, RecorderOptions};
@@ -109,8 +109,8 @@ impl RunCmd {
             // The bed just prepared may be the output under another spelling.
             refuse_same_file(&bed_path, "bed", &path)?;
         }
-        plunge_tools::stderrln!("{}", step_line("impact step", &scene.time));
-        plunge_tools::stderrln!(
+        plunge_format::stderrln!("{}", step_line("impact step", &scene.time));
+        plunge_format::stderrln!(
             "impact at {} m/s on {} discs, time cap {} s…",
             scene.projectile.impact_speed_m_per_s,
             bed.discs.len(),
@@ -152,15 +152,15 @@ pub fn record_impact(
 /// analysis of the file just written (the same numbers as `plunge-stats` gives for it, by
 /// construction) and the online timing; the exit status says how the run ended.
 pub fn report_recorded(scene: &Scene, online: &RunSummary, path: &Path, json: bool) -> anyhow::Result<std::process::ExitCode> {
-    let stats = plunge_tools::analysis::analyse(&plunge_tools::recording::Recording::open(path)?)?;
-    plunge_tools::stderrln!("wrote {}", path.display());
+    let stats = plunge_tools::analysis::analyse(&plunge_format::recording::Recording::open(path)?)?;
+    plunge_format::stderrln!("wrote {}", path.display());
     if stats.overlap_beyond_validity {
-        plunge_tools::stderrln!("warning: {}", overlap_warning(stats.max_overlap_ratio, scene));
+        plunge_format::stderrln!("warning: {}", overlap_warning(stats.max_overlap_ratio, scene));
     }
     if json {
-        plunge_tools::stdoutln!("{}", serde_json::json!({ "analysis": stats, "timing": timing(online) }));
+        plunge_format::stdoutln!("{}", serde_json::json!({ "analysis": stats, "timing": timing(online) }));
     } else {
-        plunge_tools::stdout!("{}", stats.report());
+        plunge_format::stdout!("{}", stats.report());
         print_timing(online);
     }
     Ok(exit_status(online))
@@ -239,13 +239,13 @@ fn timing(s: &RunSummary) -> serde_json::Value {
 }
 
 fn print_timing(s: &RunSummary) {
-    plunge_tools::stdoutln!("steps                 {} (dt = {:.4e} s, N = {:.1})", s.steps, s.dt_s, s.steps_per_contact);
-    plunge_tools::stdoutln!("wall time             {:.2} s ({:.0} steps/s)", s.wall_time_s, s.steps_per_s);
+    plunge_format::stdoutln!("steps                 {} (dt = {:.4e} s, N = {:.1})", s.steps, s.dt_s, s.steps_per_contact);
+    plunge_format::stdoutln!("wall time             {:.2} s ({:.0} steps/s)", s.wall_time_s, s.steps_per_s);
 }
 
 fn exit_status(s: &RunSummary) -> std::process::ExitCode {
     if s.stop_reason == StopReason::Interrupted {
-        plunge_tools::stderrln!("interrupted by {}: the recording is complete up to step {}", signals::name(), s.steps);
+        plunge_format::stderrln!("interrupted by {}: the recording is complete up to step {}", signals::name(), s.steps);
         std::process::ExitCode::from(signals::exit_status().unwrap_or(130))
     } else {
         std::process::ExitCode::SUCCESS
@@ -255,10 +255,10 @@ fn exit_status(s: &RunSummary) -> std::process::ExitCode {
 /// Prints the online summary of an unrecorded run; the exit status says how it ended.
 fn report(summary: &RunSummary, scene: &Scene, json: bool) -> anyhow::Result<std::process::ExitCode> {
     if summary.overlap_beyond_validity {
-        plunge_tools::stderrln!("warning: {}", overlap_warning(summary.max_overlap_ratio, scene));
+        plunge_format::stderrln!("warning: {}", overlap_warning(summary.max_overlap_ratio, scene));
     }
     if json {
-        plunge_tools::stdoutln!("{}", serde_json::to_string(summary)?);
+        plunge_format::stdoutln!("{}", serde_json::to_string(summary)?);
     } else {
         print_summary(summary, scene);
     }
@@ -309,18 +309,18 @@ pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path) -> anyhow::Re
 }
 
 fn print_summary(s: &RunSummary, scene: &Scene) {
-    plunge_tools::stdoutln!("impact speed          {} m/s", s.impact_speed_m_per_s);
-    plunge_tools::stdoutln!(
+    plunge_format::stdoutln!("impact speed          {} m/s", s.impact_speed_m_per_s);
+    plunge_format::stdoutln!(
         "max depth             {:.3} mm = {:.2} d (grain) = {:.2} D (projectile)",
         s.max_depth_m * 1e3,
         s.max_depth_over_grain_diameter,
         s.max_depth_m / s.projectile_diameter_m
     );
-    plunge_tools::stdoutln!("time of max depth     {:.4} ms", s.time_of_max_depth_s * 1e3);
-    plunge_tools::stdoutln!("final depth           {:.3} mm", s.final_depth_m * 1e3);
-    plunge_tools::stdoutln!("stop                  {}", s.stop_reason.label());
-    plunge_tools::stdoutln!("peak deceleration     {:.4e} m/s²", s.peak_deceleration_m_per_s2);
-    plunge_tools::stdoutln!(
+    plunge_format::stdoutln!("time of max depth     {:.4} ms", s.time_of_max_depth_s * 1e3);
+    plunge_format::stdoutln!("final depth           {:.3} mm", s.final_depth_m * 1e3);
+    plunge_format::stdoutln!("stop                  {}", s.stop_reason.label());
+    plunge_format::stdoutln!("peak deceleration     {:.4e} m/s²", s.peak_deceleration_m_per_s2);
+    plunge_format::stdoutln!(
         "max overlap ratio     {:.3} (δ / smaller radius){}",
         s.max_overlap_ratio,
         if s.overlap_beyond_validity {
@@ -329,6 +329,6 @@ fn print_summary(s: &RunSummary, scene: &Scene) {
             String::new()
         }
     );
-    plunge_tools::stdoutln!("energy-balance error  {:.3e} (of the launch kinetic energy)", s.energy_balance_error);
+    plunge_format::stdoutln!("energy-balance error  {:.3e} (of the launch kinetic energy)", s.energy_balance_error);
     print_timing(s);
 }

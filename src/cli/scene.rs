@@ -40,11 +40,11 @@ impl SceneCmd {
         };
         if self.json {
             let out = serde_json::json!({ "scene": scene, "overlap_advice": advice });
-            plunge_tools::stdoutln!("{}", serde_json::to_string_pretty(&out)?);
+            plunge_format::stdoutln!("{}", serde_json::to_string_pretty(&out)?);
             return Ok(());
         }
-        plunge_tools::stdoutln!("preset {}  seed {}", scene.preset, scene.seed);
-        plunge_tools::stdoutln!(
+        plunge_format::stdoutln!("preset {}  seed {}", scene.preset, scene.seed);
+        plunge_format::stdoutln!(
             "bed: {} discs, d = {} m, ρ = {} kg/m³, m = {:.4e} kg (thickness {} m)",
             scene.bed.count,
             2.0 * r,
@@ -52,7 +52,7 @@ impl SceneCmd {
             scene.bed.mass_kg,
             scene.thickness_m
         );
-        plunge_tools::stdoutln!(
+        plunge_format::stdoutln!(
             "projectile: d = {} m, ρ = {} kg/m³, m = {:.4e} kg, {} m/s at x = {} m",
             2.0 * scene.projectile.radius_m,
             scene.projectile.density_kg_per_m3,
@@ -62,7 +62,7 @@ impl SceneCmd {
         );
         let walls: Vec<&str> = scene.container.walls.iter().map(|w| w.name()).collect();
         let g = scene.gravity_m_per_s2;
-        plunge_tools::stdoutln!(
+        plunge_format::stdoutln!(
             "box: {} m wide, {} m high, walls {}; gravity ({}, {}) m/s²",
             scene.container.width_m,
             scene.container.height_m,
@@ -70,24 +70,24 @@ impl SceneCmd {
             g.x,
             g.y
         );
-        plunge_tools::stdoutln!("{:<16} {:>12} {:>14} {:>12} {:>8}", "contact", "k_n_N/m", "c_n_N·s/m", "k_t_N/m", "mu");
+        plunge_format::stdoutln!("{:<16} {:>12} {:>14} {:>12} {:>8}", "contact", "k_n_N/m", "c_n_N·s/m", "k_t_N/m", "mu");
         let laws = &scene.laws;
         for (name, law) in [("bed_bed", &laws.bed_bed), ("projectile_bed", &laws.projectile_bed), ("wall", &laws.wall)] {
-            plunge_tools::stdoutln!(
+            plunge_format::stdoutln!(
                 "{:<16} {:>12.6e} {:>14.6e} {:>12.6e} {:>8}",
                 name, law.normal_stiffness_n_per_m, law.normal_damping_n_s_per_m, law.tangential_stiffness_n_per_m, law.friction_coefficient
             );
         }
         if let serde_json::Value::Object(options) = serde_json::to_value(scene.options)? {
             let options: Vec<String> = options.iter().map(|(k, v)| format!("{k} = {}", v.as_str().map_or(v.to_string(), str::to_string))).collect();
-            plunge_tools::stdoutln!("model: {}", options.join(", "));
+            plunge_format::stdoutln!("model: {}", options.join(", "));
         }
-        plunge_tools::stdoutln!(
+        plunge_format::stdoutln!(
             "{:<16} {:>12} {:>12} {:>8} {:>12} {:>12} {:>8} {:>12}",
             "pair", "m_eff_kg", "omega0_rad/s", "zeta", "t_c_s", "duration_s", "e", "dt_crit_s"
         );
         for (name, p) in scene.derived.named() {
-            plunge_tools::stdoutln!(
+            plunge_format::stdoutln!(
                 "{:<16} {:>12.4e} {:>12.4e} {:>8.4} {:>12.4e} {:>12.4e} {:>8.4} {:>12.4e}",
                 name,
                 p.effective_mass_kg,
@@ -99,9 +99,9 @@ impl SceneCmd {
                 p.critical_dt_s
             );
         }
-        plunge_tools::stdoutln!("{}", super::scene_args::step_line("impact step", &scene.time));
-        plunge_tools::stdoutln!("{}", super::scene_args::step_line("settle step", &scene.settle.step));
-        plunge_tools::stdoutln!(
+        plunge_format::stdoutln!("{}", super::scene_args::step_line("impact step", &scene.time));
+        plunge_format::stdoutln!("{}", super::scene_args::step_line("settle step", &scene.settle.step));
+        plunge_format::stdoutln!(
             "expected projectile–bed overlap at {v} m/s: {:.4e} m = {:.2} grain radii; k_n for 10 % of a radius: {:.4e} N/m ({:.0}× the scene's)",
             advice.expected_overlap_m,
             advice.expected_overlap_over_grain_radius,

@@ -36,7 +36,7 @@ pub fn install() -> std::io::Result<()> {
             match first {
                 None => first = Some(Instant::now()),
                 Some(at) if at.elapsed() >= SECOND_SIGINT_GRACE => {
-                    plunge_tools::stderrln!(
+                    plunge_format::stderrln!(
                         "second SIGINT: stopping at once; an unfinished recording stays beside its destination as NAME.<pid>-<k>.partial \
                          (plunge-slice --recover NAME.<pid>-<k>.partial -o NAME, or plunge resume --allow-unfinished)"
                     );

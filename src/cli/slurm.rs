@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::Context;
-use plunge_tools::output::PartialFile;
+use plunge_format::output::PartialFile;
 
 /// Options of the batch arrays (each with a default that suits one impact per task).
 #[derive(clap::Args, Debug, Clone)]
@@ -141,22 +141,22 @@ impl SlurmArgs {
                 continue;
             }
             PartialFile::write(&path, self.script(array, out, &plunge).as_bytes())?;
-            plunge_tools::stdoutln!("wrote {} ({} task{})", path.display(), array.tasks.len(), if array.tasks.len() == 1 { "" } else { "s" });
+            plunge_format::stdoutln!("wrote {} ({} task{})", path.display(), array.tasks.len(), if array.tasks.len() == 1 { "" } else { "s" });
             scripts.push((array.name, path));
         }
         if scripts.is_empty() {
-            plunge_tools::stdoutln!("nothing to run: every run of the sweep is done");
+            plunge_format::stdoutln!("nothing to run: every run of the sweep is done");
             return Ok(());
         }
         if !self.submit {
-            plunge_tools::stdoutln!("submit with:");
+            plunge_format::stdoutln!("submit with:");
             match scripts.as_slice() {
-                [(_, beds), (_, impacts)] => plunge_tools::stdoutln!(
+                [(_, beds), (_, impacts)] => plunge_format::stdoutln!(
                     "  sbatch --dependency=afterok:$(sbatch --parsable {}) {}",
                     beds.display(),
                     impacts.display()
                 ),
-                _ => scripts.iter().for_each(|(_, p)| plunge_tools::stdoutln!("  sbatch {}", p.display())),
+                _ => scripts.iter().for_each(|(_, p)| plunge_format::stdoutln!("  sbatch {}", p.display())),
             }
             return Ok(());
         }
@@ -179,7 +179,7 @@ impl SlurmArgs {
             let text = String::from_utf8_lossy(&output.stdout);
             let id = text.trim().split(';').next().unwrap_or_default().to_string();
             anyhow::ensure!(!id.is_empty(), "sbatch {} printed no job id", path.display());
-            plunge_tools::stdoutln!("submitted {name}: job {id}");
+            plunge_format::stdoutln!("submitted {name}: job {id}");
             after = Some(id);
         }
         Ok(())

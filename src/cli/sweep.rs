@@ -8,7 +8,7 @@ use std::sync::OnceLock;
 use anyhow::Context;
 use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Manifest, SweepFile, SweepJob};
 use plunge::run::Impact;
-use plunge_tools::output::PartialFile;
+use plunge_format::output::PartialFile;
 
 use super::pool::{default_workers, run_pool};
 use super::record_args::RecordArgs;
@@ -103,8 +103,8 @@ fn run_job_noting_failure(job: &SweepJob) -> anyhow::Result<bool> {
             if let Some(dir) = note.parent() {
                 let _ = std::fs::create_dir_all(dir);
             }
-            if let Err(write) = PartialFile::write(&note, format!("{e:#}\n").as_bytes()) {
-                plunge_tools::stderrln!("warning: cannot write {}: {write}", note.display());
+            if let Err(write) = PartialFile::write(&note, format!("{}\n", plunge_format::command_line::error_text(&e)).as_bytes()) {
+                plunge_format::stderrln!("warning: cannot write {}: {write}", note.display());
             }
             Err(e)
         }
@@ -147,14 +147,14 @@ impl SweepCmd {
         if let Some(task) = self.task {
             let job = jobs.get(task).with_context(|| format!("--task {task}: the manifest has {} lines", jobs.len()))?;
             let ran = run_job_noting_failure(job).with_context(|| format!("task {task} ({})", job.output.display()))?;
-            plunge_tools::stderrln!("task {task}: {} {}", if ran { "done" } else { "already done" }, job.output.display());
+            plunge_format::stderrln!("task {task}: {} {}", if ran { "done" } else { "already done" }, job.output.display());
             return Ok(());
         }
         let beds = distinct_beds(&jobs);
         if let Some(k) = self.bed_task {
             let job = beds.get(k).with_context(|| format!("--bed-task {k}: the manifest has {} distinct beds", beds.len()))?;
             ensure_bed(job).with_context(|| format!("bed task {k} ({})", job.bed.display()))?;
-            plunge_tools::stderrln!("bed task {k}: done {}", job.bed.display());
+            plunge_format::stderrln!("bed task {k}: done {}", job.bed.display());
             return Ok(());
         }
         if self.status || self.slurm.slurm {
@@ -170,7 +170,7 @@ impl SweepCmd {
                 };
                 return self.slurm.write_and_submit(&out, &bed_tasks, &run_tasks);
             }
-            plunge_tools::stdout!("{}", status.report(&jobs));
+            plunge_format::stdout!("{}", status.report(&jobs));
             anyhow::ensure!(status.complete(), "the sweep is not complete ({} runs to do)", status.not_done().len());
             return Ok(());
         }
@@ -180,7 +180,7 @@ impl SweepCmd {
     /// Runs every job on a pool of local workers, the beds first (see [`Task`]).
     fn run_locally(&self, jobs: &[SweepJob], beds: &[&SweepJob], out: &Path) -> anyhow::Result<()> {
         let workers = self.jobs.unwrap_or_else(default_workers).max(1);
-        plunge_tools::stderrln!("{} jobs on {workers} workers; manifest {}", jobs.len(), Manifest::path(out).display());
+        plunge_format::stderrln!("{} jobs on {workers} workers; manifest {}", jobs.len(), Manifest::path(out).display());
         let bar = indicatif::ProgressBar::new((beds.len() + jobs.len()) as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}")
@@ -190,7 +190,7 @@ impl SweepCmd {
             bar.inc(1);
             result.map_err(|e| {
                 // Printed whether or not stderr is a terminal (a hidden bar drops println).
-                bar.suspend(|| plunge_tools::stderrln!("failed: task {} ({}): {e:#}", job.task, job.output.display()));
+                bar.suspend(|| plunge_format::stderrln!("failed: task {} ({}): {}", job.task, job.output.display(), plunge_format::command_line::error_text(&e)));
                 job.task
             })
         };
@@ -218,7 +218,7 @@ impl SweepCmd {
         failures.sort_unstable();
         failures.dedup();
         if failures.is_empty() {
-            plunge_tools::stderrln!("all {} jobs done; analyse with: plunge-stats {}/runs/*.mcap", jobs.len(), out.display());
+            plunge_format::stderrln!("all {} jobs done; analyse with: plunge-stats {}/runs/*.mcap", jobs.len(), out.display());
             Ok(())
         } else {
             anyhow::bail!("{} of {} jobs failed (tasks {:?}); rerun the sweep to retry them", failures.len(), jobs.len(), failures)

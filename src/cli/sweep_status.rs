@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use plunge::run::sweep::{distinct_beds, failure_note, SweepJob};
-use plunge_tools::output::PartialFile;
+use plunge_format::output::PartialFile;
 use plunge::record::metadata::{OUTCOME, STOP_REASON};
 use plunge::record::read::read_bed;
 use plunge::run::StopReason;
@@ -14,7 +14,7 @@ use plunge::record::metadata::flatten;
 use plunge::scene::{file::ProjectileFile, Scene, SceneError, SceneFile};
 use plunge_schemas::metadata::{RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED};
 use plunge_tools::provenance::{scene_difference, Metadata};
-use plunge_tools::recording::Recording;
+use plunge_format::recording::Recording;
 
 /// Where one run of a sweep stands.
 #[derive(Clone, Debug, PartialEq)]
@@ -65,7 +65,7 @@ fn finished(path: &Path) -> Option<Metadata> {
 fn not_of_job(metadata: &Metadata, job: &SweepJob) -> Option<String> {
     let scene = match job_scene(job) {
         Ok(scene) => scene,
-        Err(e) => return Some(format!("the job's scene is not valid now: {e:#}")),
+        Err(e) => return Some(format!("the job's scene is not valid now: {}", plunge_format::command_line::error_text(&e))),
     };
     let wanted = flatten(&scene);
     let recorded = metadata.get(SCENE)?;

@@ -19,7 +19,7 @@ pub enum RecordError {
     Destination(std::io::Error),
     /// A recording could not be read back.
     #[error(transparent)]
-    Read(#[from] plunge_tools::recording::RecordingError),
+    Read(#[from] plunge_format::recording::RecordingError),
     /// The writer thread stopped without an error of its own (it was finished already).
     #[error("the recording writer thread stopped early")]
     WriterGone,

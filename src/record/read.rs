@@ -5,14 +5,14 @@ use std::path::Path;
 use glam::DVec2;
 use plunge_schemas::{plunge as pb, topics};
 
-use plunge_tools::recording::Recording;
+use plunge_format::recording::Recording;
 
 use super::capture::{CheckpointData, RecordHeader};
 use super::metadata::{OUTCOME, SETTLED, SETTLED_STEP, STOP_REASON};
 use super::error::RecordError;
 use crate::physics::{DiscSpec, EnergyLedger, Particles};
 use crate::run::monitors::{ImpactMonitors, SinceLaunch};
-use plunge_tools::analysis::descent::DescentState;
+use plunge_format::descent::DescentState;
 
 /// The checkpoint at `step` (or the last one) of the recording at `path`. Only the chunks
 /// holding `/checkpoint` are decompressed (through plunge-tools' reader), not the frames.
@@ -32,7 +32,7 @@ pub fn read_bed(path: &Path) -> Result<CheckpointData, RecordError> {
         return Err(refuse("the file was not finished (no summary): cut short, or its `plunge prepare` was killed; prepare the bed again".into()));
     }
     let metadata = recording.metadata()?;
-    if metadata.contains_key(plunge_tools::slice::SLICE_METADATA) {
+    if metadata.contains_key(plunge_schemas::metadata::SLICE) {
         return Err(refuse("it is a slice of a recording (plunge-slice), not the recording `plunge prepare` wrote; give the original bed".into()));
     }
     let outcome = metadata.get(OUTCOME);

@@ -12,7 +12,7 @@ use mcap::records::MessageHeader;
 use plunge_schemas::{topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
 use super::capture::{own_chunk, Packet};
-use plunge_tools::output::PartialFile;
+use plunge_format::output::PartialFile;
 use super::encode::{self, ViewerGeometry};
 use super::error::RecordError;
 use super::options::RecorderOptions;

@@ -11,7 +11,7 @@ use crate::bed::BedState;
 use crate::physics::{ContactSet, DiscSpec, Particles, StepError, StepSink, Stepper, StepperConfig, World};
 use crate::scene::Scene;
 
-use plunge_tools::analysis::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
+use plunge_format::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
 use super::monitors::{ImpactMonitors, SinceLaunch};
 use super::summary::RunSummary;
 use super::surface::{highest_top_under_m, surface_height_m};

@@ -11,5 +11,5 @@ pub mod surface;
 
 pub use impact::{Impact, ImpactError, ImpactProgress, ImpactSink};
 pub use monitors::ImpactMonitors;
-pub use plunge_tools::analysis::descent::StopReason;
+pub use plunge_format::descent::StopReason;
 pub use summary::RunSummary;

@@ -1,6 +1,6 @@
 //! What an impact has observed since its launch, as a checkpoint carries it.
 
-use plunge_tools::analysis::descent::DescentState;
+use plunge_format::descent::DescentState;
 
 /// An impact's running monitors after a step's observation: the stop rule's state and the
 /// extremes and sums its summary reports. A run resumed from a checkpoint that carries them

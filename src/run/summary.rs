@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use plunge_tools::analysis::descent::StopReason;
+use plunge_format::descent::StopReason;
 
 /// What an impact run reports.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -216,7 +216,7 @@ impl Manifest {
             text += &serde_json::to_string(job).map_err(std::io::Error::other)?;
             text.push('\n');
         }
-        plunge_tools::output::PartialFile::write(&Self::path(out), text.as_bytes())
+        plunge_format::output::PartialFile::write(&Self::path(out), text.as_bytes())
     }
 
     /// Reads the manifest of the sweep folder `out`; a bad line is named, and line `k` must be task `k`.

@@ -2,13 +2,14 @@
 # `plunge sweep --slurm --submit` on a real single-node Slurm (tests/slurm/cluster.sh): the
 # sweep's statistics equal a local run's; a failed task is reported by its exit status and by
 # `--status`, and re-submitting only the missing runs completes the sweep. Stops the cluster
-# it started whatever happens. Usage: tests/slurm/run.sh [TARGET_DIR] (default target).
+# it started whatever happens. Usage: tests/slurm/run.sh [TARGET_DIR [PROFILE]] (default target
+# and release: the binaries are TARGET_DIR/PROFILE/…).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$PWD
 target=${1:-${CARGO_TARGET_DIR:-target}}
 [[ $target == /* ]] || target=$repo/$target
-bin=$target/release
+bin=$target/${2:-release}
 work=$(mktemp -d /tmp/plunge-slurm.XXXXXX)
 chmod 755 "$work"   # munged (user munge) must reach its socket folder below
 cleanup() { tests/slurm/cluster.sh stop "$work/cluster" >/dev/null || true; rm -rf "$work"; }

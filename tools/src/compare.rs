@@ -1,7 +1,8 @@
 //! Experiments side by side (`plunge-stats --compare`): runs grouped by their scene (all of it
 //! but the impact speed and the seed, as [`provenance::scene_differences`] counts differences),
-//! each experiment named A, B, … in the order of its first run and labelled by its values of
-//! the scene keys in which the experiments differ.
+//! each experiment named A, B, … in the order of its first run. A is the baseline: every other
+//! experiment is labelled by its values of the scene keys in which it differs from A, and A by
+//! its own values of all those keys.
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -14,8 +15,9 @@ use crate::provenance::{self, Metadata};
 pub struct Experiment {
     /// `A`, `B`, … in the order of the experiments' first runs (`E27`, `E28`, … after `Z`).
     pub name: String,
-    /// Its values of the scene keys in which any two experiments differ (the same keys for
-    /// every experiment; `absent` where its scene has no such key).
+    /// Its values of the scene keys in which it differs from the baseline A (A's: its values
+    /// of every key in which another experiment differs from it); `absent` where its scene has
+    /// no such key.
     pub differs_in: BTreeMap<String, String>,
     /// Its runs, as indices into the list of metadata given to [`experiments`].
     pub runs: Vec<usize>,
@@ -26,7 +28,8 @@ impl Experiment {
     /// it (`contact.` left out of a key's name, numbers to six significant digits).
     pub fn legend_name(&self) -> String {
         const LINES: usize = 4;
-        let mut lines = vec![self.name.clone()];
+        let baseline = if self.name == name(0) { " (baseline)" } else { "" };
+        let mut lines = vec![format!("{}{baseline}", self.name)];
         lines.extend(self.differs_in.iter().take(LINES).map(|(key, value)| format!("{} = {}", key.trim_start_matches("contact."), readable(value))));
         if self.differs_in.len() > LINES {
             lines.push(format!("(+{} more keys)", self.differs_in.len() - LINES));
@@ -57,21 +60,22 @@ pub fn experiments(metadata: &[Metadata]) -> Vec<Experiment> {
             }
         }
     }
-    let mut keys = BTreeSet::new();
-    for (k, &a) in firsts.iter().enumerate() {
-        for &b in &firsts[k + 1..] {
-            keys.extend(provenance::scene_differences(&metadata[a], &metadata[b], &[]).into_iter().map(|d| d.key));
-        }
-    }
-    firsts
+    // Each experiment's differences from the baseline (the first), and the baseline's values
+    // of all of them.
+    let mut differs: Vec<BTreeMap<String, String>> = firsts
         .iter()
+        .map(|&first| provenance::scene_differences(&metadata[firsts[0]], &metadata[first], &[]).into_iter().map(|d| (d.key, d.second)).collect())
+        .collect();
+    let keys: BTreeSet<String> = differs.iter().flat_map(|d| d.keys().cloned()).collect();
+    differs[0] = keys.into_iter().map(|key| {
+        let value = provenance::scene_value_of(&metadata[firsts[0]], &key);
+        (key, value)
+    }).collect();
+    differs
+        .into_iter()
         .zip(runs)
         .enumerate()
-        .map(|(k, (&first, runs))| Experiment {
-            name: name(k),
-            differs_in: keys.iter().map(|key| (key.clone(), provenance::scene_value_of(&metadata[first], key))).collect(),
-            runs,
-        })
+        .map(|(k, (differs_in, runs))| Experiment { name: name(k), differs_in, runs })
         .collect()
 }
 
@@ -133,15 +137,20 @@ mod tests {
         let names: Vec<&str> = found.iter().map(|e| e.name.as_str()).collect();
         assert_eq!(names, ["A", "B", "C"]);
         assert_eq!(found.iter().map(|e| e.runs.clone()).collect::<Vec<_>>(), [vec![0, 2], vec![1, 3], vec![4]]);
-        let keys: Vec<&str> = found[0].differs_in.keys().map(String::as_str).collect();
-        assert_eq!(keys, ["contact.bed_bed.normal_damping_n_s_per_m", "contact.bed_bed.normal_stiffness_n_per_m", "stop.time_cap_s"]);
+        // A, the baseline, has its values of every key another experiment changed; the others
+        // their values of the keys they changed.
+        let keys = |k: usize| found[k].differs_in.keys().map(String::as_str).collect::<Vec<_>>();
+        assert_eq!(keys(0), ["contact.bed_bed.normal_damping_n_s_per_m", "contact.bed_bed.normal_stiffness_n_per_m", "stop.time_cap_s"]);
+        assert_eq!(keys(1), ["contact.bed_bed.normal_damping_n_s_per_m", "contact.bed_bed.normal_stiffness_n_per_m"]);
+        assert_eq!(keys(2), ["stop.time_cap_s"]);
         assert_eq!(found[1].differs_in["contact.bed_bed.normal_damping_n_s_per_m"], "0.04");
         assert_eq!(found[0].differs_in["contact.bed_bed.normal_damping_n_s_per_m"], "absent");
         assert_eq!(
             found[0].description(),
             "contact.bed_bed.normal_damping_n_s_per_m = absent, contact.bed_bed.normal_stiffness_n_per_m = 1241.95, stop.time_cap_s = absent"
         );
-        assert_eq!(found[1].legend_name(), "B\nbed_bed.normal_damping_n_s_per_m = 0.04\nbed_bed.normal_stiffness_n_per_m = 4967.78\nstop.time_cap_s = absent");
+        assert_eq!(found[1].legend_name(), "B\nbed_bed.normal_damping_n_s_per_m = 0.04\nbed_bed.normal_stiffness_n_per_m = 4967.78");
+        assert_eq!(found[2].description(), "stop.time_cap_s = 0.02");
         assert_eq!(experiments(&runs[..1])[0].description(), "(the only experiment)");
     }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::{BitMapBackend, DrawingArea, DrawingAreaErrorKind, DrawingBackend, IntoDrawingArea, SVGBackend};
 
-use crate::output::PartialFile;
+use plunge_format::output::PartialFile;
 
 /// The file format of a figure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

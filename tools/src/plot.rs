@@ -20,14 +20,19 @@ pub struct PlotError {
     pub message: String,
 }
 
-/// Series colours, readable on white (matplotlib's tab10, its first six).
-pub(crate) const COLOURS: [RGBColor; 6] = [
+/// Series colours, readable on white (matplotlib's tab10, reordered: the first six are the
+/// most distinct).
+pub(crate) const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
 ];
 
 /// Writes `figure` to `path`, as PNG for a `.png` name and SVG otherwise.
@@ -46,7 +51,10 @@ pub fn depth_vs_speed(groups: &[GroupStats], names: &[String], path: &Path, log_
             draw(root, self.0, self.1, self.2)
         }
     }
-    render(path, (1150, 700), &DepthVsSpeed(groups, names, log_axes))
+    // Tall enough for the legend: 80 px above it, each entry 52 px and 18 more a name line.
+    let legend_px: usize = names.iter().map(|n| 52 + 18 * n.lines().count().saturating_sub(1)).sum();
+    let height = (80 + legend_px + 70).max(700) as u32;
+    render(path, (1150, height), &DepthVsSpeed(groups, names, log_axes))
 }
 
 /// One labelled series of a [`loglog_curves`] plot; a `reference` is drawn as a thin line

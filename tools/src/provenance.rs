@@ -5,10 +5,9 @@
 
 use std::collections::BTreeMap;
 
-use plunge_schemas::metadata::{BED_CONTENT_SHA256, ERROR, OUTCOME, RESUMED_AT_STEP, RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED};
+use plunge_schemas::metadata::{BED_CONTENT_SHA256, ERROR, OUTCOME, RESUMED_AT_STEP, RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED, SLICE, SLICE_RECOVERED};
 
-use crate::analysis::descent::StopReason;
-use crate::slice::{SLICE_METADATA, SLICE_RECOVERED};
+use plunge_format::descent::StopReason;
 
 /// A recording's metadata records, by name.
 pub type Metadata = BTreeMap<String, BTreeMap<String, String>>;
@@ -23,7 +22,7 @@ pub fn incomplete(metadata: &Metadata, stop_reason: StopReason) -> Option<String
     if stop_reason == StopReason::Interrupted {
         return Some("interrupted: stopped by a signal before its end".into());
     }
-    if let Some(slice) = metadata.get(SLICE_METADATA) {
+    if let Some(slice) = metadata.get(SLICE) {
         return Some(if slice.get(SLICE_RECOVERED).is_some_and(|r| r == "true") {
             "recovered: what plunge-slice --recover salvaged of a damaged recording".into()
         } else {
@@ -192,9 +191,9 @@ mod tests {
         assert!(reason(&complete, StopReason::Interrupted).starts_with("interrupted"));
         let failed = metadata(&[(RUN, &[("kind", "impact")]), (OUTCOME, &[(ERROR, "blew up at step 7")])]);
         assert_eq!(reason(&failed, StopReason::Arrested), "failed: blew up at step 7");
-        let sliced = metadata(&[(RUN, &[]), (SLICE_METADATA, &[(SLICE_RECOVERED, "false")])]);
+        let sliced = metadata(&[(RUN, &[]), (SLICE, &[(SLICE_RECOVERED, "false")])]);
         assert!(reason(&sliced, StopReason::Arrested).starts_with("sliced"));
-        let recovered = metadata(&[(RUN, &[]), (SLICE_METADATA, &[(SLICE_RECOVERED, "true")])]);
+        let recovered = metadata(&[(RUN, &[]), (SLICE, &[(SLICE_RECOVERED, "true")])]);
         assert!(reason(&recovered, StopReason::Arrested).starts_with("recovered"));
         let resumed = metadata(&[(RUN, &[(RESUMED_AT_STEP, "1200"), ("bed_file", "cut.mcap")])]);
         assert_eq!(reason(&resumed, StopReason::Arrested), "resumed from cut.mcap at step 1200: its samples start there (the tail an older plunge resume wrote)");

@@ -21,7 +21,7 @@
 //!   plunge writes in log-time order anyway);
 //! - the output Header keeps the input's profile and library.
 //!
-//! Every slice gets a `plunge_slice` metadata record ([`SLICE_METADATA`]: its time range,
+//! Every slice gets a `plunge_slice` metadata record ([`SLICE`](plunge_schemas::metadata::SLICE): its time range,
 //! decimation, topics and whether it was recovered), so that no tool takes it for a whole run.
 //! It differs from `mcap filter` here: metadata and attachments are kept unless excluded
 //! ([`SliceOptions::metadata`], [`SliceOptions::attachments`]); attachments are kept whatever
@@ -55,7 +55,7 @@ use mcap::records::{self, op, MessageHeader, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{parse_record, McapError, WriteOptions, Writer, MAGIC};
 use plunge_schemas::topics;
-use crate::topic_filter::{TopicFilter, TopicFilterError};
+use plunge_format::topic_filter::{TopicFilter, TopicFilterError};
 
 mod past_damage;
 pub use past_damage::{Resumed, Skipped};
@@ -69,12 +69,6 @@ pub const DECIMATED_TOPICS: [&str; 3] = [topics::PARTICLES_STATE, topics::PARTIC
 /// Size of the opcode and length fields that start every MCAP record (bytes).
 const RECORD_PREFIX: usize = 1 + 8;
 
-/// Name of the metadata record every slice carries: it is a part of another recording
-/// (its time range, decimation, whether every topic was kept and whether it was recovered
-/// from a damaged file).
-pub const SLICE_METADATA: &str = "plunge_slice";
-/// Key of [`SLICE_METADATA`]: "true" when the slice was salvaged from a damaged recording.
-pub const SLICE_RECOVERED: &str = "recovered_from_damage";
 
 /// What to keep and how to write it.
 #[derive(Clone, Debug)]
@@ -485,9 +479,9 @@ pub fn slice<W: Write + Seek>(input: &[u8], options: &SliceOptions, out: W) -> R
     };
     // Say what the file is, so that plunge-stats never takes a part for a whole run.
     let provenance = mcap::records::Metadata {
-        name: SLICE_METADATA.to_string(),
+        name: plunge_schemas::metadata::SLICE.to_string(),
         metadata: [
-            (SLICE_RECOVERED.to_string(), damage.is_some().to_string()),
+            (plunge_schemas::metadata::SLICE_RECOVERED.to_string(), damage.is_some().to_string()),
             ("start_log_time_ns".to_string(), options.time_range.start_ns.to_string()),
             ("end_log_time_ns".to_string(), options.time_range.end_ns.map_or("none".to_string(), |t| t.to_string())),
             ("every".to_string(), options.every.to_string()),

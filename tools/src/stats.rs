@@ -12,7 +12,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::analysis::descent::StopReason;
+use plunge_format::descent::StopReason;
 use crate::analysis::RunStats;
 
 /// Bootstrap resamples for the CI on b.

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use plunge_tools::number::number;
+use plunge_format::number::number;
 
 const STATS: &str = env!("CARGO_BIN_EXE_plunge-stats");
 const REPLAY: &str = env!("CARGO_BIN_EXE_plunge-replay");
@@ -641,7 +641,7 @@ fn a_bed_and_the_impact_on_it_have_the_same_structure() {
     // The settled bed of bed.mcap (its last frame) is the bed of run.mcap at launch (its first
     // frame without the projectile): two paths through `--bed-structure`, one answer.
     use plunge_tools::analysis::structure;
-    use plunge_tools::recording::Recording;
+    use plunge_format::recording::Recording;
     let of = |name: &str| structure::of_recording(&Recording::open(&golden_dir().join(name)).expect("open")).expect("structure");
     let (bed, run) = (of("bed.mcap"), of("run.mcap"));
     assert_eq!(bed, run);

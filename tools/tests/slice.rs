@@ -9,7 +9,7 @@ use std::num::NonZeroU64;
 use mcap::records::{op, MessageHeader, Metadata};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{Compression, Summary, WriteOptions};
-use plunge_tools::topic_filter::{TopicFilter, TopicFilterError};
+use plunge_format::topic_filter::{TopicFilter, TopicFilterError};
 use plunge_tools::slice::{
     seconds_to_ns, slice, ChunkLoss, RecordKind, SliceError, SliceOptions, SliceReport, TimeRange,
 };
@@ -693,7 +693,7 @@ fn the_binary_slices_a_file_end_to_end() {
         let failed = std::process::Command::new(bin).arg(source).arg("-o").arg(&out_path).args(extra).output().expect("run");
         assert_eq!(failed.status.code(), Some(1), "{}", String::from_utf8_lossy(&failed.stderr));
         assert_eq!(std::fs::read(&out_path).expect("the earlier output"), out, "{extra:?}");
-        assert!(plunge_tools::output::PartialFile::leftovers(&out_path).is_empty(), "{extra:?}");
+        assert!(plunge_format::output::PartialFile::leftovers(&out_path).is_empty(), "{extra:?}");
     }
 
     // A time slice keeps the last /tf and /checkpoint before its start by default (-l), none

@@ -11,10 +11,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use flatbuffers::FlatBufferBuilder;
 use plunge_schemas::{plunge as pb, schema, topics, MESSAGE_ENCODING, SCHEMA_ENCODING};
-use plunge_tools::analysis::descent::StopReason;
+use plunge_format::descent::StopReason;
 use plunge_tools::analysis::surface::SurfaceDefinition;
 use plunge_tools::analysis::{analyse, analyse_in_full_with, RunStats};
-use plunge_tools::recording::Recording;
+use plunge_format::recording::Recording;
 use plunge_tools::stats::{group_stats, t95, FitOptions, Interval};
 
 // ---------------------------------------------------------------------------------------
@@ -1200,7 +1200,7 @@ fn compare_shows_experiments_side_by_side_with_the_difference_of_their_exponents
     let plotted = stats(&[&soft, &stiff], &["--compare", "--plot", dir.to_str().expect("utf-8 path")]);
     assert!(plotted.status.success(), "{}", String::from_utf8_lossy(&plotted.stderr));
     let svg = std::fs::read_to_string(dir.join("fig3-depth-vs-speed-loglog.svg")).expect("figure 3");
-    assert!(svg.contains("bed_bed.normal_stiffness_n_per_m = 4967.78") && svg.contains("bed_bed.normal_stiffness_n_per_m = 1241.95"), "legend");
+    assert!(svg.contains("bed_bed.normal_stiffness_n_per_m = 4967.78") && svg.contains("bed_bed.normal_stiffness_n_per_m = 1241.95") && svg.contains("A (baseline)"), "legend");
     std::fs::remove_dir_all(&dir).ok();
     // --compare decides the groups: with --group-by or --allow-mixed it is a usage error.
     for other in [&["--group-by", "seed"][..], &["--allow-mixed"]] {

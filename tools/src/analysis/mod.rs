@@ -1,7 +1,6 @@
 //! Per-run statistics of an impact, from its recording alone.
 
 pub mod crater;
-pub mod descent;
 pub mod drag;
 pub mod samples;
 pub mod structure;
@@ -9,8 +8,8 @@ pub mod surface;
 
 use serde::Serialize;
 
-use crate::recording::{Recording, RecordingError};
-use descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
+use plunge_format::recording::{Recording, RecordingError};
+use plunge_format::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
 use drag::DragFit;
 use surface::SurfaceDefinition;
 

@@ -4,7 +4,7 @@
 use plunge_schemas::{plunge as pb, topics};
 
 pub use crate::replay::decoded::{Energy as EnergySample, ParticleFrame as Frame, ProjectileState as ProjectileSample};
-use crate::recording::{RecordedMessage, Recording, RecordingError};
+use plunge_format::recording::{RecordedMessage, Recording, RecordingError};
 
 fn decode_error(rec: &Recording, m: &RecordedMessage, reason: impl ToString) -> RecordingError {
     RecordingError::Decode { path: rec.path().into(), topic: m.topic.clone(), sequence: m.sequence, reason: reason.to_string() }

@@ -17,7 +17,7 @@
 
 use serde::Serialize;
 
-use crate::recording::{Recording, RecordingError};
+use plunge_format::recording::{Recording, RecordingError};
 
 /// Distance of the window from walls, floor and top, in mean disc diameters.
 pub const EDGE_GAP_DIAMETERS: f64 = 2.0;

@@ -19,7 +19,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
-use plunge_tools::number::number;
+use plunge_format::number::number;
 use plunge_tools::replay::{
     bed_state_at, draw_picture, seconds_to_ns, stream, write_bed_state_csv, DecodeOptions, McapFile, MessageFilter,
     OutputFormat, PictureOptions, ReplayError, StreamOptions,
@@ -126,7 +126,7 @@ struct Args {
 
     /// Fixed colour scale of --picture (m/s): the speeds of its bottom and top colours, so
     /// that pictures of different runs compare (default: 0 to this picture's 99th percentile).
-    #[arg(long, value_name = "MIN,MAX", value_parser = plunge_tools::command_line::number_range, requires = "picture")]
+    #[arg(long, value_name = "MIN,MAX", value_parser = plunge_format::command_line::number_range, requires = "picture")]
     speed_range_m_per_s: Option<(f64, f64)>,
 
     /// Also report how the file was read (chunks decompressed, …) on stderr.
@@ -140,7 +140,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let args: Args = match plunge_tools::command_line::parse_args() {
+    let args: Args = match plunge_format::command_line::parse_args() {
         Ok(args) => args,
         Err(code) => return code,
     };
@@ -148,11 +148,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            plunge_tools::stderrln!("plunge-replay: error: {}", plunge_tools::command_line::error_text(&e));
+            plunge_format::stderrln!("plunge-replay: error: {}", plunge_format::command_line::error_text(&e));
             ExitCode::FAILURE
         }
     };
-    plunge_tools::console::exit_status(code)
+    plunge_format::console::exit_status(code)
 }
 
 /// A reader that closed stdout early (`| head`) is not an error.
@@ -166,12 +166,12 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 fn run(args: &Args) -> anyhow::Result<()> {
     let file = McapFile::open_with(&args.file, args.allow_unfinished)?;
     for note in file.notes() {
-        plunge_tools::stderrln!("plunge-replay: {}: {note}", file.name());
+        plunge_format::stderrln!("plunge-replay: {}: {note}", file.name());
     }
     let mut out = BufWriter::new(std::io::stdout().lock());
     if let Some(t) = args.at {
         let frame = bed_state_at(&file, t)?;
-        plunge_tools::stderrln!(
+        plunge_format::stderrln!(
             "plunge-replay: bed at t = {} s: frame at t = {} s (step {}, sequence {}, {} discs)",
             number(t),
             number(frame.frame.time_s),
@@ -191,10 +191,10 @@ fn run(args: &Args) -> anyhow::Result<()> {
         };
         let report = draw_picture(&file, path, &options)?;
         for w in &report.warnings {
-            plunge_tools::stderrln!("plunge-replay: warning: {w}");
+            plunge_format::stderrln!("plunge-replay: warning: {w}");
         }
         for p in &report.panels {
-            plunge_tools::stderrln!(
+            plunge_format::stderrln!(
                 "plunge-replay: panel t = {} s: frame at t = {} s (step {}, {} discs)",
                 number(p.requested_s),
                 number(p.frame_time_s),
@@ -202,7 +202,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
                 p.discs
             );
         }
-        plunge_tools::stderrln!(
+        plunge_format::stderrln!(
             "plunge-replay: wrote {} ({}×{} px; colour scale {}–{:.3e} m/s, fastest bed disc {:.3e} m/s; projectile: {})",
             path.display(),
             report.width_px,
@@ -246,7 +246,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         anyhow::bail!("no message matches the selection (-y/-n, whole topics, and the time range); the file's topics: {topics}");
     }
     if args.verbose {
-        plunge_tools::stderrln!(
+        plunge_format::stderrln!(
             "plunge-replay: {} messages; {} of {} chunks decompressed",
             report.messages, report.chunks_read, report.chunks_in_file
         );

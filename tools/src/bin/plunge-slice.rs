@@ -11,8 +11,8 @@ use std::process::ExitCode;
 use anyhow::{bail, Context};
 use clap::Parser;
 use plunge_tools::slice::{seconds_to_ns, slice, OutputCompression, SliceOptions, SliceReport, TimeRange, DEFAULT_CHUNK_SIZE};
-use plunge_tools::output::{refuse_same_file, PartialFile};
-use plunge_tools::topic_filter::TopicFilter;
+use plunge_format::output::{refuse_same_file, PartialFile};
+use plunge_format::topic_filter::TopicFilter;
 
 /// Filter, decimate or salvage a plunge recording (MCAP) into a new one with a full summary.
 ///
@@ -135,19 +135,19 @@ fn run(args: &Args) -> anyhow::Result<SliceReport> {
 }
 
 fn main() -> ExitCode {
-    let args: Args = match plunge_tools::command_line::parse_args() {
+    let args: Args = match plunge_format::command_line::parse_args() {
         Ok(args) => args,
         Err(code) => return code,
     };
     let code = match run(&args) {
         Ok(report) => {
-            plunge_tools::stderrln!("plunge-slice: {}: {report}", args.output.display());
+            plunge_format::stderrln!("plunge-slice: {}: {report}", args.output.display());
             ExitCode::SUCCESS
         }
         Err(e) => {
-            plunge_tools::stderrln!("plunge-slice: error: {}", plunge_tools::command_line::error_text(&e));
+            plunge_format::stderrln!("plunge-slice: error: {}", plunge_format::command_line::error_text(&e));
             ExitCode::FAILURE
         }
     };
-    plunge_tools::console::exit_status(code)
+    plunge_format::console::exit_status(code)
 }

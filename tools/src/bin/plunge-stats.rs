@@ -12,7 +12,7 @@ use plunge_tools::analysis::surface::SurfaceDefinition;
 use plunge_tools::analysis::{analyse_in_full_with, RunStats};
 use plunge_tools::figure_file::FigureFormat;
 use plunge_tools::provenance;
-use plunge_tools::recording::Recording;
+use plunge_format::recording::Recording;
 use plunge_tools::run_plot::write_run_figure;
 use plunge_tools::compare::{experiments, Experiment};
 use plunge_tools::stats::{exponent_difference, group_stats, ExponentDifference, FitOptions, GroupStats};
@@ -192,7 +192,7 @@ struct NamedDifference<'a> {
 
 /// `--compare`'s part of the readable report: what each experiment is, before the tables.
 fn print_experiments(out: &mut String, experiments: &[Experiment]) {
-    outln!(out, "experiments (runs grouped by scene; the scene keys in which they differ):");
+    outln!(out, "experiments (runs grouped by scene; A is the baseline, each other is labelled by the scene keys in which it differs from A):");
     for e in experiments {
         outln!(out, "  {:<4} {:>4} runs  {}", e.name, e.runs.len(), e.description());
     }
@@ -303,10 +303,10 @@ fn create_plot_folder(flag: &str, dir: &std::path::Path) -> anyhow::Result<()> {
 /// Writes the report to stdout; false (after saying why) if that failed. A reader that closed
 /// stdout early (`| head`) is not an error: the rest is dropped quietly.
 fn print_report(out: &str) -> bool {
-    plunge_tools::stdout!("{out}");
-    match plunge_tools::console::stdout_failure() {
+    plunge_format::stdout!("{out}");
+    match plunge_format::console::stdout_failure() {
         Some(e) => {
-            plunge_tools::stderrln!("error: cannot write the report: {e}");
+            plunge_format::stderrln!("error: cannot write the report: {e}");
             false
         }
         None => true,
@@ -328,7 +328,7 @@ fn report_bed_structures(args: &Args) -> ExitCode {
         }) {
             Ok((seed, b)) => rows.push((file.display().to_string(), seed, b)),
             Err(e) => {
-                plunge_tools::stderrln!("error: {}: {}", file.display(), plunge_tools::command_line::error_text(&e));
+                plunge_format::stderrln!("error: {}: {}", file.display(), plunge_format::command_line::error_text(&e));
                 failed += 1;
             }
         }
@@ -351,7 +351,7 @@ fn report_bed_structures(args: &Args) -> ExitCode {
         return ExitCode::FAILURE;
     }
     if failed > 0 {
-        plunge_tools::stderrln!("{failed} of {} recordings could not be analysed", args.files.len());
+        plunge_format::stderrln!("{failed} of {} recordings could not be analysed", args.files.len());
         return ExitCode::FAILURE;
     }
     ExitCode::SUCCESS
@@ -369,7 +369,7 @@ fn main() -> ExitCode {
     let mut failed = 0;
     if let Some(dir) = &args.run_plots {
         if let Err(e) = create_plot_folder("--run-plots", dir) {
-            plunge_tools::stderrln!("error: {}", plunge_tools::command_line::error_text(&e));
+            plunge_format::stderrln!("error: {}", plunge_format::command_line::error_text(&e));
             return ExitCode::FAILURE;
         }
     }
@@ -395,7 +395,7 @@ fn main() -> ExitCode {
         });
         match outcome {
             Ok((_, stats, _, Some(why))) => {
-                plunge_tools::stderrln!("left out: {}: {why}", stats.file);
+                plunge_format::stderrln!("left out: {}: {why}", stats.file);
                 left_out.push((stats.file, why));
             }
             Ok((group, stats, metadata, None)) => {
@@ -403,11 +403,11 @@ fn main() -> ExitCode {
                 scenes.push(metadata);
             }
             Err(e) if e.is::<UnknownColumn>() => {
-                plunge_tools::stderrln!("error: {e}");
-                return ExitCode::from(plunge_tools::command_line::USAGE_ERROR);
+                plunge_format::stderrln!("error: {e}");
+                return ExitCode::from(plunge_format::command_line::USAGE_ERROR);
             }
             Err(e) => {
-                plunge_tools::stderrln!("error: {}", plunge_tools::command_line::error_text(&e));
+                plunge_format::stderrln!("error: {}", plunge_format::command_line::error_text(&e));
                 failed += 1;
             }
         }
@@ -418,7 +418,7 @@ fn main() -> ExitCode {
             provenance::scene_difference(&scenes[0], scene, &allowed).map(|d| (run, d))
         });
         if let Some((run, d)) = mixed {
-            plunge_tools::stderrln!(
+            plunge_format::stderrln!(
                 "error: {} and {} differ in scene.{} ({} vs {}), not only in --group-by {}, the impact speed and the seed: \
                  their statistics would mix two experiments (--allow-mixed analyses them together anyway)",
                 runs[0].1.file, run.file, d.key, d.first, d.second, args.group_by
@@ -455,7 +455,7 @@ fn main() -> ExitCode {
             beds.sort_unstable();
             beds.dedup();
             if (2..FEW_BEDS).contains(&beds.len()) {
-                plunge_tools::stderrln!(
+                plunge_format::stderrln!(
                     "warning: {heading} = {label}: the exponent's bootstrap CI resamples only {} beds ({} distinct resamples): read it as a rough range, not a 95 % interval",
                     beds.len(),
                     distinct_resamples(beds.len())
@@ -524,13 +524,13 @@ fn main() -> ExitCode {
             Ok(())
         });
         if let Err(e) = result {
-            plunge_tools::stderrln!("error: {}", plunge_tools::command_line::error_text(&e));
+            plunge_format::stderrln!("error: {}", plunge_format::command_line::error_text(&e));
             return ExitCode::FAILURE;
         }
-        plunge_tools::stderrln!("wrote {}/{fig2} and {fig3}", dir.display());
+        plunge_format::stderrln!("wrote {}/{fig2} and {fig3}", dir.display());
     }
     if failed > 0 {
-        plunge_tools::stderrln!("{failed} of {} recordings could not be analysed", args.files.len());
+        plunge_format::stderrln!("{failed} of {} recordings could not be analysed", args.files.len());
         return ExitCode::FAILURE;
     }
     ExitCode::SUCCESS

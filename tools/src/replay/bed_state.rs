@@ -3,8 +3,8 @@
 use std::io::Write;
 
 use super::decoded::ParticleFrame;
-use super::error::Result;
-use super::file::McapFile;
+use super::Result;
+use super::McapFile;
 use super::frames::{FrameCatalogue, RecordedFrame};
 
 /// Header of the bed-state CSV.

@@ -21,7 +21,7 @@
 use std::io::Write;
 
 use super::decoded::{Decoded, DecodedMessage, Time};
-use super::error::{ReplayError, Result};
+use super::{ReplayError, Result};
 
 /// Writes decoded messages of a single topic as one CSV table.
 #[derive(Debug, Default)]

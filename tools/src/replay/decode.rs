@@ -8,7 +8,7 @@ use super::decoded::{
     Log, ParticleFrame, Pose, Primitive, ProjectileState, Quaternion, SceneEntity, SceneUpdate, Spring, Time, Undecoded,
     Vector3,
 };
-use super::error::{ReplayError, Result};
+use super::{ReplayError, Result};
 
 /// How much of each message to decode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

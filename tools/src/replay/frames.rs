@@ -6,9 +6,9 @@ use plunge_schemas::{plunge as pb, topics};
 
 use super::decode::particle_frame;
 use super::decoded::ParticleFrame;
-use super::error::{ReplayError, Result};
-use super::file::McapFile;
-use super::filter::MessageFilter;
+use super::{ReplayError, Result};
+use super::McapFile;
+use super::MessageFilter;
 
 
 /// Two times closer than this are the same instant (s): a frame whose accumulated time is
@@ -175,8 +175,8 @@ impl<'a> FrameCatalogue<'a> {
         Err(unavailable(format!(
             "no {} frame at or before t = {} s (the first is at {} s)",
             topics::PARTICLES_STATE,
-            crate::number::number(time_s),
-            crate::number::number(first.frame.time_s)
+            plunge_format::number::number(time_s),
+            plunge_format::number::number(first.frame.time_s)
         )))
     }
 }

@@ -6,9 +6,9 @@ use plunge_schemas::topics;
 use super::decode::decode_payload;
 use super::decode::DecodeOptions;
 use super::decoded::Decoded;
-use super::error::Result;
-use super::file::McapFile;
-use super::filter::MessageFilter;
+use super::Result;
+use super::McapFile;
+use super::MessageFilter;
 
 /// The container, from the `scene` metadata (`box.width_m`, `box.height_m`, `box.walls`).
 /// Its inner bottom-left corner is the origin, +y up.

@@ -31,16 +31,10 @@ pub mod csv;
 pub(crate) mod decode;
 mod draw;
 pub mod decoded;
-mod error;
-mod file;
-mod file_bytes;
-mod filter;
 mod frames;
 mod geometry;
-pub mod integrity;
 pub mod jsonl;
 mod layout;
-mod ordered;
 pub mod pace;
 mod picture;
 mod stream;
@@ -49,12 +43,11 @@ pub mod xyz;
 pub use bed_state::{bed_state_at, write_bed_state_csv, BED_STATE_HEADER};
 pub use decode::{decode_message, decode_payload, DecodeOptions};
 pub use decoded::{Decoded, DecodedMessage, ParticleFrame};
-pub use error::{mcap_error_text, ReplayError, Result};
-pub use file::{McapFile, MetadataRecords};
-pub use filter::{seconds_to_ns, MessageFilter};
+// The reading layer the replay is built on (plunge-format), named here as the replay's own API.
+pub use plunge_format::mcap_file::{integrity, mcap_error_text, seconds_to_ns, McapFile, MessageFilter, MetadataRecords, ReplayError, Result};
 pub use frames::{FrameCatalogue, RecordedFrame, TIME_TOLERANCE_S};
 pub use geometry::{box_geometry, projectile_index, BoxGeometry, ProjectileChoice};
-pub use ordered::OrderedMessages;
+pub use plunge_format::mcap_file::OrderedMessages;
 pub use pace::Pacer;
 pub use picture::{
     draw_picture, PanelReport, PictureOptions, PictureReport, DEFAULT_PANELS, MIN_DISC_RADIUS_PX,

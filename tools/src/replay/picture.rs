@@ -14,8 +14,8 @@ use crate::figure_file::{write_figure, FigureFormat};
 
 use super::colour::SpeedScale;
 use super::draw::{Panel, Sketch};
-use super::error::{ReplayError, Result};
-use super::file::McapFile;
+use super::{ReplayError, Result};
+use super::McapFile;
 use super::frames::{FrameCatalogue, RecordedFrame};
 use super::geometry::{box_geometry, projectile_index, BoxGeometry, ProjectileChoice};
 use super::layout::{scale_bar_m, Layout, World};

@@ -5,9 +5,9 @@ use std::io::Write;
 
 use super::csv::CsvWriter;
 use super::decode::{decode_message, DecodeOptions};
-use super::error::{ReplayError, Result};
-use super::file::McapFile;
-use super::filter::MessageFilter;
+use super::{ReplayError, Result};
+use super::McapFile;
+use super::MessageFilter;
 use super::jsonl::write_json_line;
 use super::geometry::box_geometry;
 use super::pace::Pacer;

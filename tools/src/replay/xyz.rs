@@ -10,7 +10,7 @@
 use std::io::Write;
 
 use super::decoded::ParticleFrame;
-use crate::number::number_f32;
+use plunge_format::number::number_f32;
 
 /// The columns of every frame, in extended XYZ's `name:type:count` form; OVITO maps `id`,
 /// `radius`, `pos`, `velo` and `omega` to its particle identifier, radius, position, velocity

@@ -1,7 +1,7 @@
 //! Opening a recording and reading only what is asked for.
 //!
 //! Messages of the wanted topics come from the chunks whose index says they hold those
-//! channels (through [`crate::replay::McapFile`]), so a reader of `/projectile/state` never
+//! channels (through [`crate::mcap_file::McapFile`]), so a reader of `/projectile/state` never
 //! decompresses particle frames. An unfinished file is read linearly up to its damage.
 
 use std::collections::BTreeMap;
@@ -32,7 +32,7 @@ pub enum RecordingError {
     },
     /// The reader failed.
     #[error(transparent)]
-    Read(#[from] crate::replay::ReplayError),
+    Read(#[from] crate::mcap_file::ReplayError),
     /// Something the analysis needs is missing.
     #[error("{path}: {what}")]
     Missing {
@@ -63,21 +63,21 @@ impl RecordedMessage {
     }
 }
 
-/// A recording opened for analysis: a [`McapFile`](crate::replay::McapFile) (the one
+/// A recording opened for analysis: a [`McapFile`](crate::mcap_file::McapFile) (the one
 /// reader of this crate) with the answers the analysis needs.
 pub struct Recording {
-    file: crate::replay::McapFile,
+    file: crate::mcap_file::McapFile,
 }
 
 impl Recording {
-    /// Reads the finished recording at `path` (see [`McapFile::open`](crate::replay::McapFile::open)).
+    /// Reads the finished recording at `path` (see [`McapFile::open`](crate::mcap_file::McapFile::open)).
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
         Self::open_with(path, false)
     }
 
     /// Reads the recording at `path`; with `allow_unfinished`, also one without its footer.
     pub fn open_with(path: &Path, allow_unfinished: bool) -> Result<Self, RecordingError> {
-        Ok(Self { file: crate::replay::McapFile::open_with(path, allow_unfinished)? })
+        Ok(Self { file: crate::mcap_file::McapFile::open_with(path, allow_unfinished)? })
     }
 
     /// The attachment called `name`, if the recording has one.
@@ -108,7 +108,7 @@ impl Recording {
     /// with `allow_unfinished`) returns the messages before it, with the damage.
     pub fn messages_before_damage(&self, topics: &[&str]) -> Result<(Vec<RecordedMessage>, Option<RecordingError>), RecordingError> {
         let mut out = Vec::new();
-        for m in self.stream(crate::replay::MessageFilter::exact_topics(topics)) {
+        for m in self.stream(crate::mcap_file::MessageFilter::exact_topics(topics)) {
             match m {
                 Ok(m) => out.push(m),
                 Err(e) => return Ok((out, Some(e))),
@@ -120,11 +120,11 @@ impl Recording {
     /// Every message, in log-time order (ties in file order), one at a time: a read that ends
     /// at damage (an unfinished file read with `allow_unfinished`) ends with its error.
     pub fn every_message(&self) -> impl Iterator<Item = Result<RecordedMessage, RecordingError>> + '_ {
-        self.stream(crate::replay::MessageFilter::all())
+        self.stream(crate::mcap_file::MessageFilter::all())
     }
 
     /// The messages `filter` keeps, in log-time order, one at a time.
-    fn stream(&self, filter: crate::replay::MessageFilter) -> impl Iterator<Item = Result<RecordedMessage, RecordingError>> + '_ {
+    fn stream(&self, filter: crate::mcap_file::MessageFilter) -> impl Iterator<Item = Result<RecordedMessage, RecordingError>> + '_ {
         self.file.messages(&filter).map(|m| m.map(RecordedMessage::of).map_err(RecordingError::from))
     }
 

@@ -1,4 +1,5 @@
-//! The error type of every replay operation.
+//! The error of reading a recording, and of every replay operation built on the reading
+//! (`plunge-replay`'s decoding, tables and pictures: one type for a replay's whole stream).
 
 /// What can go wrong while replaying a recording. Every variant names the file; decode
 /// failures also name the topic and the message's sequence number.

@@ -154,13 +154,13 @@ impl McapFile {
     }
 
     /// The message at `offset` of the decompressed chunk that `index` points to.
-    pub(crate) fn chunk_message_at(&self, index: &ChunkIndex, offset: u64) -> Result<Message<'static>> {
+    pub fn chunk_message_at(&self, index: &ChunkIndex, offset: u64) -> Result<Message<'static>> {
         let (bytes, summary) = self.indexed()?;
         integrity::indexed_chunk_message_at(bytes, index, offset, &summary.channels, self.crcs_required).map_err(|e| self.damaged(e))
     }
 
     /// The message index entries of channel `channel_id` in the chunk that `index` points to.
-    pub(crate) fn message_index_entries(&self, index: &ChunkIndex, channel_id: u16) -> Result<Vec<MessageIndexEntry>> {
+    pub fn message_index_entries(&self, index: &ChunkIndex, channel_id: u16) -> Result<Vec<MessageIndexEntry>> {
         let (bytes, _) = self.indexed()?;
         integrity::message_index_entries(bytes, index, channel_id).map_err(|e| self.damaged(e))
     }
