@@ -259,6 +259,23 @@ fn csv_starting_with_a_byte_order_mark_reads_as_without() {
     assert!(matches!(csv::read(inside.as_bytes(), 2500.0, 1e-3), Err(BedCsvError::Field { line: 2, .. })));
 }
 
+/// What spreadsheets write too: quoted fields, CRLF line ends; and comment and blank lines.
+#[test]
+fn csv_quoted_fields_and_crlf_line_ends_read_as_plain() {
+    let discs = &small_bed().discs[..3];
+    let plain = csv_bytes(discs);
+    let text = String::from_utf8(plain.clone()).expect("utf-8");
+    let quoted: String = std::iter::once("# exported\r\n".to_string())
+        .chain(text.lines().map(|l| l.split(',').map(|f| format!("\"{f}\"")).collect::<Vec<_>>().join(",") + "\r\n"))
+        .collect();
+    let read = |bytes: &[u8]| csv::read_numbered(bytes, 2500.0, 1e-3).expect("reads");
+    let (discs_quoted, lines) = read(quoted.as_bytes());
+    assert_eq!(discs_quoted, read(&plain).0);
+    assert_eq!(lines, [3, 4, 5], "each disc's line, the comment and header counted");
+    let spaced = text.replace('\n', "\n\n  \n");
+    assert_eq!(read(spaced.as_bytes()), (discs_quoted, vec![4, 7, 10]), "blank lines skipped and counted");
+}
+
 #[test]
 fn csv_empty_file_is_empty() {
     assert!(matches!(csv::read(&b""[..], 1000.0, 1e-3), Err(BedCsvError::Empty)));

@@ -48,7 +48,8 @@ pub fn write(mut out: impl Write, discs: &[DiscSpec]) -> std::io::Result<()> {
 }
 
 /// Reads a bed CSV; masses are `density_kg_per_m3 · π r² · thickness_m`. Blank lines and
-/// lines starting with `#` are skipped; the first other line is skipped if it is [`HEADER`].
+/// lines starting with `#` are skipped; the first other line is skipped if it is [`HEADER`];
+/// fields may be quoted (RFC 4180) and padded with spaces.
 pub fn read(input: impl BufRead, density_kg_per_m3: f64, thickness_m: f64) -> Result<Vec<DiscSpec>, BedCsvError> {
     read_numbered(input, density_kg_per_m3, thickness_m).map(|(discs, _)| discs)
 }
@@ -63,17 +64,46 @@ pub fn read_numbered(
     let names: Vec<&'static str> = HEADER.split(',').collect();
     let mut discs = Vec::new();
     let mut lines = Vec::new();
+    // The csv crate skips empty lines; `#` and blank lines are skipped below, not by its
+    // comment option (which leaves comments out of its positions). A record's line is counted
+    // here: the crate's own count is one short after CRLF line ends, and its position may point
+    // at the line ends before the record, which are stepped over first.
+    let mut bytes = Vec::new();
+    let mut input = input;
+    input.read_to_end(&mut bytes)?;
+    let line_at = |byte: u64| {
+        let start = (byte as usize).min(bytes.len());
+        let first = start + bytes[start..].iter().take_while(|&&b| b == b'\n' || b == b'\r').count();
+        1 + bytes[..first].iter().filter(|&&b| b == b'\n').count()
+    };
+    let mut reader = csv::ReaderBuilder::new().has_headers(false).trim(csv::Trim::All).flexible(true).from_reader(bytes.as_slice());
     let mut first_data_line = true;
-    for (index, line) in input.lines().enumerate() {
-        let line = line?;
-        let line_no = index + 1;
-        // A byte-order mark before the first line (spreadsheets write one) is no field.
-        let line = if index == 0 { line.strip_prefix('\u{feff}').map(str::to_string).unwrap_or(line) } else { line };
-        let trimmed = line.trim();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map_or(0, |p| line_at(p.byte()));
+            match e.into_kind() {
+                csv::ErrorKind::Io(e) => BedCsvError::Io(e),
+                csv::ErrorKind::Utf8 { err, .. } => BedCsvError::Field {
+                    line,
+                    column: err.field() + 1,
+                    name: names.get(err.field()).copied().unwrap_or("(extra field)"),
+                    reason: "not UTF-8 text".into(),
+                },
+                other => BedCsvError::Field { line, column: 1, name: names[0], reason: format!("{other:?}") },
+            }
+        })?;
+        let line_no = record.position().map_or(0, |p| line_at(p.byte()));
+        let mut fields: Vec<&str> = record.iter().collect();
+        // A byte-order mark before the first field of the file (spreadsheets write one) is no
+        // part of it.
+        if line_no == 1 {
+            if let Some(first) = fields.first_mut() {
+                *first = first.strip_prefix('\u{feff}').unwrap_or(first);
+            }
+        }
+        if fields.first().is_some_and(|f| f.starts_with('#')) || fields.iter().all(|f| f.is_empty()) {
             continue;
         }
-        let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
         if std::mem::take(&mut first_data_line) && fields.join(",") == HEADER {
             continue;
         }

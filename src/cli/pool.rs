@@ -9,7 +9,9 @@ pub fn default_workers() -> usize {
 }
 
 /// Runs `work` on every item with `workers` threads, which take the items in list order;
-/// returns the results in list order.
+/// returns the results in list order. Hand-written rather than a rayon pool: the items must be
+/// taken strictly in list order (a sweep's runs bed by bed, so a bed's runs share it while it is
+/// in memory and finished runs come in file order), which rayon's splitting does not promise.
 pub fn run_pool<T: Sync, R: Send>(items: &[T], workers: usize, work: impl Fn(&T) -> R + Sync) -> Vec<R> {
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<R>>> = Mutex::new(items.iter().map(|_| None).collect());

@@ -216,7 +216,8 @@ fn print_differences(out: &mut String, differences: &[NamedDifference<'_>]) {
     }
 }
 
-/// The readable report: the per-run table, warnings, then each group's points and fit.
+/// The readable report: the per-run table, warnings, then each group's points and fit. Columns
+/// of known width by `format!` (a table crate would add borders, not alignment).
 fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupStats], group_by: &str) {
     outln!(out, 
         "{:<10} {:>8} {:>6} {:>9} {:>7} {:>9} {:>14} {:>9} {:>8} {:>8}",

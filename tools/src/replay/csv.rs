@@ -16,7 +16,7 @@
 //!
 //! Numbers use Rust's shortest round-trip text (`{:?}`: f32 columns as the shortest text that
 //! reads back to the same f32, exponents for very small or large values, `NaN`, `inf`); text
-//! fields are quoted when needed.
+//! fields are quoted when needed (RFC 4180, by the `csv` crate's writer).
 
 use std::io::Write;
 
@@ -40,13 +40,9 @@ fn int(v: impl std::fmt::Display) -> String {
     v.to_string()
 }
 
-/// Quotes a text field if it holds a comma, quote or line break.
-pub fn text(v: &str) -> String {
-    if v.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", v.replace('"', "\"\""))
-    } else {
-        v.to_string()
-    }
+/// A text field (the writer quotes it if it needs it).
+fn text(v: &str) -> String {
+    v.to_string()
 }
 
 fn opt_text(v: &Option<String>) -> String {
@@ -335,7 +331,12 @@ impl CsvWriter {
     /// message from a second topic.
     pub fn write(&mut self, out: &mut impl Write, message: &DecodedMessage) -> Result<()> {
         let io = |source| ReplayError::Io { path: "output".into(), source };
+        let csv_error = |e: csv::Error| match e.into_kind() {
+            csv::ErrorKind::Io(source) => io(source),
+            other => ReplayError::Invalid(format!("writing CSV: {other:?}")),
+        };
         let (columns, rows) = table(&message.message);
+        let mut writer = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(&mut *out);
         match &self.topic {
             Some(topic) if *topic != message.topic => {
                 return Err(ReplayError::Invalid(format!(
@@ -345,13 +346,14 @@ impl CsvWriter {
             }
             Some(_) => {}
             None => {
-                writeln!(out, "log_time_ns,sequence,{}", columns.join(",")).map_err(io)?;
+                writer.write_record(["log_time_ns", "sequence"].into_iter().chain(columns.iter().copied())).map_err(csv_error)?;
                 self.topic = Some(message.topic.clone());
             }
         }
+        let envelope = [message.log_time_ns.to_string(), message.sequence.to_string()];
         for row in rows {
-            writeln!(out, "{},{},{}", message.log_time_ns, message.sequence, row.join(",")).map_err(io)?;
+            writer.write_record(envelope.iter().chain(&row)).map_err(csv_error)?;
         }
-        Ok(())
+        writer.flush().map_err(io)
     }
 }
