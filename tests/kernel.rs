@@ -3,8 +3,8 @@
 //! conventions (contact-point lever arm, pulling contacts with a Coulomb cap), stepped through
 //! each path, end with every disc's position, velocity, angle, ω, force and torque, every
 //! spring, the ledger and the overlap monitor equal bit for bit; so does a bed of two disc
-//! sizes, and a polydisperse bed as `bed.diameter_spread` prepares it. Also run in debug by tests/run.sh, where every
-//! unchecked access asserts its bound. (On a CPU without AVX2 the SIMD case runs the scalar
+//! sizes, and a polydisperse bed as `bed.diameter_spread` prepares it. tests/run.sh runs it with debug assertions on (the `ci`
+//! profile), where every unchecked access asserts its bound. (On a CPU without AVX2 the SIMD case runs the scalar
 //! unchecked path, and says so through `kernel_in_use`.)
 
 use std::sync::OnceLock;
@@ -141,7 +141,7 @@ fn peak_bits(world: &World) -> Vec<u64> {
 #[test]
 fn checked_unchecked_and_simd_kernels_give_the_same_bits() {
     let bed = settled_bed();
-    let steps = if cfg!(debug_assertions) { 600 } else { 3000 };
+    let steps = 3000;
     // A bed of two sizes (every other disc 10 % smaller), whose pairs' smaller radius is
     // sometimes the first disc's and sometimes the second's (the overlap monitor's 1/r).
     let two_sizes = BedState {
@@ -179,7 +179,7 @@ fn checked_unchecked_and_simd_kernels_give_the_same_bits() {
 #[test]
 fn the_kernels_find_the_same_contact_events() {
     let bed = settled_bed();
-    let steps = if cfg!(debug_assertions) { 600 } else { 3000 };
+    let steps = 3000;
     for (what, text) in [("with friction", SCENE.to_string()), ("LAMMPS conventions", format!("{SCENE}{LAMMPS_CONVENTIONS}"))] {
         let scene = Scene::from_toml(&text, what).expect("scene");
         let mut reference = EventLog::default();

@@ -2,11 +2,10 @@
 # The test command: everything CI checks, from a fresh clone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# The `ci` profile (Cargo.toml): release optimisation, no link-time optimisation.
+# The `ci` profile (Cargo.toml): release optimisation without link-time optimisation, with debug
+# assertions and overflow checks, so the kernel test (the unchecked and AVX2 contact kernels
+# against the checked one) runs with every unchecked access asserting its bound.
 cargo test --profile ci --workspace
-# The unchecked and AVX2 contact kernels against the checked one in a debug build, where every
-# unchecked access asserts its bound (src/physics/kernel/).
-cargo test -p plunge --test kernel
 # The committed generated schema code and .bfbs must match what flatc 25.12.19 makes now.
 schemas/generate.sh --check
 # Independent Python readers (the mcap package, Foxglove's official FlatBuffers classes and

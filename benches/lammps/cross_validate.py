@@ -66,7 +66,7 @@ def plunge_trajectory(bins, work, scene, bed, speed, time_s):
          "--time-cap-s", repr(time_s), "--sample-interval-s", repr(dt), "--frame-interval-s", "1",
          "--viewer-interval-s", "1", "--contact-events", "false", "--out-dir", work, "-o", out.name])
     lines = run([bins / "plunge-replay", out, "-y", "^/projectile/state$"]).splitlines()
-    rows = [json.loads(line)["message"] for line in lines]
+    rows = [json.loads(line)["data"] for line in lines]  # `mcap cat --json`'s envelope
     out.unlink()
     return [r["step"] for r in rows], [r["y_m"] for r in rows], [r["vy_m_per_s"] for r in rows], info
 
@@ -154,7 +154,7 @@ def svg_plot(path, title, series, dt):
         pts = " ".join(f"{px(s * dt * 1e3):.1f},{py(v * 1e3):.1f}" for s, v in samples[:: max(1, len(samples) // 600)])
         dash = ' stroke-dasharray="6 4"' if c == 1 else ""
         parts.append(f'<polyline fill="none" stroke="{colours[c % 4]}" stroke-width="1.6"{dash} points="{pts}"/>')
-        parts.append(f'<text x="{w - m - 150}" y="{h - m - 20 - 18 * c}" fill="{colours[c % 4]}">{name}</text>')
+        parts.append(f'<text x="{w - m - 210}" y="{h - m - 20 - 18 * c}" fill="{colours[c % 4]}">{name}</text>')
     parts.append("</svg>")
     Path(path).write_text("\n".join(parts) + "\n")
 

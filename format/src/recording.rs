@@ -18,19 +18,7 @@ pub enum RecordingError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// A message does not decode with its schema.
-    #[error("{path}: {topic} message {sequence}: {reason}")]
-    Decode {
-        /// The file.
-        path: String,
-        /// The topic.
-        topic: String,
-        /// Its sequence number.
-        sequence: u32,
-        /// The decoder's complaint.
-        reason: String,
-    },
-    /// The reader failed.
+    /// The reader failed, or a message does not decode with its schema.
     #[error(transparent)]
     Read(#[from] crate::mcap_file::ReplayError),
     /// Something the analysis needs is missing.

@@ -10,7 +10,7 @@
 //! non-decreasing from 0 to the number of pairs, every partner after its row and inside the
 //! bed), with the bed's arrays at least as long as its rows and accumulators that cover every
 //! disc a block writes. Every index it is given is then in bounds, which each access also
-//! checks with a `debug_assert!` (tests run in debug too).
+//! checks with a `debug_assert!` (the tests' `ci` profile turns them on).
 
 use serde::{Deserialize, Serialize};
 

@@ -7,7 +7,12 @@ pub use crate::replay::decoded::{Energy as EnergySample, ParticleFrame as Frame,
 use plunge_format::recording::{RecordedMessage, Recording, RecordingError};
 
 fn decode_error(rec: &Recording, m: &RecordedMessage, reason: impl ToString) -> RecordingError {
-    RecordingError::Decode { path: rec.path().into(), topic: m.topic.clone(), sequence: m.sequence, reason: reason.to_string() }
+    RecordingError::Read(crate::replay::ReplayError::Decode {
+        path: rec.path().into(),
+        topic: m.topic.clone(),
+        sequence: m.sequence,
+        reason: reason.to_string(),
+    })
 }
 
 /// Every projectile sample, in time order.
