@@ -24,10 +24,14 @@ fn sources(dir: &str) -> Vec<(String, String)> {
     out
 }
 
-fn dependencies(manifest: &str) -> Vec<String> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(manifest);
-    let text = std::fs::read_to_string(path).expect("manifest");
-    let value: toml::Value = toml::from_str(&text).expect("manifest TOML");
+/// A manifest (`Cargo.toml` under the repository), parsed.
+fn manifest(path: &str) -> toml::Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    toml::from_str(&std::fs::read_to_string(path).expect("manifest")).expect("manifest TOML")
+}
+
+fn dependencies(manifest_path: &str) -> Vec<String> {
+    let value = manifest(manifest_path);
     ["dependencies", "dev-dependencies", "build-dependencies"]
         .iter()
         .filter_map(|section| value.get(section).and_then(|d| d.as_table()))
@@ -51,13 +55,6 @@ fn the_recorder_knows_no_contact_law() {
             assert!(!text.contains(banned), "{path} mentions {banned}");
         }
     }
-}
-
-/// The `[dependencies]` table of a manifest.
-fn dependency_table(manifest: &str) -> toml::Table {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(manifest);
-    let value: toml::Value = toml::from_str(&std::fs::read_to_string(path).expect("manifest")).expect("manifest TOML");
-    value.get("dependencies").and_then(|d| d.as_table()).cloned().unwrap_or_default()
 }
 
 /// A bare `plunge::` path is the simulator crate (`plunge_schemas::plunge::…` is the schemas'
@@ -89,12 +86,11 @@ fn tools_schemas_and_format_never_depend_on_the_simulator() {
 /// an optional dependency that only the `cli` feature (the `plunge` program) turns on.
 #[test]
 fn the_simulator_library_never_depends_on_the_tools() {
-    let table = dependency_table("Cargo.toml");
+    let manifest = manifest("Cargo.toml");
+    let table = manifest["dependencies"].as_table().expect("[dependencies]");
     assert!(table.contains_key("plunge-format"), "the simulator should read recordings through plunge-format");
     let tools = table.get("plunge-tools").and_then(|t| t.as_table()).expect("plunge-tools, for the program");
     assert_eq!(tools.get("optional").and_then(|o| o.as_bool()), Some(true), "plunge-tools must be optional: only the program uses it");
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
-    let manifest: toml::Value = toml::from_str(&std::fs::read_to_string(path).expect("manifest")).expect("manifest TOML");
     let cli: Vec<&str> = manifest["features"]["cli"].as_array().expect("feature cli").iter().filter_map(|v| v.as_str()).collect();
     assert_eq!(cli, ["dep:plunge-tools"]);
     let bins = manifest["bin"].as_array().expect("[[bin]]");

@@ -54,6 +54,31 @@ pub fn read(input: impl BufRead, density_kg_per_m3: f64, thickness_m: f64) -> Re
     read_numbered(input, density_kg_per_m3, thickness_m).map(|(discs, _)| discs)
 }
 
+/// The 1-based line of byte offsets that come in increasing order, counted once through the
+/// file (a bed of 100,000 discs is read in one pass, not one pass a disc).
+struct LineCounter<'a> {
+    bytes: &'a [u8],
+    /// Bytes before this offset are counted in `newlines`.
+    counted_to: usize,
+    newlines: usize,
+}
+
+impl LineCounter<'_> {
+    /// The line of the record at `byte`, the line ends at that offset stepped over first.
+    fn line_at(&mut self, byte: u64) -> usize {
+        let start = (byte as usize).min(self.bytes.len());
+        let first = start + self.bytes[start..].iter().take_while(|&&b| b == b'\n' || b == b'\r').count();
+        if first >= self.counted_to {
+            self.newlines += self.bytes[self.counted_to..first].iter().filter(|&&b| b == b'\n').count();
+            self.counted_to = first;
+            1 + self.newlines
+        } else {
+            // An offset before the last one asked for: counted from the start.
+            1 + self.bytes[..first].iter().filter(|&&b| b == b'\n').count()
+        }
+    }
+}
+
 /// Reads a bed CSV as [`read`] does, with the 1-based line number of each disc (for messages
 /// that point into the file).
 pub fn read_numbered(
@@ -71,16 +96,12 @@ pub fn read_numbered(
     let mut bytes = Vec::new();
     let mut input = input;
     input.read_to_end(&mut bytes)?;
-    let line_at = |byte: u64| {
-        let start = (byte as usize).min(bytes.len());
-        let first = start + bytes[start..].iter().take_while(|&&b| b == b'\n' || b == b'\r').count();
-        1 + bytes[..first].iter().filter(|&&b| b == b'\n').count()
-    };
+    let mut lines_of = LineCounter { bytes: &bytes, counted_to: 0, newlines: 0 };
     let mut reader = csv::ReaderBuilder::new().has_headers(false).trim(csv::Trim::All).flexible(true).from_reader(bytes.as_slice());
     let mut first_data_line = true;
     for record in reader.records() {
         let record = record.map_err(|e| {
-            let line = e.position().map_or(0, |p| line_at(p.byte()));
+            let line = e.position().map_or(0, |p| lines_of.line_at(p.byte()));
             match e.into_kind() {
                 csv::ErrorKind::Io(e) => BedCsvError::Io(e),
                 csv::ErrorKind::Utf8 { err, .. } => BedCsvError::Field {
@@ -92,7 +113,7 @@ pub fn read_numbered(
                 other => BedCsvError::Field { line, column: 1, name: names[0], reason: format!("{other:?}") },
             }
         })?;
-        let line_no = record.position().map_or(0, |p| line_at(p.byte()));
+        let line_no = record.position().map_or(0, |p| lines_of.line_at(p.byte()));
         let mut fields: Vec<&str> = record.iter().collect();
         // A byte-order mark before the first field of the file (spreadsheets write one) is no
         // part of it.

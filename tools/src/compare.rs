@@ -95,10 +95,10 @@ fn readable(value: &str) -> String {
             let text = format!("{x:.5e}");
             let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
             let exponent: i32 = exponent.parse().unwrap_or(0);
-            let rounded: f64 = format!("{mantissa}e{exponent}").parse().unwrap_or(x);
             if (-3..6).contains(&exponent) {
+                // Six significant digits at the exponent the rounding gave.
                 let decimals = (5 - exponent).max(0) as usize;
-                let fixed = format!("{rounded:.decimals$}");
+                let fixed = format!("{x:.decimals$}");
                 if fixed.contains('.') { fixed.trim_end_matches('0').trim_end_matches('.').to_string() } else { fixed }
             } else {
                 format!("{}e{exponent}", mantissa.trim_end_matches('0').trim_end_matches('.'))

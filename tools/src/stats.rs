@@ -337,8 +337,10 @@ pub fn exponent_difference(baseline: &[&RunStats], other: &[&RunStats], options:
         (Some(a), Some(b)) if a == b => Some(a),
         _ => None,
     };
+    let enough = base_beds.len() >= 2 && other_beds.len() >= 2;
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let differences: Vec<f64> = match &paired {
+        _ if !enough => Vec::new(),
         Some(seeds) => {
             let base = DepthsByUnit::new(&base_fitted, seeds, |r, seed| r.seed == *seed);
             let other = DepthsByUnit::new(&other_fitted, seeds, |r, seed| r.seed == *seed);
@@ -360,10 +362,9 @@ pub fn exponent_difference(baseline: &[&RunStats], other: &[&RunStats], options:
                 .collect()
         }
     };
-    let enough = base_beds.len() >= 2 && other_beds.len() >= 2;
     Some(ExponentDifference {
         difference: b_other - b_base,
-        ci95: percentile_interval(differences).filter(|_| enough),
+        ci95: percentile_interval(differences),
         resampling: if paired.is_some() { Resampling::PairedBySeed } else { Resampling::Independent },
         beds: (base_beds.len(), other_beds.len()),
     })

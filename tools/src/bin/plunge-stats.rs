@@ -187,7 +187,7 @@ struct NamedDifference<'a> {
     experiment: &'a str,
     baseline: &'a str,
     #[serde(flatten)]
-    difference: &'a ExponentDifference,
+    difference: ExponentDifference,
 }
 
 /// `--compare`'s part of the readable report: what each experiment is, before the tables.
@@ -206,7 +206,7 @@ fn print_differences(out: &mut String, differences: &[NamedDifference<'_>]) {
     }
     outln!(out, "\nexponent differences (95 % bootstrap CI over beds, {} resamples):", plunge_tools::stats::BOOTSTRAP_RESAMPLES);
     for d in differences {
-        let x = d.difference;
+        let x = &d.difference;
         let ci = x.ci95.map_or("no CI (fewer than two beds)".to_string(), |i| format!("95 % CI [{:+.4}, {:+.4}]", i.low, i.high));
         let how = match x.resampling {
             plunge_tools::stats::Resampling::PairedBySeed => format!("paired by bed seed, {} beds", x.beds.0),
@@ -465,16 +465,16 @@ fn main() -> ExitCode {
             group_stats(label, members, &args.fit_options())
         })
         .collect();
-    let differences: Vec<(usize, ExponentDifference)> = match grouping.split_first() {
-        Some((baseline, others)) if args.compare => others
+    let differences: Vec<NamedDifference<'_>> = match grouping.split_first() {
+        Some(((baseline, baseline_runs), others)) if args.compare => others
             .iter()
-            .enumerate()
-            .filter_map(|(k, (_, members))| Some((k + 1, exponent_difference(&baseline.1, members, &args.fit_options())?)))
+            .filter_map(|(experiment, members)| {
+                let difference = exponent_difference(baseline_runs, members, &args.fit_options())?;
+                Some(NamedDifference { experiment, baseline, difference })
+            })
             .collect(),
         _ => Vec::new(),
     };
-    let differences: Vec<NamedDifference<'_>> =
-        differences.iter().map(|(k, d)| NamedDifference { experiment: &grouping[*k].0, baseline: &grouping[0].0, difference: d }).collect();
     let mut out = String::new();
     if args.json {
         let all: Vec<&RunStats> = runs.iter().map(|(_, r)| r).collect();
