@@ -1,14 +1,20 @@
 #!/usr/bin/env python3
-"""Issue 28's step study from `plunge accuracy`'s accuracy.json (benches/step_study.sh runs it).
+"""Issue 28's step study from `plunge accuracy`'s run journal (benches/step_study.sh runs it).
 
-Prints, per projectile size and impact speed, the paired bias of each N = t_c/dt against the
-paper's dt with its 95 % CI, its paired SD and the beds a CI of ±0.5 % would need (the issue's
-target: (1.96·SD / 0.5 %)²); the bias pooled
-over the 12 cells (per bed, the mean of its cells' paired differences: one number a bed, so
-the CI is a plain t interval over beds); a first- against a second-order fit of the pooled
-bias in dt; and draws bias against N with CIs, one panel per size (PNG and SVG).
+Reads OUT/runs.jsonl (one line per finished run; accuracy.json's `runs` works too). A bed
+counts for a setting when it has that setting's and the reference's runs in every cell (size ×
+speed), so a study stopped mid-bed, or one that ran some settings on more beds than others,
+is analysed on whole beds, each setting on its own count. Prints, per setting, cell by cell:
+the paired bias against the paper's dt with its 95 % CI (t interval over beds), whether the CI
+shows |bias| < 1 %, its paired SD and the beds a CI of ±0.5 % would need ((1.96·SD / 0.5 %)²,
+the issue's target); the bias pooled over the cells (per bed, the mean of its cells' paired
+differences); first- against second-order fits of the pooled bias in dt; the exponent b of
+depth = A·v^b (least squares on the log of the ensemble means over the study's speeds) at each
+setting beside the reference's, the difference paired by bed with a bootstrap CI; what else
+moves with N (max overlap, energy balance error, runs not arrested); and draws bias against N
+with CIs, one panel per size (PNG and SVG).
 
-    benches/step_study.py OUT/accuracy.json FIGURE_STEM
+    benches/step_study.py OUT/runs.jsonl FIGURE_STEM
 """
 import json
 import math
@@ -16,113 +22,195 @@ import sys
 from collections import defaultdict
 
 import matplotlib
+import numpy as np
+from scipy import stats
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402
 
-T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 10: 2.228, 20: 2.086, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
+BOOTSTRAP_RESAMPLES = 2000
 
 
-def t95(dof):
-    """Two-sided 95 % Student t quantile (interpolated in 1/dof between tabulated values)."""
-    keys = sorted(T975)
-    if dof in T975:
-        return T975[dof]
-    if dof > keys[-1]:
-        return 1.960 + (T975[120] - 1.960) * 120 / dof
-    lo = max(k for k in keys if k < dof)
-    hi = min(k for k in keys if k > dof)
-    w = (1 / dof - 1 / hi) / (1 / lo - 1 / hi)
-    return T975[hi] + w * (T975[lo] - T975[hi])
+def read_runs(path):
+    """The study's runs: a JSON-lines journal, or accuracy.json's `runs`."""
+    if path.endswith(".jsonl"):
+        with open(path) as f:
+            return [json.loads(line) for line in f if line.strip()]
+    with open(path) as f:
+        return json.load(f)["runs"]
 
 
 def mean_ci(x):
-    n = len(x)
-    m = sum(x) / n
-    sd = math.sqrt(sum((v - m) ** 2 for v in x) / (n - 1))
-    return m, t95(n - 1) * sd / math.sqrt(n), sd
+    """Mean, 95 % t-interval half-width and SD of a sample."""
+    x = np.asarray(x)
+    sd = x.std(ddof=1)
+    return x.mean(), stats.t.ppf(0.975, len(x) - 1) * sd / math.sqrt(len(x)), sd
 
 
-def main(path, stem):
-    runs = json.load(open(path))["runs"]
-    ref_label = next(r["setting"] for r in runs if r["setting"].startswith("reference"))
-    depth = {}
-    n_of = {}
-    for r in runs:
-        key = (r["setting"], r["projectile_diameter_m"], r["impact_speed_m_per_s"], r["seed"])
-        depth[key] = r["max_depth_m"]
-        n_of[r["setting"]] = r["steps_per_contact"]
-    settings = sorted({r["setting"] for r in runs if r["setting"] != ref_label}, key=lambda s: -n_of[s])
-    sizes = sorted({r["projectile_diameter_m"] for r in runs})
-    speeds = sorted({r["impact_speed_m_per_s"] for r in runs})
-    seeds = sorted({r["seed"] for r in runs})
-    cells = [(d, v) for d in sizes for v in speeds]
-    ref_mean = {c: sum(depth[(ref_label, *c, s)] for s in seeds) / len(seeds) for c in cells}
-    print(f"beds: {len(seeds)} (seeds {seeds[0]}–{seeds[-1]}); reference {ref_label}, N = {n_of[ref_label]:.1f}")
-    print("\nper cell: bias = mean paired (same-bed) difference / reference mean, 95 % CI; beds for a CI of ±0.5 %")
-    print("| N | d (mm) | v0 (m/s) | bias ± 95 % CI | shown within ±1 % | paired SD | beds for ±0.5 % |")
-    print("|---|---|---|---|---|---|---|")
-    table = defaultdict(dict)
-    per_bed = defaultdict(lambda: defaultdict(list))
-    for s in settings:
-        for c in cells:
-            diffs = [(depth[(s, *c, b)] - depth[(ref_label, *c, b)]) / ref_mean[c] for b in seeds]
-            m, ci, sd = mean_ci(diffs)
-            table[s][c] = (m, ci, sd)
-            for b, x in zip(seeds, diffs):
-                per_bed[s][b].append(x)
+def exponent(means_by_speed):
+    """b of depth = A·v^b, least squares on log depth against log speed."""
+    v = np.log(list(means_by_speed.keys()))
+    d = np.log(list(means_by_speed.values()))
+    return np.polyfit(v, d, 1)[0]
+
+
+class Study:
+    """The journal's runs indexed by (setting, size, speed, seed)."""
+
+    def __init__(self, runs):
+        self.run = {(r["setting"], r["projectile_diameter_m"], r["impact_speed_m_per_s"], r["seed"]): r for r in runs}
+        self.n_of = {r["setting"]: r["steps_per_contact"] for r in runs}
+        self.reference = next(s for s in self.n_of if s.startswith("reference"))
+        self.settings = sorted((s for s in self.n_of if s != self.reference), key=lambda s: -self.n_of[s])
+        self.sizes = sorted({r["projectile_diameter_m"] for r in runs})
+        self.speeds = sorted({r["impact_speed_m_per_s"] for r in runs})
+        self.cells = [(d, v) for d in self.sizes for v in self.speeds]
+        seeds = sorted({r["seed"] for r in runs})
+        self.beds = {s: [b for b in seeds if all((x, *c, b) in self.run for x in (s, self.reference) for c in self.cells)] for s in self.settings}
+
+    def depths(self, setting, cell, beds):
+        return np.array([self.run[(setting, *cell, b)]["max_depth_m"] for b in beds])
+
+    def paired(self, setting, cell):
+        """Per bed, the relative same-bed difference from the reference (over the reference mean)."""
+        beds = self.beds[setting]
+        ref = self.depths(self.reference, cell, beds)
+        return (self.depths(setting, cell, beds) - ref) / ref.mean()
+
+
+def cell_table(study):
+    print("per cell: bias = mean paired (same-bed) difference / reference mean, 95 % CI; beds for a CI of ±0.5 %")
+    print("| N | beds | d (mm) | v0 (m/s) | bias ± 95 % CI | shown within ±1 % | paired SD | beds for ±0.5 % |")
+    print("|---|---|---|---|---|---|---|---|")
+    table = {}
+    for s in study.settings:
+        for c in study.cells:
+            m, ci, sd = mean_ci(study.paired(s, c))
+            table[(s, c)] = (m, ci, sd)
             need = math.ceil((1.96 * sd / 0.005) ** 2)
-            shown = "yes" if abs(m) + ci <= 0.01 else "no"
-            print(f"| {n_of[s]:.0f} | {c[0] * 1e3:.0f} | {c[1]:.0f} | {m * 100:+.2f} % ± {ci * 100:.2f} % | {shown} | {sd * 100:.2f} % | {need} |")
-    print("\npooled over the 12 cells (a bed's mean paired difference):")
-    print("| N | pooled bias ± 95 % CI | largest cell |bias| + CI | cells shown within ±1 % |")
-    print("|---|---|---|---|")
-    pooled = {}
-    for s in settings:
-        x = [sum(v) / len(v) for v in per_bed[s].values()]
-        m, ci, _ = mean_ci(x)
-        pooled[s] = (m, ci)
-        worst = max(abs(a) + b for a, b, _ in table[s].values())
-        shown = sum(1 for a, b, _ in table[s].values() if abs(a) + b <= 0.01)
-        print(f"| {n_of[s]:.0f} | {m * 100:+.3f} % ± {ci * 100:.3f} % | {worst * 100:.2f} % | {shown} of {len(cells)} |")
-    # Order: pooled bias = C · (1/N)^p, weighted least squares for p = 1 and p = 2.
-    print("\norder of the pooled bias in dt (bias = C·N^-p, weighted by 1/CI²):")
-    for p in (1, 2):
-        xs = [n_of[s] ** -p for s in settings]
-        ys = [pooled[s][0] for s in settings]
-        ws = [1 / max(pooled[s][1] / 1.96, 1e-12) ** 2 for s in settings]
-        c = sum(w * x * y for w, x, y in zip(ws, xs, ys)) / sum(w * x * x for w, x in zip(ws, xs))
-        chi2 = sum(w * (y - c * x) ** 2 for w, x, y in zip(ws, xs, ys))
-        print(f"  p = {p}: C = {c:+.4g}, χ² = {chi2:.2f} on {len(settings) - 1} dof")
-    chi0 = sum((pooled[s][0] / (pooled[s][1] / 1.96)) ** 2 for s in settings)
-    print(f"  no bias at all (C = 0): χ² = {chi0:.2f} on {len(settings)} dof")
+            shown = "yes" if abs(m) + ci < 0.01 else "no"
+            print(f"| {study.n_of[s]:.0f} | {len(study.beds[s])} | {c[0] * 1e3:.0f} | {c[1]:.0f} | {m * 100:+.2f} % ± {ci * 100:.2f} % | {shown} | {sd * 100:.2f} % | {need} |")
+    return table
 
-    fig, axes = plt.subplots(1, len(sizes), figsize=(4.2 * len(sizes), 3.8), sharey=True)
+
+def pooled_table(study, table):
+    print("\npooled over the cells (a bed's mean paired difference), and the issue's rule (every cell's CI inside ±1 %):")
+    print("| N | beds | pooled bias ± 95 % CI | largest cell \\|bias\\| + CI | cells shown within ±1 % |")
+    print("|---|---|---|---|---|")
+    pooled = {}
+    for s in study.settings:
+        per_bed = np.mean([study.paired(s, c) for c in study.cells], axis=0)
+        m, ci, _ = mean_ci(per_bed)
+        pooled[s] = (m, ci)
+        cells = [table[(s, c)] for c in study.cells]
+        worst = max(abs(a) + b for a, b, _ in cells)
+        shown = sum(1 for a, b, _ in cells if abs(a) + b < 0.01)
+        print(f"| {study.n_of[s]:.0f} | {len(study.beds[s])} | {m * 100:+.3f} % ± {ci * 100:.3f} % | {worst * 100:.2f} % | {shown} of {len(cells)} |")
+    passing = [s for s in study.settings if all(abs(table[(s, c)][0]) + table[(s, c)][1] < 0.01 for c in study.cells)]
+    if passing:
+        s = min(passing, key=lambda s: study.n_of[s])
+        print(f"coarsest step whose CI shows |bias| < 1 % in every cell: N = {study.n_of[s]:.0f} ({len(study.beds[s])} beds)")
+    else:
+        print("no N shows |bias| < 1 % in every cell")
+    print("\nper cell, the steps whose own CI shows |bias| < 1 % (the settings ran on different bed counts, so a finer N can fail for want of beds):")
+    print("| d (mm) | v0 (m/s) | N shown within ±1 % | coarsest: bias ± 95 % CI (beds) |")
+    print("|---|---|---|---|")
+    for c in study.cells:
+        shown = [s for s in study.settings if abs(table[(s, c)][0]) + table[(s, c)][1] < 0.01]
+        if not shown:
+            print(f"| {c[0] * 1e3:.0f} | {c[1]:.0f} | none | — |")
+            continue
+        coarsest = min(shown, key=lambda s: study.n_of[s])
+        m, ci, _ = table[(coarsest, c)]
+        names = ", ".join(f"{study.n_of[s]:.0f}" for s in shown)
+        print(f"| {c[0] * 1e3:.0f} | {c[1]:.0f} | {names} | N = {study.n_of[coarsest]:.0f}: {m * 100:+.2f} % ± {ci * 100:.2f} % ({len(study.beds[coarsest])}) |")
+    return pooled
+
+
+def order_fits(study, pooled):
+    print("\norder of the pooled bias in dt (bias = C·N^-p, weighted by 1/SE²):")
+    ns = np.array([study.n_of[s] for s in study.settings])
+    ys = np.array([pooled[s][0] for s in study.settings])
+    ws = np.array([1 / max(pooled[s][1] / 1.96, 1e-12) ** 2 for s in study.settings])
+    for p in (1, 2):
+        xs = ns ** -float(p)
+        c = (ws * xs * ys).sum() / (ws * xs * xs).sum()
+        se = 1 / math.sqrt((ws * xs * xs).sum())
+        chi2 = (ws * (ys - c * xs) ** 2).sum()
+        print(f"  p = {p}: C = {c:+.4g} ± {1.96 * se:.2g} (95 %), χ² = {chi2:.2f} on {len(ns) - 1} dof")
+    print(f"  no bias at all (C = 0): χ² = {(ws * ys ** 2).sum():.2f} on {len(ns)} dof")
+
+
+def exponent_table(study):
+    print("\nexponent b (depth = A·v^b over the study's speeds, ensemble means); b − b_ref paired by bed, 95 % bootstrap CI:")
+    print("| N | beds | d (mm) | b | b_ref (same beds) | b − b_ref |")
+    print("|---|---|---|---|---|---|")
+    rng = np.random.default_rng(28)
+    for s in study.settings:
+        beds = study.beds[s]
+        draws = rng.integers(0, len(beds), size=(BOOTSTRAP_RESAMPLES, len(beds)))
+        for d in study.sizes:
+            depth = {x: {v: study.depths(x, (d, v), beds) for v in study.speeds} for x in (s, study.reference)}
+            b = exponent({v: depth[s][v].mean() for v in study.speeds})
+            b_ref = exponent({v: depth[study.reference][v].mean() for v in study.speeds})
+            diffs = [exponent({v: depth[s][v][k].mean() for v in study.speeds}) - exponent({v: depth[study.reference][v][k].mean() for v in study.speeds}) for k in draws]
+            lo, hi = np.percentile(diffs, [2.5, 97.5])
+            print(f"| {study.n_of[s]:.0f} | {len(beds)} | {d * 1e3:.0f} | {b:.3f} | {b_ref:.3f} | {b - b_ref:+.3f} [{lo:+.3f}, {hi:+.3f}] |")
+
+
+def side_effects(study):
+    print("\nwhat else moves with N (means over each setting's whole beds, the reference over the most; not arrested: runs at the time cap):")
+    print("| setting | beds | d (mm) | v0 (m/s) | max overlap / r | energy balance error | not arrested |")
+    print("|---|---|---|---|---|---|---|")
+    for s in [study.reference] + study.settings:
+        beds = study.beds[s] if s != study.reference else max(study.beds.values(), key=len)
+        for c in study.cells:
+            runs = [study.run[(s, *c, b)] for b in beds]
+            overlap = np.mean([r["max_overlap_ratio"] for r in runs])
+            balance = np.mean([r["energy_balance_error"] for r in runs])
+            stuck = sum(1 for r in runs if not r["arrested"])
+            print(f"| {'paper dt' if s == study.reference else 'N = %.0f' % study.n_of[s]} | {len(beds)} | {c[0] * 1e3:.0f} | {c[1]:.0f} | {overlap:.3f} | {balance * 100:.2f} % | {stuck} |")
+
+
+def figure(study, table, stem):
+    fig, axes = plt.subplots(1, len(study.sizes), figsize=(4.2 * len(study.sizes), 3.8), sharey=True)
     colours = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a"]
-    for ax, d in zip(axes, sizes):
-        for k, v in enumerate(speeds):
-            ns = [n_of[s] for s in settings]
-            ms = [table[s][(d, v)][0] * 100 for s in settings]
-            cis = [table[s][(d, v)][1] * 100 for s in settings]
+    ns = [study.n_of[s] for s in study.settings]
+    for ax, d in zip(np.atleast_1d(axes), study.sizes):
+        for k, v in enumerate(study.speeds):
+            ms = [table[(s, (d, v))][0] * 100 for s in study.settings]
+            cis = [table[(s, (d, v))][1] * 100 for s in study.settings]
             shift = [n * (1 + 0.04 * (k - 1.5)) for n in ns]
             ax.errorbar(shift, ms, yerr=cis, fmt="o-", ms=4, lw=1, capsize=2, color=colours[k % 4], label=f"{v:.0f} m/s")
         ax.axhspan(-1, 1, color="0.9", zorder=0)
         ax.axhline(0, color="0.4", lw=0.8)
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set_xticks([25, 50, 100, 200, 400])
-        ax.set_xticklabels(["25", "50", "100", "200", "400"])
-        ax.set_title(f"D = {d * 1e3:.0f} mm ({len(seeds)} beds)", fontsize=11)
+        ax.set_xticks(ns)
+        ax.set_xticklabels([f"{n:.0f}\n({len(study.beds[s])} beds)" for n, s in zip(ns, study.settings)], fontsize=8)
+        ax.set_title(f"D = {d * 1e3:.0f} mm", fontsize=11)
         ax.set_xlabel("N = t_c / dt", fontsize=11)
-        ax.tick_params(labelsize=10)
+        ax.tick_params(axis="y", labelsize=10)
     axes[0].set_ylabel("max-depth bias vs paper dt (%), 95 % CI", fontsize=11)
-    axes[0].set_ylim(-6, 12)
+    axes[0].set_ylim(-6, 8)
     axes[-1].legend(fontsize=9, loc="upper right")
     fig.tight_layout()
     for ext in ("png", "svg"):
         fig.savefig(f"{stem}.{ext}", dpi=130)
     print(f"\nwrote {stem}.png, {stem}.svg")
+
+
+def main(path, stem):
+    study = Study(read_runs(path))
+    counts = ", ".join(f"N = {study.n_of[s]:.0f}: {len(study.beds[s])}" for s in study.settings)
+    print(f"reference {study.reference}, N = {study.n_of[study.reference]:.1f}; whole beds per setting: {counts}\n")
+    table = cell_table(study)
+    pooled = pooled_table(study, table)
+    order_fits(study, pooled)
+    exponent_table(study)
+    side_effects(study)
+    figure(study, table, stem)
 
 
 if __name__ == "__main__":

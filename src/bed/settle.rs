@@ -3,6 +3,8 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use glam::DVec2;
+
 use crate::physics::{DiscSpec, Particles, SpringRecord, StepError, StepSink, Stepper, StepperConfig, World};
 use crate::scene::Scene;
 
@@ -118,37 +120,74 @@ pub fn settling_stepper_config(scene: &Scene) -> StepperConfig {
     config
 }
 
-/// The stepper and primed world at the start of the settling run of `scene`
-/// ([`starting_discs`], [`settling_stepper_config`]).
-pub fn pour_world(scene: &Scene) -> Result<(Stepper, World), PourError> {
-    let discs = starting_discs(scene)?;
-    let mut stepper = Stepper::new(settling_stepper_config(scene));
-    let mut world = World::new(Particles::new(&discs, None));
-    stepper.prime(&mut world);
-    Ok((stepper, world))
+/// When a settling run stops: the settle keys of a scene and its gravity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettleRule {
+    /// Gravity (m/s²); it must pull the discs down onto the floor.
+    pub gravity_m_per_s2: DVec2,
+    /// Settled when the kinetic energy per disc is below this (J) …
+    pub kinetic_energy_per_disc_j: f64,
+    /// … continuously for this long (s).
+    pub quiet_time_s: f64,
+    /// Give up after this simulated time (s).
+    pub max_time_s: f64,
 }
 
-/// Settles a poured `world` (from [`pour_world`]), showing every step to `sink`, until it
-/// settles or `interrupt` is set. `progress` is called at every check with the simulated time
-/// (s) and the kinetic energy per disc (J).
+/// Everything a bed's preparation computes from: its starting discs, the settling stepper's
+/// configuration and the stop rule. [`settle`] reads nothing else, so two scenes with equal
+/// preparations settle to the same bits (the bed cache keys beds by it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Preparation {
+    /// The discs as the settling run starts ([`starting_discs`]).
+    pub discs: Vec<DiscSpec>,
+    /// The settling run's stepper ([`settling_stepper_config`]).
+    pub config: StepperConfig,
+    /// When it stops.
+    pub rule: SettleRule,
+}
+
+impl Preparation {
+    /// The preparation of `scene`'s bed.
+    pub fn of(scene: &Scene) -> Result<Preparation, PourError> {
+        let rule = SettleRule {
+            gravity_m_per_s2: scene.gravity_m_per_s2,
+            kinetic_energy_per_disc_j: scene.settle.kinetic_energy_per_disc_j,
+            quiet_time_s: scene.settle.quiet_time_s,
+            max_time_s: scene.settle.max_time_s,
+        };
+        Ok(Preparation { discs: starting_discs(scene)?, config: settling_stepper_config(scene), rule })
+    }
+
+    /// The stepper and primed world at the start of the settling run.
+    pub fn start(&self) -> (Stepper, World) {
+        let mut stepper = Stepper::new(self.config.clone());
+        let mut world = World::new(Particles::new(&self.discs, None));
+        stepper.prime(&mut world);
+        (stepper, world)
+    }
+}
+
+/// Settles a poured `world` (from [`Preparation::start`]), showing every step to `sink`, until
+/// it meets `rule` or `interrupt` is set. `progress` is called at every check with the
+/// simulated time (s) and the kinetic energy per disc (J).
 pub fn settle<S: StepSink>(
-    scene: &Scene,
+    rule: &SettleRule,
     stepper: &mut Stepper,
     mut world: World,
     sink: &mut S,
     interrupt: &AtomicBool,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<SettledBed, PrepareError<S::Error>> {
-    if scene.gravity_m_per_s2.y >= 0.0 {
-        return Err(PrepareError::NoGravity { gravity_m_per_s2: scene.gravity_m_per_s2.to_array() });
+    if rule.gravity_m_per_s2.y >= 0.0 {
+        return Err(PrepareError::NoGravity { gravity_m_per_s2: rule.gravity_m_per_s2.to_array() });
     }
     let top_m = world.particles.position_m.iter().map(|p| p.y).fold(0.0, f64::max);
     // Nothing can be settled before the highest disc could have fallen to the floor.
-    let min_time_s = (2.0 * top_m / scene.gravity_m_per_s2.length().max(f64::MIN_POSITIVE)).sqrt();
+    let min_time_s = (2.0 * top_m / rule.gravity_m_per_s2.length().max(f64::MIN_POSITIVE)).sqrt();
     let dt_s = stepper.config().dt_s;
     let count = world.particles.len() as f64;
-    let threshold_j = scene.settle.kinetic_energy_per_disc_j;
-    let max_steps = (scene.settle.max_time_s / dt_s).ceil() as u64;
+    let threshold_j = rule.kinetic_energy_per_disc_j;
+    let max_steps = (rule.max_time_s / dt_s).ceil() as u64;
     let mut quiet_since_s = None;
     loop {
         stepper.step(&mut world, sink)?;
@@ -163,18 +202,14 @@ pub fn settle<S: StepSink>(
         progress(time_s, per_disc_j);
         if time_s >= min_time_s && per_disc_j < threshold_j {
             let since = *quiet_since_s.get_or_insert(time_s);
-            if time_s - since >= scene.settle.quiet_time_s {
+            if time_s - since >= rule.quiet_time_s {
                 return Ok(SettledBed { world, dt_s, time_s, kinetic_energy_per_disc_j: per_disc_j });
             }
         } else {
             quiet_since_s = None;
         }
         if world.step >= max_steps {
-            return Err(PrepareError::NotSettled {
-                max_time_s: scene.settle.max_time_s,
-                kinetic_energy_per_disc_j: per_disc_j,
-                threshold_j,
-            });
+            return Err(PrepareError::NotSettled { max_time_s: rule.max_time_s, kinetic_energy_per_disc_j: per_disc_j, threshold_j });
         }
     }
 }
@@ -185,6 +220,7 @@ pub fn prepare(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64, f64),
 ) -> Result<SettledBed, PrepareError<std::convert::Infallible>> {
-    let (mut stepper, world) = pour_world(scene)?;
-    settle(scene, &mut stepper, world, &mut (), interrupt, progress)
+    let preparation = Preparation::of(scene)?;
+    let (mut stepper, world) = preparation.start();
+    settle(&preparation.rule, &mut stepper, world, &mut (), interrupt, progress)
 }

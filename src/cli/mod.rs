@@ -1,6 +1,7 @@
 //! Command-line interface: clap-derive arguments and one file per subcommand.
 
 mod accuracy;
+mod bed_cache;
 mod bench;
 mod pool;
 mod prepare;

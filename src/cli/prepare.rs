@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use plunge::bed::settle::{pour_world, settle, PrepareError};
+use plunge::bed::settle::{settle, PrepareError, Preparation};
 use plunge::bed::{self, SettledBed};
 use plunge_format::output::PartialFile;
 use plunge::record::metadata::{settled_bed_outcome, OUTCOME, STOP_REASON};
@@ -82,11 +82,12 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbos
             plunge_format::stderrln!("  t = {t:.3} s, kinetic energy per disc {ke:.3e} J");
         }
     };
-    let (mut stepper, world) = pour_world(scene)?;
+    let preparation = Preparation::of(scene)?;
+    let (mut stepper, world) = preparation.start();
     let dt = scene.settle.step.dt_s;
     let stop = signals::stop_flag();
     let bed = if is_csv(path) {
-        let bed = settle(scene, &mut stepper, world, &mut (), stop, progress).map_err(|e| match e {
+        let bed = settle(&preparation.rule, &mut stepper, world, &mut (), stop, progress).map_err(|e| match e {
             PrepareError::Interrupted { time_s, .. } => interrupted(path, time_s),
             e => e.into(),
         })?;
@@ -99,7 +100,7 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbos
         let run = run_metadata("prepare", scene, &scene.settle.step, None, &options);
         let mut recorder = create_recorder(path, scene, options, dt, None, run)?;
         recorder.start(&world, dt)?;
-        match settle(scene, &mut stepper, world, &mut recorder, stop, progress) {
+        match settle(&preparation.rule, &mut stepper, world, &mut recorder, stop, progress) {
             Ok(bed) => {
                 let outcome = settled_bed_outcome(bed.world.step, bed.time_s, bed.kinetic_energy_per_disc_j);
                 recorder.metadata(OUTCOME, outcome)?;

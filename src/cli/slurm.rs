@@ -87,7 +87,7 @@ pub struct ArraySpec<'a> {
 
 impl SlurmArgs {
     /// The sbatch script of one array: options as `#SBATCH` lines, then the task's command.
-    fn script(&self, array: &ArraySpec, out: &Path, plunge: &Path) -> String {
+    fn script(&self, array: &ArraySpec, out: &Path, bed_cache: Option<&Path>, plunge: &Path) -> String {
         let logs = out.join("slurm").join("logs");
         let mut s = String::from("#!/bin/bash\n");
         let _ = writeln!(s, "# {} (written by `plunge sweep --slurm`; edit freely).", array.purpose);
@@ -107,9 +107,10 @@ impl SlurmArgs {
         for line in &self.sbatch_lines {
             let _ = writeln!(s, "#SBATCH {line}");
         }
+        let cache = bed_cache.map_or_else(String::new, |dir| format!(" --bed-cache {}", shell_quote(&dir.display().to_string())));
         let _ = writeln!(
             s,
-            "exec {} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\" sweep --out {} {} \"$SLURM_ARRAY_TASK_ID\"",
+            "exec {} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\" sweep --out {}{cache} {} \"$SLURM_ARRAY_TASK_ID\"",
             shell_quote(&plunge.display().to_string()),
             shell_quote(&out.display().to_string()),
             array.task_flag
@@ -117,9 +118,10 @@ impl SlurmArgs {
         s
     }
 
-    /// Writes the scripts of the non-empty arrays under OUT/slurm/ and prints how to submit them;
-    /// with `--submit`, submits them (the impacts after the beds) and prints the job ids.
-    pub fn write_and_submit(&self, out: &Path, beds: &[usize], runs: &[usize]) -> anyhow::Result<()> {
+    /// Writes the scripts of the non-empty arrays under OUT/slurm/ (their tasks using the bed
+    /// cache `bed_cache`, if any) and prints how to submit them; with `--submit`, submits them
+    /// (the impacts after the beds) and prints the job ids.
+    pub fn write_and_submit(&self, out: &Path, bed_cache: Option<&Path>, beds: &[usize], runs: &[usize]) -> anyhow::Result<()> {
         let plunge = match &self.plunge_bin {
             Some(p) => p.clone(),
             None => std::env::current_exe().context("cannot find this executable (give --plunge-bin)")?,
@@ -140,7 +142,7 @@ impl SlurmArgs {
                 }
                 continue;
             }
-            PartialFile::write(&path, self.script(array, out, &plunge).as_bytes())?;
+            PartialFile::write(&path, self.script(array, out, bed_cache, &plunge).as_bytes())?;
             plunge_format::stdoutln!("wrote {} ({} task{})", path.display(), array.tasks.len(), if array.tasks.len() == 1 { "" } else { "s" });
             scripts.push((array.name, path));
         }

@@ -10,6 +10,7 @@ use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Ma
 use plunge::run::Impact;
 use plunge_format::output::PartialFile;
 
+use super::bed_cache::BedCache;
 use super::pool::{default_workers, run_pool};
 use super::record_args::RecordArgs;
 use super::run::{load_bed, record_run};
@@ -40,14 +41,20 @@ pub struct SweepCmd {
     /// status 0 only when every run is done.
     #[arg(long, conflicts_with = "slurm")]
     status: bool,
+    /// Keep every bed prepared in this folder under the key of its preparation (the program,
+    /// the starting discs, the settling stepper and stop rule), and copy a bed from it instead
+    /// of preparing it again when another sweep, or this one before, already did. The Slurm
+    /// scripts pass it on.
+    #[arg(long, value_name = "DIR")]
+    bed_cache: Option<PathBuf>,
     #[command(flatten)]
     slurm: SlurmArgs,
 }
 
-/// Prepares the bed of `job` unless it is there, settled; concurrent preparers each write a
-/// temporary file renamed into place when finished (as every recording), so a reader never
-/// sees half a bed.
-fn ensure_bed(job: &SweepJob) -> anyhow::Result<()> {
+/// Prepares the bed of `job` unless it is there, settled, or in `cache`; concurrent preparers
+/// each write a temporary file renamed into place when finished (as every recording), so a
+/// reader never sees half a bed.
+fn ensure_bed(job: &SweepJob, cache: Option<&BedCache>) -> anyhow::Result<()> {
     if bed_ready(&job.bed) {
         return Ok(());
     }
@@ -55,9 +62,22 @@ fn ensure_bed(job: &SweepJob) -> anyhow::Result<()> {
     let scene = job_scene(job)?;
     let dir = job.bed.parent().context("bed path has no folder")?;
     std::fs::create_dir_all(dir)?;
+    let record = RecordArgs::default();
+    let key = match cache {
+        Some(cache) => Some(cache.key(&scene, &record.options(plunge::record::RecorderOptions::prepare())?)?),
+        None => None,
+    };
+    if let (Some(cache), Some(key)) = (cache, &key) {
+        if cache.fetch(key, &job.bed)? {
+            return Ok(());
+        }
+    }
     let start = std::time::SystemTime::now();
-    super::prepare::prepare_and_write(&scene, &job.bed, &RecordArgs::default(), false)?;
+    super::prepare::prepare_and_write(&scene, &job.bed, &record, false)?;
     PartialFile::remove_stale_leftovers(&job.bed, start);
+    if let (Some(cache), Some(key)) = (cache, &key) {
+        cache.keep(key, &job.bed);
+    }
     Ok(())
 }
 
@@ -68,12 +88,12 @@ fn not_interrupted() -> anyhow::Result<()> {
 }
 
 /// Runs one job (its bed first if needed); `Ok(false)` when it was already done.
-fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
+fn run_job(job: &SweepJob, cache: Option<&BedCache>) -> anyhow::Result<bool> {
     if run_state(job) == RunState::Done {
         return Ok(false);
     }
     not_interrupted()?;
-    ensure_bed(job)?;
+    ensure_bed(job, cache)?;
     let scene = job_scene(job)?;
     let (bed, bed_path) = load_bed(&scene, Some(&job.bed), Path::new("."))?;
     if let Some(dir) = job.output.parent() {
@@ -90,9 +110,9 @@ fn run_job(job: &SweepJob) -> anyhow::Result<bool> {
 
 /// [`run_job`], leaving the error beside the run (for `--status`) when it fails and clearing an
 /// old one when it succeeds.
-fn run_job_noting_failure(job: &SweepJob) -> anyhow::Result<bool> {
+fn run_job_noting_failure(job: &SweepJob, cache: Option<&BedCache>) -> anyhow::Result<bool> {
     let note = failure_note(job);
-    match run_job(job) {
+    match run_job(job, cache) {
         Ok(ran) => {
             if note.exists() {
                 std::fs::remove_file(&note).with_context(|| format!("cannot remove {}", note.display()))?;
@@ -144,16 +164,18 @@ impl SweepCmd {
                 jobs
             }
         };
+        let cache = self.bed_cache.as_deref().map(BedCache::open).transpose()?;
+        let cache = cache.as_ref();
         if let Some(task) = self.task {
             let job = jobs.get(task).with_context(|| format!("--task {task}: the manifest has {} lines", jobs.len()))?;
-            let ran = run_job_noting_failure(job).with_context(|| format!("task {task} ({})", job.output.display()))?;
+            let ran = run_job_noting_failure(job, cache).with_context(|| format!("task {task} ({})", job.output.display()))?;
             plunge_format::stderrln!("task {task}: {} {}", if ran { "done" } else { "already done" }, job.output.display());
             return Ok(());
         }
         let beds = distinct_beds(&jobs);
         if let Some(k) = self.bed_task {
             let job = beds.get(k).with_context(|| format!("--bed-task {k}: the manifest has {} distinct beds", beds.len()))?;
-            ensure_bed(job).with_context(|| format!("bed task {k} ({})", job.bed.display()))?;
+            ensure_bed(job, cache).with_context(|| format!("bed task {k} ({})", job.bed.display()))?;
             plunge_format::stderrln!("bed task {k}: done {}", job.bed.display());
             return Ok(());
         }
@@ -168,17 +190,17 @@ impl SweepCmd {
                 } else {
                     (all_beds, all_runs)
                 };
-                return self.slurm.write_and_submit(&out, &bed_tasks, &run_tasks);
+                return self.slurm.write_and_submit(&out, cache.map(BedCache::dir), &bed_tasks, &run_tasks);
             }
             plunge_format::stdout!("{}", status.report(&jobs));
             anyhow::ensure!(status.complete(), "the sweep is not complete ({} runs to do)", status.not_done().len());
             return Ok(());
         }
-        self.run_locally(&jobs, &beds, &out)
+        self.run_locally(&jobs, &beds, &out, cache)
     }
 
     /// Runs every job on a pool of local workers, the beds first (see [`Task`]).
-    fn run_locally(&self, jobs: &[SweepJob], beds: &[&SweepJob], out: &Path) -> anyhow::Result<()> {
+    fn run_locally(&self, jobs: &[SweepJob], beds: &[&SweepJob], out: &Path, cache: Option<&BedCache>) -> anyhow::Result<()> {
         let workers = self.jobs.unwrap_or_else(default_workers).max(1);
         plunge_format::stderrln!("{} jobs on {workers} workers; manifest {}", jobs.len(), Manifest::path(out).display());
         let bar = indicatif::ProgressBar::new((beds.len() + jobs.len()) as u64);
@@ -205,12 +227,12 @@ impl SweepCmd {
             Task::Bed(k) => {
                 // Marked prepared even if it fails or panics, so that no impact waits forever.
                 let _mark = MarkOnDrop(&prepared[k]);
-                report(beds[k], ensure_bed(beds[k]).map(|()| true))
+                report(beds[k], ensure_bed(beds[k], cache).map(|()| true))
             }
             Task::Impact(j) => {
                 // A failed bed is retried (and its error noted) by the run itself.
                 prepared[bed_of[j]].wait();
-                report(&jobs[j], run_job_noting_failure(&jobs[j]))
+                report(&jobs[j], run_job_noting_failure(&jobs[j], cache))
             }
         });
         bar.finish_with_message("done");

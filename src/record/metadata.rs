@@ -48,7 +48,8 @@ pub fn scene_sha256(flat_scene: &BTreeMap<String, String>) -> String {
     sha256_hex(lines.as_bytes())
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
+/// SHA-256 of `bytes`, lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
