@@ -4,7 +4,9 @@
 Reads OUT/runs.jsonl (one line per finished run; accuracy.json's `runs` works too). A bed
 counts for a setting when it has that setting's and the reference's runs in every cell (size ×
 speed), so a study stopped mid-bed, or one that ran some settings on more beds than others,
-is analysed on whole beds, each setting on its own count. Prints, per setting, cell by cell:
+is analysed on whole beds, each setting on its own count. Twice: for the arrested runs (a
+pair counts where both runs arrested: the depth plunge-stats fits), then for every run (a run
+still sinking at the time cap counts with its depth there). Prints, per setting, cell by cell:
 the paired bias against the paper's dt with its 95 % CI (t interval over beds), whether the CI
 shows |bias| < 1 %, its paired SD and the beds a CI of ±0.5 % would need ((1.96·SD / 0.5 %)²,
 the issue's target); the bias pooled over the cells (per bed, the mean of its cells' paired
@@ -14,7 +16,7 @@ setting beside the reference's, the difference paired by bed with a bootstrap CI
 moves with N (max overlap, energy balance error, runs not arrested); and draws bias against N
 with CIs, one panel per size (PNG and SVG).
 
-    benches/step_study.py OUT/runs.jsonl FIGURE_STEM
+    benches/step_study.py OUT/runs.jsonl FIGURE_STEM     # FIGURE_STEM-arrested.png, -every-run.png (and .svg)
 """
 import json
 import math
@@ -56,10 +58,12 @@ def exponent(means_by_speed):
 
 
 class Study:
-    """The journal's runs indexed by (setting, size, speed, seed)."""
+    """The journal's runs indexed by (setting, size, speed, seed); with `arrested_only`, a pair
+    of runs counts only where both arrested."""
 
-    def __init__(self, runs):
+    def __init__(self, runs, arrested_only):
         self.run = {(r["setting"], r["projectile_diameter_m"], r["impact_speed_m_per_s"], r["seed"]): r for r in runs}
+        self.arrested_only = arrested_only
         self.n_of = {r["setting"]: r["steps_per_contact"] for r in runs}
         self.reference = next(s for s in self.n_of if s.startswith("reference"))
         self.settings = sorted((s for s in self.n_of if s != self.reference), key=lambda s: -self.n_of[s])
@@ -69,28 +73,35 @@ class Study:
         seeds = sorted({r["seed"] for r in runs})
         self.beds = {s: [b for b in seeds if all((x, *c, b) in self.run for x in (s, self.reference) for c in self.cells)] for s in self.settings}
 
-    def depths(self, setting, cell, beds):
-        return np.array([self.run[(setting, *cell, b)]["max_depth_m"] for b in beds])
+    def counted(self, setting, cell, bed):
+        """Whether the pair (setting, reference) of `cell` on `bed` counts."""
+        return not self.arrested_only or all(self.run[(x, *cell, bed)]["arrested"] for x in (setting, self.reference))
+
+    def depth(self, setting, cell, bed):
+        """The run's max depth (m); NaN where its pair does not count."""
+        run = self.run[(setting, *cell, bed)]
+        return run["max_depth_m"] if self.counted(setting, cell, bed) else math.nan
 
     def paired(self, setting, cell):
-        """Per bed, the relative same-bed difference from the reference (over the reference mean)."""
-        beds = self.beds[setting]
-        ref = self.depths(self.reference, cell, beds)
-        return (self.depths(setting, cell, beds) - ref) / ref.mean()
-
+        """Bed → the relative same-bed difference from the reference (over the reference mean)."""
+        beds = [b for b in self.beds[setting] if self.counted(setting, cell, b)]
+        ref = np.array([self.depth(self.reference, cell, b) for b in beds])
+        own = np.array([self.depth(setting, cell, b) for b in beds])
+        return dict(zip(beds, (own - ref) / ref.mean()))
 
 def cell_table(study):
     print("per cell: bias = mean paired (same-bed) difference / reference mean, 95 % CI; beds for a CI of ±0.5 %")
-    print("| N | beds | d (mm) | v0 (m/s) | bias ± 95 % CI | shown within ±1 % | paired SD | beds for ±0.5 % |")
+    print("| N | pairs | d (mm) | v0 (m/s) | bias ± 95 % CI | shown within ±1 % | paired SD | pairs for ±0.5 % |")
     print("|---|---|---|---|---|---|---|---|")
     table = {}
     for s in study.settings:
         for c in study.cells:
-            m, ci, sd = mean_ci(study.paired(s, c))
-            table[(s, c)] = (m, ci, sd)
+            diffs = list(study.paired(s, c).values())
+            m, ci, sd = mean_ci(diffs)
+            table[(s, c)] = (m, ci, sd, len(diffs))
             need = math.ceil((1.96 * sd / 0.005) ** 2)
             shown = "yes" if abs(m) + ci < 0.01 else "no"
-            print(f"| {study.n_of[s]:.0f} | {len(study.beds[s])} | {c[0] * 1e3:.0f} | {c[1]:.0f} | {m * 100:+.2f} % ± {ci * 100:.2f} % | {shown} | {sd * 100:.2f} % | {need} |")
+            print(f"| {study.n_of[s]:.0f} | {len(diffs)} | {c[0] * 1e3:.0f} | {c[1]:.0f} | {m * 100:+.2f} % ± {ci * 100:.2f} % | {shown} | {sd * 100:.2f} % | {need} |")
     return table
 
 
@@ -100,12 +111,13 @@ def pooled_table(study, table):
     print("|---|---|---|---|---|")
     pooled = {}
     for s in study.settings:
-        per_bed = np.mean([study.paired(s, c) for c in study.cells], axis=0)
+        by_cell = [study.paired(s, c) for c in study.cells]
+        per_bed = [np.mean([d[b] for d in by_cell if b in d]) for b in study.beds[s] if any(b in d for d in by_cell)]
         m, ci, _ = mean_ci(per_bed)
         pooled[s] = (m, ci)
         cells = [table[(s, c)] for c in study.cells]
-        worst = max(abs(a) + b for a, b, _ in cells)
-        shown = sum(1 for a, b, _ in cells if abs(a) + b < 0.01)
+        worst = max(abs(a) + b for a, b, _, _ in cells)
+        shown = sum(1 for a, b, _, _ in cells if abs(a) + b < 0.01)
         print(f"| {study.n_of[s]:.0f} | {len(study.beds[s])} | {m * 100:+.3f} % ± {ci * 100:.3f} % | {worst * 100:.2f} % | {shown} of {len(cells)} |")
     passing = [s for s in study.settings if all(abs(table[(s, c)][0]) + table[(s, c)][1] < 0.01 for c in study.cells)]
     if passing:
@@ -114,7 +126,7 @@ def pooled_table(study, table):
     else:
         print("no N shows |bias| < 1 % in every cell")
     print("\nper cell, the steps whose own CI shows |bias| < 1 % (the settings ran on different bed counts, so a finer N can fail for want of beds):")
-    print("| d (mm) | v0 (m/s) | N shown within ±1 % | coarsest: bias ± 95 % CI (beds) |")
+    print("| d (mm) | v0 (m/s) | N shown within ±1 % | coarsest: bias ± 95 % CI (pairs) |")
     print("|---|---|---|---|")
     for c in study.cells:
         shown = [s for s in study.settings if abs(table[(s, c)][0]) + table[(s, c)][1] < 0.01]
@@ -122,9 +134,9 @@ def pooled_table(study, table):
             print(f"| {c[0] * 1e3:.0f} | {c[1]:.0f} | none | — |")
             continue
         coarsest = min(shown, key=lambda s: study.n_of[s])
-        m, ci, _ = table[(coarsest, c)]
+        m, ci, _, pairs = table[(coarsest, c)]
         names = ", ".join(f"{study.n_of[s]:.0f}" for s in shown)
-        print(f"| {c[0] * 1e3:.0f} | {c[1]:.0f} | {names} | N = {study.n_of[coarsest]:.0f}: {m * 100:+.2f} % ± {ci * 100:.2f} % ({len(study.beds[coarsest])}) |")
+        print(f"| {c[0] * 1e3:.0f} | {c[1]:.0f} | {names} | N = {study.n_of[coarsest]:.0f}: {m * 100:+.2f} % ± {ci * 100:.2f} % ({pairs}) |")
     return pooled
 
 
@@ -143,7 +155,7 @@ def order_fits(study, pooled):
 
 
 def exponent_table(study):
-    print("\nexponent b (depth = A·v^b over the study's speeds, ensemble means); b − b_ref paired by bed, 95 % bootstrap CI:")
+    print("\nexponent b (depth = A·v^b over the study's speeds, ensemble means of the counted runs); b − b_ref paired by bed, 95 % bootstrap CI:")
     print("| N | beds | d (mm) | b | b_ref (same beds) | b − b_ref |")
     print("|---|---|---|---|---|---|")
     rng = np.random.default_rng(28)
@@ -151,10 +163,11 @@ def exponent_table(study):
         beds = study.beds[s]
         draws = rng.integers(0, len(beds), size=(BOOTSTRAP_RESAMPLES, len(beds)))
         for d in study.sizes:
-            depth = {x: {v: study.depths(x, (d, v), beds) for v in study.speeds} for x in (s, study.reference)}
-            b = exponent({v: depth[s][v].mean() for v in study.speeds})
-            b_ref = exponent({v: depth[study.reference][v].mean() for v in study.speeds})
-            diffs = [exponent({v: depth[s][v][k].mean() for v in study.speeds}) - exponent({v: depth[study.reference][v][k].mean() for v in study.speeds}) for k in draws]
+            depth = {x: {v: np.array([study.depth(x, (d, v), bed) for bed in beds]) for v in study.speeds} for x in (s, study.reference)}
+            b = exponent({v: np.nanmean(depth[s][v]) for v in study.speeds})
+            b_ref = exponent({v: np.nanmean(depth[study.reference][v]) for v in study.speeds})
+            with np.errstate(all="ignore"):
+                diffs = [exponent({v: np.nanmean(depth[s][v][k]) for v in study.speeds}) - exponent({v: np.nanmean(depth[study.reference][v][k]) for v in study.speeds}) for k in draws]
             lo, hi = np.percentile(diffs, [2.5, 97.5])
             print(f"| {study.n_of[s]:.0f} | {len(beds)} | {d * 1e3:.0f} | {b:.3f} | {b_ref:.3f} | {b - b_ref:+.3f} [{lo:+.3f}, {hi:+.3f}] |")
 
@@ -174,7 +187,7 @@ def side_effects(study):
 
 
 def figure(study, table, stem):
-    fig, axes = plt.subplots(1, len(study.sizes), figsize=(4.2 * len(study.sizes), 3.8), sharey=True)
+    fig, axes = plt.subplots(1, len(study.sizes), figsize=(4.2 * len(study.sizes), 4.0), sharey=True)
     colours = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a"]
     ns = [study.n_of[s] for s in study.settings]
     for ax, d in zip(np.atleast_1d(axes), study.sizes):
@@ -195,6 +208,7 @@ def figure(study, table, stem):
     axes[0].set_ylabel("max-depth bias vs paper dt (%), 95 % CI", fontsize=11)
     axes[0].set_ylim(-6, 8)
     axes[-1].legend(fontsize=9, loc="upper right")
+    fig.suptitle("arrested runs (pairs where both arrested)" if study.arrested_only else "every run (a run still sinking at the time cap: its depth there)", fontsize=11)
     fig.tight_layout()
     for ext in ("png", "svg"):
         fig.savefig(f"{stem}.{ext}", dpi=130)
@@ -202,15 +216,20 @@ def figure(study, table, stem):
 
 
 def main(path, stem):
-    study = Study(read_runs(path))
-    counts = ", ".join(f"N = {study.n_of[s]:.0f}: {len(study.beds[s])}" for s in study.settings)
-    print(f"reference {study.reference}, N = {study.n_of[study.reference]:.1f}; whole beds per setting: {counts}\n")
-    table = cell_table(study)
-    pooled = pooled_table(study, table)
-    order_fits(study, pooled)
-    exponent_table(study)
-    side_effects(study)
-    figure(study, table, stem)
+    runs = read_runs(path)
+    for arrested_only, suffix in ((True, "arrested"), (False, "every-run")):
+        study = Study(runs, arrested_only)
+        counts = ", ".join(f"N = {study.n_of[s]:.0f}: {len(study.beds[s])}" for s in study.settings)
+        print(f"# {'arrested runs' if arrested_only else 'every run'}\n")
+        print(f"reference {study.reference}, N = {study.n_of[study.reference]:.1f}; whole beds per setting: {counts}\n")
+        table = cell_table(study)
+        pooled = pooled_table(study, table)
+        order_fits(study, pooled)
+        exponent_table(study)
+        if not arrested_only:
+            side_effects(study)
+        figure(study, table, f"{stem}-{suffix}")
+        print()
 
 
 if __name__ == "__main__":

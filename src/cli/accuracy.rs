@@ -127,16 +127,17 @@ struct Row {
     projectile_diameter_m: f64,
     steps_per_contact: f64,
     runs: usize,
-    /// Beds with a run of both (the paired comparison's n).
+    /// Beds where the runs of both arrested (the paired comparison's n).
     pairs: usize,
     mean_max_depth_m: f64,
     /// Half-width of the 95 % CI of the mean (m).
     ci95_half_width_max_depth_m: f64,
     /// (mean − reference mean) / reference mean.
     relative_error: f64,
-    /// Mean paired (same-bed) difference, relative to the reference mean: the bias.
+    /// Mean paired (same-bed) difference over the [`pairs`](Self::pairs), relative to their
+    /// reference mean: the bias.
     paired_relative_error: f64,
-    /// 95 % CI half-width of the mean paired (same-bed) difference, relative to the reference mean.
+    /// 95 % CI half-width of that mean, relative to the same reference mean.
     paired_ci95_relative: f64,
     /// |mean − reference mean| ≤ the reference ensemble's 95 % CI half-width.
     inside_reference_ci: bool,
@@ -184,7 +185,12 @@ fn compare(results: &[RunResult], label: &str, against: &str, speed: f64, diamet
     let depths: Vec<f64> = runs.iter().map(|r| r.max_depth_m).collect();
     let (ref_mean, ref_ci) = mean_ci(&reference.iter().map(|r| r.max_depth_m).collect::<Vec<_>>());
     let (mean, ci) = mean_ci(&depths);
-    let paired: Vec<f64> = pairs.iter().map(|(r, q)| (r.max_depth_m - q.max_depth_m) / ref_mean).collect();
+    // The bias of the depth the statistics use: a run still sinking at the time cap has no
+    // penetration depth (plunge-stats leaves it out of its fits), and its depth at the cap
+    // carries the creep's chaos, not the step's error.
+    let arrested: Vec<&(&RunResult, &RunResult)> = pairs.iter().filter(|(r, q)| r.arrested && q.arrested).collect();
+    let arrested_ref_mean = arrested.iter().map(|(_, q)| q.max_depth_m).sum::<f64>() / arrested.len() as f64;
+    let paired: Vec<f64> = arrested.iter().map(|(r, q)| (r.max_depth_m - q.max_depth_m) / arrested_ref_mean).collect();
     let (paired_mean, paired_ci) = mean_ci(&paired);
     let both_capped: Vec<(f64, f64)> =
         pairs.iter().filter(|(r, q)| !r.arrested && !q.arrested).map(|(r, q)| (r.final_depth_m, q.final_depth_m)).collect();
@@ -201,7 +207,7 @@ fn compare(results: &[RunResult], label: &str, against: &str, speed: f64, diamet
         projectile_diameter_m: diameter,
         steps_per_contact: runs.first().map_or(f64::NAN, |r| r.steps_per_contact),
         runs: runs.len(),
-        pairs: pairs.len(),
+        pairs: arrested.len(),
         mean_max_depth_m: mean,
         ci95_half_width_max_depth_m: ci,
         relative_error: (mean - ref_mean) / ref_mean,
@@ -588,13 +594,14 @@ impl AccuracyCmd {
         let _ = writeln!(
             md,
             "Scene: {}; beds: seeds {}; reference dt = {:.4e} s (N = {:.1}); errors relative to the reference ensemble mean; \
-             bias = mean paired (same-bed) difference with its 95 % CI (Student t over the beds).\n",
+             bias = mean paired (same-bed) difference over the beds where both runs arrested, with its 95 % CI (Student t over \
+             them; a run still sinking at the time cap has no penetration depth).\n",
             self.scene.as_ref().map_or("paper preset".to_string(), |p| p.display().to_string()),
             seed_list(&self.seeds),
             base.time.dt_s,
             base.time.steps_per_contact
         );
-        md += "| setting | d (mm) | v0 (m/s) | beds | mean max depth (mm) ± 95 % CI | bias ± paired 95 % CI | bias shown within ±1 % | within 1 % and reference CI | not arrested | max overlap / r | energy balance error | steps per run | wall time per run (s) | speed-up |\n";
+        md += "| setting | d (mm) | v0 (m/s) | pairs arrested | mean max depth (mm) ± 95 % CI | bias ± paired 95 % CI | bias shown within ±1 % | within 1 % and reference CI | not arrested | max overlap / r | energy balance error | steps per run | wall time per run (s) | speed-up |\n";
         md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
         for r in rows {
             let _ = writeln!(
@@ -728,4 +735,49 @@ fn choose(settings: &[Setting], rows: &[Row]) -> Option<String> {
         })
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(label, _)| label)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(setting: &str, seed: u64, depth_m: f64, arrested: bool) -> RunResult {
+        RunResult {
+            key: format!("{setting}-{seed}"),
+            setting: setting.to_string(),
+            seed,
+            impact_speed_m_per_s: 5.0,
+            projectile_diameter_m: 0.003,
+            dt_s: 1e-7,
+            steps_per_contact: 100.0,
+            max_depth_m: depth_m,
+            final_depth_m: depth_m,
+            arrested,
+            steps: 1,
+            wall_time_s: 1.0,
+            max_overlap_ratio: 0.1,
+            energy_balance_error: 0.0,
+            mean_asleep_fraction: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_bias_pairs_only_beds_where_both_runs_arrested() {
+        // Seeds 1–3 arrest in both; seed 4's reference run is still sinking at the cap, 20 %
+        // deeper at N: it must not move the bias.
+        let results = vec![
+            run("ref", 1, 0.010, true),
+            run("ref", 2, 0.012, true),
+            run("ref", 3, 0.011, true),
+            run("ref", 4, 0.020, false),
+            run("N", 1, 0.0101, true),
+            run("N", 2, 0.0121, true),
+            run("N", 3, 0.0111, true),
+            run("N", 4, 0.024, true),
+        ];
+        let row = compare(&results, "N", "ref", 5.0, 0.003);
+        assert_eq!((row.runs, row.pairs), (4, 3));
+        assert!((row.paired_relative_error - 0.0001 / 0.011).abs() < 1e-12, "{}", row.paired_relative_error);
+        assert_eq!(row.not_arrested, 0);
+    }
 }
