@@ -1,6 +1,6 @@
-//! `plunge sweep --bed-cache DIR`: a bed is kept under the key of its preparation and copied,
-//! not prepared again, by a later sweep whose preparation is the same — whatever its impacts —
-//! and only then; a damaged entry is prepared again.
+//! `--bed-cache DIR` (`plunge sweep`, `plunge accuracy`): a bed is kept under the key of its
+//! preparation and copied, not prepared again, by a later sweep or study whose preparation is
+//! the same — whatever its impacts — and only then; a damaged entry is prepared again.
 
 mod common;
 
@@ -85,6 +85,26 @@ fn a_bed_cache_reuses_a_bed_only_for_the_same_preparation() {
     assert!(stderr.contains("bed cache") && stderr.contains(&seed1.display().to_string()), "{stderr}");
     assert_eq!(state(&bed(&dir, "after-damage", 1)), state(&bed(&dir, "first", 1)));
     assert!(read_bed(&seed1).is_ok(), "the entry was replaced by a whole bed");
+
+    // `plunge accuracy` shares the cache: its base beds are the sweep's.
+    let scene = dir.write("accuracy.scene.toml", &small);
+    run_ok(
+        "accuracy",
+        plunge_cmd(dir.path()).arg("accuracy").arg("--scene").arg(&scene).args(["--seeds", "1,2", "--impact-speeds-m-per-s", "20"]).args([
+            "--steps-per-contact",
+            "25",
+            "--stiffness-factors",
+            "--sleep-steps-per-contact",
+            "--out",
+            "accuracy",
+            "--bed-cache",
+        ]).arg(&cache),
+    );
+    assert_eq!(entries(&cache).len(), 4, "nothing new prepared");
+    for seed in [1, 2] {
+        let bed = dir.join("accuracy").join("beds").join(format!("bed-seed{seed}.mcap"));
+        assert_eq!(std::fs::read(bed).expect("bed"), std::fs::read(self::bed(&dir, "again", seed)).expect("bed"), "seed {seed}");
+    }
 }
 
 #[test]

@@ -24,8 +24,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::pool::{default_workers, run_pool};
-use super::prepare::prepare_and_write;
-use super::record_args::RecordArgs;
+use super::bed_cache::{prepare_bed, BedCache};
 use super::run::load_bed;
 use super::signals;
 
@@ -69,6 +68,10 @@ pub struct AccuracyCmd {
     /// Parallel runs [default: the number of cores].
     #[arg(long)]
     jobs: Option<usize>,
+    /// Copy beds from this bed cache, and keep the ones prepared here in it (as `plunge sweep
+    /// --bed-cache`: a study and a sweep of the same preparation share their beds).
+    #[arg(long, value_name = "DIR")]
+    bed_cache: Option<PathBuf>,
 }
 
 /// One setting: a name and the scene file it runs.
@@ -457,6 +460,7 @@ impl AccuracyCmd {
         let beds_dir = self.out.join("beds");
         std::fs::create_dir_all(&beds_dir).with_context(|| format!("cannot create {}", beds_dir.display()))?;
         let workers = self.jobs.unwrap_or_else(default_workers).max(1);
+        let cache = self.bed_cache.as_deref().map(BedCache::open).transpose()?;
         // One bed per seed and contact law: a bed settled with softer springs would start
         // pre-stressed under stiffer ones. Beds are prepared (or loaded) when a run first needs
         // them, so a long study has whole beds' worth of pairs early.
@@ -476,11 +480,10 @@ impl AccuracyCmd {
                     f.seed = Some(seed);
                     let scene = Scene::try_from(f)?;
                     let path = beds_dir.join(format!("bed-{}seed{seed}.mcap", tags[t].bed_tag));
-                    if path.exists() {
-                        Ok(load_bed(&scene, Some(&path), &beds_dir)?.0)
-                    } else {
-                        Ok(prepare_and_write(&scene, &path, &RecordArgs::default(), false)?.state())
+                    if !path.exists() {
+                        prepare_bed(&scene, &path, cache.as_ref())?;
                     }
+                    Ok(load_bed(&scene, Some(&path), &beds_dir)?.0)
                 };
                 prepare().map_err(|e| plunge_format::command_line::error_text(&e))
             });

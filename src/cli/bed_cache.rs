@@ -20,6 +20,9 @@ use plunge::record::RecorderOptions;
 use plunge::scene::Scene;
 use plunge_format::output::PartialFile;
 
+use super::prepare::prepare_and_write;
+use super::record_args::RecordArgs;
+
 /// A folder of beds named by their keys (`bed-<key>.mcap`).
 #[derive(Debug)]
 pub struct BedCache {
@@ -81,4 +84,24 @@ impl BedCache {
             plunge_format::stderrln!("warning: bed cache: cannot keep {} as {}: {e}", source.display(), cached.display());
         }
     }
+}
+
+/// Prepares `scene`'s bed into `path` as `plunge prepare` records it, or copies it from `cache`
+/// when the cache has it (and keeps it there once prepared).
+pub fn prepare_bed(scene: &Scene, path: &Path, cache: Option<&BedCache>) -> anyhow::Result<()> {
+    let record = RecordArgs::default();
+    let key = match cache {
+        Some(cache) => Some(cache.key(scene, &record.options(RecorderOptions::prepare())?)?),
+        None => None,
+    };
+    if let (Some(cache), Some(key)) = (cache, &key) {
+        if cache.fetch(key, path)? {
+            return Ok(());
+        }
+    }
+    prepare_and_write(scene, path, &record, false)?;
+    if let (Some(cache), Some(key)) = (cache, &key) {
+        cache.keep(key, path);
+    }
+    Ok(())
 }

@@ -10,9 +10,8 @@ use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Ma
 use plunge::run::Impact;
 use plunge_format::output::PartialFile;
 
-use super::bed_cache::BedCache;
+use super::bed_cache::{prepare_bed, BedCache};
 use super::pool::{default_workers, run_pool};
-use super::record_args::RecordArgs;
 use super::run::{load_bed, record_run};
 use super::signals;
 use super::slurm::SlurmArgs;
@@ -62,22 +61,9 @@ fn ensure_bed(job: &SweepJob, cache: Option<&BedCache>) -> anyhow::Result<()> {
     let scene = job_scene(job)?;
     let dir = job.bed.parent().context("bed path has no folder")?;
     std::fs::create_dir_all(dir)?;
-    let record = RecordArgs::default();
-    let key = match cache {
-        Some(cache) => Some(cache.key(&scene, &record.options(plunge::record::RecorderOptions::prepare())?)?),
-        None => None,
-    };
-    if let (Some(cache), Some(key)) = (cache, &key) {
-        if cache.fetch(key, &job.bed)? {
-            return Ok(());
-        }
-    }
     let start = std::time::SystemTime::now();
-    super::prepare::prepare_and_write(&scene, &job.bed, &record, false)?;
+    prepare_bed(&scene, &job.bed, cache)?;
     PartialFile::remove_stale_leftovers(&job.bed, start);
-    if let (Some(cache), Some(key)) = (cache, &key) {
-        cache.keep(key, &job.bed);
-    }
     Ok(())
 }
 
