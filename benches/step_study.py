@@ -77,16 +77,17 @@ class Study:
         """Whether the pair (setting, reference) of `cell` on `bed` counts."""
         return not self.arrested_only or all(self.run[(x, *cell, bed)]["arrested"] for x in (setting, self.reference))
 
-    def depth(self, setting, cell, bed):
-        """The run's max depth (m); NaN where its pair does not count."""
-        run = self.run[(setting, *cell, bed)]
+    def depth(self, which, setting, cell, bed):
+        """The max depth (m) of `which` (the setting or the reference) in its pair with
+        `setting`; NaN where the pair does not count."""
+        run = self.run[(which, *cell, bed)]
         return run["max_depth_m"] if self.counted(setting, cell, bed) else math.nan
 
     def paired(self, setting, cell):
         """Bed → the relative same-bed difference from the reference (over the reference mean)."""
         beds = [b for b in self.beds[setting] if self.counted(setting, cell, b)]
-        ref = np.array([self.depth(self.reference, cell, b) for b in beds])
-        own = np.array([self.depth(setting, cell, b) for b in beds])
+        ref = np.array([self.depth(self.reference, setting, cell, b) for b in beds])
+        own = np.array([self.depth(setting, setting, cell, b) for b in beds])
         return dict(zip(beds, (own - ref) / ref.mean()))
 
 def cell_table(study):
@@ -163,7 +164,7 @@ def exponent_table(study):
         beds = study.beds[s]
         draws = rng.integers(0, len(beds), size=(BOOTSTRAP_RESAMPLES, len(beds)))
         for d in study.sizes:
-            depth = {x: {v: np.array([study.depth(x, (d, v), bed) for bed in beds]) for v in study.speeds} for x in (s, study.reference)}
+            depth = {x: {v: np.array([study.depth(x, s, (d, v), bed) for bed in beds]) for v in study.speeds} for x in (s, study.reference)}
             b = exponent({v: np.nanmean(depth[s][v]) for v in study.speeds})
             b_ref = exponent({v: np.nanmean(depth[study.reference][v]) for v in study.speeds})
             with np.errstate(all="ignore"):

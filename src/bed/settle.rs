@@ -3,8 +3,6 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use glam::DVec2;
-
 use crate::physics::{DiscSpec, Particles, SpringRecord, StepError, StepSink, Stepper, StepperConfig, World};
 use crate::scene::Scene;
 
@@ -120,11 +118,9 @@ pub fn settling_stepper_config(scene: &Scene) -> StepperConfig {
     config
 }
 
-/// When a settling run stops: the settle keys of a scene and its gravity.
+/// When a settling run stops (a scene's `settle` keys).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SettleRule {
-    /// Gravity (m/s²); it must pull the discs down onto the floor.
-    pub gravity_m_per_s2: DVec2,
     /// Settled when the kinetic energy per disc is below this (J) …
     pub kinetic_energy_per_disc_j: f64,
     /// … continuously for this long (s).
@@ -150,7 +146,6 @@ impl Preparation {
     /// The preparation of `scene`'s bed.
     pub fn of(scene: &Scene) -> Result<Preparation, PourError> {
         let rule = SettleRule {
-            gravity_m_per_s2: scene.gravity_m_per_s2,
             kinetic_energy_per_disc_j: scene.settle.kinetic_energy_per_disc_j,
             quiet_time_s: scene.settle.quiet_time_s,
             max_time_s: scene.settle.max_time_s,
@@ -167,8 +162,8 @@ impl Preparation {
     }
 }
 
-/// Settles a poured `world` (from [`Preparation::start`]), showing every step to `sink`, until
-/// it meets `rule` or `interrupt` is set. `progress` is called at every check with the
+/// Settles a poured `world` (from [`Preparation::start`]) under the stepper's gravity, showing
+/// every step to `sink`, until it meets `rule` or `interrupt` is set. `progress` is called at every check with the
 /// simulated time (s) and the kinetic energy per disc (J).
 pub fn settle<S: StepSink>(
     rule: &SettleRule,
@@ -178,12 +173,13 @@ pub fn settle<S: StepSink>(
     interrupt: &AtomicBool,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<SettledBed, PrepareError<S::Error>> {
-    if rule.gravity_m_per_s2.y >= 0.0 {
-        return Err(PrepareError::NoGravity { gravity_m_per_s2: rule.gravity_m_per_s2.to_array() });
+    let gravity_m_per_s2 = stepper.config().gravity_m_per_s2;
+    if gravity_m_per_s2.y >= 0.0 {
+        return Err(PrepareError::NoGravity { gravity_m_per_s2: gravity_m_per_s2.to_array() });
     }
     let top_m = world.particles.position_m.iter().map(|p| p.y).fold(0.0, f64::max);
     // Nothing can be settled before the highest disc could have fallen to the floor.
-    let min_time_s = (2.0 * top_m / rule.gravity_m_per_s2.length().max(f64::MIN_POSITIVE)).sqrt();
+    let min_time_s = (2.0 * top_m / gravity_m_per_s2.length().max(f64::MIN_POSITIVE)).sqrt();
     let dt_s = stepper.config().dt_s;
     let count = world.particles.len() as f64;
     let threshold_j = rule.kinetic_energy_per_disc_j;

@@ -1,13 +1,13 @@
-//! The bed cache (`plunge sweep --bed-cache DIR`): settled beds kept under the key of what
-//! their preparation computes from, so a sweep whose bed some earlier sweep already prepared,
-//! with this very program, copies it instead of settling it again.
+//! The bed cache (`--bed-cache DIR` of `plunge sweep` and `plunge accuracy`): settled beds kept
+//! under the key of what their preparation computes from, so a sweep or study whose bed an
+//! earlier one already prepared, with this very program, copies it instead of settling it again.
 //!
 //! A bed's key is the SHA-256 of the program's own bytes, the bed recording's options and the
 //! bed's [`Preparation`] (starting discs, settling stepper, stop rule: everything the settling
 //! run reads). Equal keys give the same bed bits (the simulator is deterministic); a scene key
 //! that changes the bed changes the preparation, so it cannot be left out of the key by
 //! mistake. Hashing the program makes a rebuild start afresh: conservative, never stale. A
-//! cached file keeps the metadata of the sweep that prepared it (its scene, with that sweep's
+//! cached file keeps the metadata of the command that prepared it (its scene, with that sweep's
 //! first projectile and speed, which played no part in the bed).
 
 use std::path::{Path, PathBuf};

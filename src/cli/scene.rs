@@ -38,8 +38,9 @@ impl SceneCmd {
             expected_overlap_over_grain_radius: overlap / r,
             stiffness_for_10_percent_n_per_m: d.effective_mass_kg * (v / target).powi(2),
         };
+        let step_advice = plunge::scene::step_study::advice(&scene);
         if self.json {
-            let out = serde_json::json!({ "scene": scene, "overlap_advice": advice });
+            let out = serde_json::json!({ "scene": scene, "overlap_advice": advice, "step_study": step_advice });
             plunge_format::stdoutln!("{}", serde_json::to_string_pretty(&out)?);
             return Ok(());
         }
@@ -100,6 +101,7 @@ impl SceneCmd {
             );
         }
         plunge_format::stdoutln!("{}", super::scene_args::step_line("impact step", &scene.time));
+        plunge_format::stdoutln!("{}", step_advice.line());
         plunge_format::stdoutln!("{}", super::scene_args::step_line("settle step", &scene.settle.step));
         plunge_format::stdoutln!(
             "expected projectile–bed overlap at {v} m/s: {:.4e} m = {:.2} grain radii; k_n for 10 % of a radius: {:.4e} N/m ({:.0}× the scene's)",

@@ -5,6 +5,7 @@ pub mod derived;
 pub mod error;
 pub mod file;
 pub mod preset;
+pub mod step_study;
 mod cost;
 mod validate;
 
