@@ -90,18 +90,14 @@ impl BedCache {
 /// when the cache has it (and keeps it there once prepared).
 pub fn prepare_bed(scene: &Scene, path: &Path, cache: Option<&BedCache>) -> anyhow::Result<()> {
     let record = RecordArgs::default();
-    let key = match cache {
-        Some(cache) => Some(cache.key(scene, &record.options(RecorderOptions::prepare())?)?),
-        None => None,
+    let Some(cache) = cache else {
+        prepare_and_write(scene, path, &record, false)?;
+        return Ok(());
     };
-    if let (Some(cache), Some(key)) = (cache, &key) {
-        if cache.fetch(key, path)? {
-            return Ok(());
-        }
-    }
-    prepare_and_write(scene, path, &record, false)?;
-    if let (Some(cache), Some(key)) = (cache, &key) {
-        cache.keep(key, path);
+    let key = cache.key(scene, &record.options(RecorderOptions::prepare())?)?;
+    if !cache.fetch(&key, path)? {
+        prepare_and_write(scene, path, &record, false)?;
+        cache.keep(&key, path);
     }
     Ok(())
 }
