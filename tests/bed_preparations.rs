@@ -158,7 +158,7 @@ fn the_preparation_friction_acts_during_settling_only() {
     let config = settling_stepper_config(&rough);
     assert_eq!((config.laws.bed_bed.friction_coefficient, config.laws.wall.friction_coefficient), (0.5, 0.3));
     let impact = impact_stepper_config(&rough);
-    assert_eq!(impact.laws, plain.laws, "the impact keeps the scene's contacts");
+    assert_eq!(impact.laws, plain.contact.laws, "the impact keeps the scene's contacts");
     let stop = AtomicBool::new(false);
     let settled = |s: &Scene| prepare(s, &stop, |_, _| {}).expect("settles").state();
     let (a, b, c) = (settled(&plain), settled(&explicit), settled(&rough));

@@ -775,8 +775,8 @@ fn grain_sized_projectile_completes_and_its_ledger_closes_to_first_order() {
 fn contacts_1000x_stiffer_with_auto_dt_complete_and_the_ledger_closes_to_first_order() {
     let paper = scene_of(&scene_toml(|_| {}));
     let stiffen = |t: &mut toml::Table| {
-        set(t, "contact.bed_bed", "normal_stiffness_n_per_m", 1000.0 * paper.laws.bed_bed.normal_stiffness_n_per_m);
-        set(t, "contact.wall", "normal_stiffness_n_per_m", 1000.0 * paper.laws.wall.normal_stiffness_n_per_m);
+        set(t, "contact.bed_bed", "normal_stiffness_n_per_m", 1000.0 * paper.contact.laws.bed_bed.normal_stiffness_n_per_m);
+        set(t, "contact.wall", "normal_stiffness_n_per_m", 1000.0 * paper.contact.laws.wall.normal_stiffness_n_per_m);
     };
     let stiff = scene_of(&scene_toml(stiffen));
     // √1000 from the spring, a little more as the damping ratio falls from 0.48 to 0.015.

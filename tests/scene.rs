@@ -72,8 +72,8 @@ fn paper_preset_is_table_1_dimensionless() {
     let tol = 1e-9;
     let k = stiffness_scale();
     let c = damping_scale();
-    let pp = &s.laws.bed_bed;
-    let pw = &s.laws.wall;
+    let pp = &s.contact.laws.bed_bed;
+    let pw = &s.contact.laws.wall;
 
     assert_rel(pp.normal_stiffness_n_per_m / k, 1.266e5, tol, "k_n,pp/(ρ g d²)");
     assert_rel(pp.normal_damping_n_s_per_m / c, 2.127e2, tol, "c_n,pp/(ρ g^½ d^2.5)");
@@ -84,7 +84,7 @@ fn paper_preset_is_table_1_dimensionless() {
     assert_rel(pw.tangential_stiffness_n_per_m / k, 3.006e4, tol, "k_t,pw/(ρ g d²)");
     assert_rel(pw.friction_coefficient, 0.1, tol, "μ_pw");
     // Projectile–bed contacts use the bed–bed law in the paper.
-    assert_eq!(s.laws.projectile_bed, s.laws.bed_bed);
+    assert_eq!(s.contact.laws.projectile_bed, s.contact.laws.bed_bed);
 
     // Gravity: straight down, |g| = g (the table's 0.8 read as a misprint for 1).
     assert_eq!(s.gravity_m_per_s2.x, 0.0, "gravity has no x component");
@@ -320,7 +320,7 @@ fn overriding_one_field_keeps_the_rest_of_the_preset() {
 
     // Inside a nested table, the sibling fields survive too.
     let mut expected = paper();
-    expected.laws.wall.friction_coefficient = 0.3;
+    expected.contact.laws.wall.friction_coefficient = 0.3;
     // The preparation's wall friction follows the contact's when the scene does not set it.
     expected.settle.wall_friction_coefficient = 0.3;
     let wall = expected.effective_file.contact.as_mut().and_then(|c| c.wall.as_mut()).expect("wall law");
@@ -400,7 +400,7 @@ fn small_fixture_validates() {
     assert_rel(s.time.dt_s, s.derived.shortest_contact_time_s() / 50.0, 1e-12, "small dt");
     assert_eq!(s.stop.time_cap_s, 0.002);
     // The bed's material is still the paper's.
-    assert_eq!(s.laws, paper().laws);
+    assert_eq!(s.contact.laws, paper().contact.laws);
 }
 
 #[test]
@@ -452,4 +452,34 @@ fn a_box_of_absurd_width_is_invalid_before_any_pour() {
     }
     // A million diameters is the bound: a metre-wide box of millimetre discs is a scene.
     scene("[box]\nwidth_m = 1.0\n").expect("1 m wide box");
+}
+
+/// `contact.stiffness_factor = f`: every stiffness × f and normal damping × √f, so that every
+/// pair's contact time is × f^−½ (ω₀ ∝ √(k/m), β ∝ c/m) and its restitution and damping ratio
+/// are unchanged; the projectile's own law is scaled too.
+#[test]
+fn the_stiffness_factor_scales_contact_times_and_keeps_restitution() {
+    let soft = scene("[projectile.contact]\nfriction_coefficient = 0.4\nnormal_stiffness_n_per_m = 2000.0\n").unwrap();
+    for f in [4.0, 256.0, 0.25] {
+        let stiff = scene(&format!(
+            "[contact]\nstiffness_factor = {f}\n[projectile.contact]\nfriction_coefficient = 0.4\nnormal_stiffness_n_per_m = 2000.0\n"
+        ))
+        .unwrap();
+        assert_eq!(stiff.contact.stiffness_factor, f);
+        let laws = |s: &Scene| [s.contact.laws.bed_bed, s.contact.laws.projectile_bed, s.contact.laws.wall];
+        for (a, b) in laws(&soft).iter().zip(laws(&stiff)) {
+            assert_eq!(b.normal_stiffness_n_per_m, a.normal_stiffness_n_per_m * f);
+            assert_eq!(b.tangential_stiffness_n_per_m, a.tangential_stiffness_n_per_m * f);
+            assert_eq!(b.normal_damping_n_s_per_m, a.normal_damping_n_s_per_m * f.sqrt());
+            assert_eq!(b.friction_coefficient, a.friction_coefficient);
+        }
+        for ((name, a), (_, b)) in soft.derived.named().iter().zip(stiff.derived.named()) {
+            assert_rel(b.contact_time_s, a.contact_time_s / f.sqrt(), 1e-12, &format!("{name} contact time at f = {f}"));
+            assert_rel(b.restitution, a.restitution, 1e-12, &format!("{name} restitution at f = {f}"));
+            assert_rel(b.damping_ratio, a.damping_ratio, 1e-12, &format!("{name} damping ratio at f = {f}"));
+        }
+    }
+    assert_invalid("[contact]\nstiffness_factor = 0.0\n", "contact.stiffness_factor", &["> 0"]);
+    // Without it the preset's laws are Table 1's, unscaled.
+    assert_eq!(paper().contact.stiffness_factor, 1.0);
 }

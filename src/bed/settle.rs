@@ -86,7 +86,7 @@ pub fn stepper_config(scene: &Scene, dt_s: f64) -> StepperConfig {
         dt_s,
         gravity_m_per_s2: scene.gravity_m_per_s2,
         skin_m: scene.skin_m,
-        laws: scene.laws,
+        laws: scene.contact.laws,
         options: scene.options,
         walls: scene.walls(),
         parallel_min_discs: crate::physics::stepper::PARALLEL_MIN_DISCS,
@@ -110,11 +110,14 @@ pub fn starting_discs(scene: &Scene) -> Result<Vec<DiscSpec>, PourError> {
 
 /// The stepper configuration of `scene`'s settling run: its settling step, and the
 /// preparation's friction coefficients (`settle.bed_bed_friction_coefficient`,
-/// `settle.wall_friction_coefficient`) in place of the contacts' own.
+/// `settle.wall_friction_coefficient`) in place of the contacts' own. A bed settles without
+/// its projectile, so the projectile's law is set to the bed's: a scene that differs only in
+/// its projectile's contact has the same preparation (and shares its beds in a bed cache).
 pub fn settling_stepper_config(scene: &Scene) -> StepperConfig {
     let mut config = stepper_config(scene, scene.settle.step.dt_s);
     config.laws.bed_bed.friction_coefficient = scene.settle.bed_bed_friction_coefficient;
     config.laws.wall.friction_coefficient = scene.settle.wall_friction_coefficient;
+    config.laws.projectile_bed = config.laws.bed_bed;
     config
 }
 

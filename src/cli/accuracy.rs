@@ -13,8 +13,8 @@ use std::sync::{Mutex, OnceLock};
 use anyhow::Context;
 use plunge::bed::BedState;
 use plunge::run::{Impact, RunSummary, StopReason};
-use plunge::scene::file::{LawFile, ProjectileFile, SceneFile, SleepFile, TimeFile};
-use plunge::scene::{Scene, SceneError};
+use plunge::scene::file::{ContactsFile, ProjectileFile, SceneFile, SleepFile, TimeFile};
+use plunge::scene::Scene;
 use plunge_format::output::PartialFile;
 use plunge_tools::plot::{loglog_curves, Curve};
 use plunge_tools::stats::{percentile_interval, power_law, t95, Interval, BOOTSTRAP_RESAMPLES};
@@ -34,6 +34,10 @@ pub struct AccuracyCmd {
     /// Base scene TOML [default: the `paper` preset]; its own dt is the reference setting.
     #[arg(long)]
     scene: Option<PathBuf>,
+    /// Set a field of the base scene by its dotted name (`--set contact.bed_bed.friction_coefficient=0.3`),
+    /// as `plunge run --set` does. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// Bed seeds of the ensemble.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5")]
     seeds: Vec<u64>,
@@ -392,17 +396,9 @@ impl AccuracyCmd {
         }
         for &f in &self.stiffness_factors {
             let mut stiff = with_time(TimeFile { steps_per_contact: Some(self.stiffness_steps_per_contact), ..TimeFile::default() });
-            let scale = |law: &mut Option<LawFile>| {
-                if let Some(law) = law {
-                    law.normal_stiffness_n_per_m = law.normal_stiffness_n_per_m.map(|k| k * f);
-                    law.tangential_stiffness_n_per_m = law.tangential_stiffness_n_per_m.map(|k| k * f);
-                    law.normal_damping_n_s_per_m = law.normal_damping_n_s_per_m.map(|c| c * f.sqrt());
-                }
-            };
-            if let Some(contact) = &mut stiff.contact {
-                scale(&mut contact.bed_bed);
-                scale(&mut contact.wall);
-            }
+            // On top of the base scene's own factor: every law, the projectile's included.
+            let contact = stiff.contact.get_or_insert_with(ContactsFile::default);
+            contact.stiffness_factor = Some(base.contact.stiffness_factor * f);
             settings.push(Setting {
                 label: format!("k × {f}, N = {}", self.stiffness_steps_per_contact),
                 is_time_step: false,
@@ -426,13 +422,12 @@ impl AccuracyCmd {
     }
 
     pub fn run(self) -> anyhow::Result<()> {
-        let base_file: SceneFile = match &self.scene {
-            Some(path) => {
-                let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-                toml::from_str(&text).map_err(|e| SceneError::Parse { path: path.display().to_string(), message: e.to_string() })?
-            }
-            None => SceneFile::default(),
-        };
+        let overrides: Vec<plunge::scene::settings::Setting> = self
+            .set
+            .iter()
+            .map(|text| plunge::scene::settings::Setting::parse(text).with_context(|| format!("--set {text}")))
+            .collect::<anyhow::Result<_>>()?;
+        let base_file = plunge::scene::settings::apply(SceneFile::read(self.scene.as_deref())?, &overrides)?;
         let base = Scene::try_from(base_file.clone())?;
         let settings = self.settings(&base);
         let diameters = self.diameters(&base);

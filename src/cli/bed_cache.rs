@@ -10,7 +10,9 @@
 //! cached file keeps the metadata of the command that prepared it (its scene, with that sweep's
 //! first projectile and speed, which played no part in the bed).
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use anyhow::Context;
 use plunge::bed::settle::Preparation;
@@ -29,6 +31,9 @@ pub struct BedCache {
     dir: PathBuf,
     /// SHA-256 of this program's executable.
     program_sha256: String,
+    /// One lock per key being prepared here, so that the workers of one sweep wanting the same
+    /// bed (combinations of `[vary]` with one preparation) settle it once and copy it.
+    preparing: Mutex<HashMap<String, Arc<Mutex<()>>>>,
 }
 
 impl BedCache {
@@ -38,7 +43,7 @@ impl BedCache {
         let dir = dir.canonicalize().with_context(|| format!("--bed-cache: cannot resolve {}", dir.display()))?;
         let program = std::env::current_exe().context("--bed-cache: cannot find this executable")?;
         let program_sha256 = file_sha256(&program).with_context(|| format!("--bed-cache: cannot read {}", program.display()))?;
-        Ok(BedCache { dir, program_sha256 })
+        Ok(BedCache { dir, program_sha256, preparing: Mutex::default() })
     }
 
     /// The cache's folder (absolute).
@@ -95,6 +100,8 @@ pub fn prepare_bed(scene: &Scene, path: &Path, cache: Option<&BedCache>) -> anyh
         return Ok(());
     };
     let key = cache.key(scene, &record.options(RecorderOptions::prepare())?)?;
+    let lock = Arc::clone(cache.preparing.lock().unwrap_or_else(|e| e.into_inner()).entry(key.clone()).or_default());
+    let _preparing = lock.lock().unwrap_or_else(|e| e.into_inner());
     if !cache.fetch(&key, path)? {
         prepare_and_write(scene, path, &record, false)?;
         cache.keep(&key, path);

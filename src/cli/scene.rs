@@ -72,7 +72,7 @@ impl SceneCmd {
             g.y
         );
         plunge_format::stdoutln!("{:<16} {:>12} {:>14} {:>12} {:>8}", "contact", "k_n_N/m", "c_n_N·s/m", "k_t_N/m", "mu");
-        let laws = &scene.laws;
+        let laws = &scene.contact.laws;
         for (name, law) in [("bed_bed", &laws.bed_bed), ("projectile_bed", &laws.projectile_bed), ("wall", &laws.wall)] {
             plunge_format::stdoutln!(
                 "{:<16} {:>12.6e} {:>14.6e} {:>12.6e} {:>8}",
@@ -108,7 +108,7 @@ impl SceneCmd {
             advice.expected_overlap_m,
             advice.expected_overlap_over_grain_radius,
             advice.stiffness_for_10_percent_n_per_m,
-            advice.stiffness_for_10_percent_n_per_m / scene.laws.projectile_bed.normal_stiffness_n_per_m
+            advice.stiffness_for_10_percent_n_per_m / scene.contact.laws.projectile_bed.normal_stiffness_n_per_m
         );
         Ok(())
     }

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use plunge::scene::file::{ProjectileFile, SceneFile, StopFile};
-use plunge::scene::{Scene, SceneError};
+use plunge::scene::settings::{self, Setting};
+use plunge::scene::Scene;
 
 /// Which scene to use: a file (or the `paper` preset) and the seed of its bed.
 #[derive(clap::Args, Debug, Clone)]
@@ -16,6 +17,12 @@ pub struct SceneChoice {
     /// Bed seed (overrides `seed`).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Set any scene field by its dotted name, as the scene file and the recorded `scene`
+    /// metadata spell it (units in the name): `--set contact.bed_bed.friction_coefficient=0.3`,
+    /// `--set contact.stiffness_factor=16`, `--set settle.protocol=lattice_drop`. Repeatable;
+    /// applied after the scene file, in order; VALUE is read and validated as the file's would be.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// Flags that override the impact's fields of the scene.
@@ -51,16 +58,14 @@ impl SceneChoice {
         self.load_with(None)
     }
 
+    /// The `--set` settings, parsed.
+    pub fn settings(&self) -> anyhow::Result<Vec<Setting>> {
+        self.set.iter().map(|text| Setting::parse(text).with_context(|| format!("--set {text}"))).collect()
+    }
+
     fn load_with(&self, impact: Option<&ImpactOverrides>) -> anyhow::Result<Scene> {
-        let mut file: SceneFile = match &self.scene {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("cannot read scene file {}", path.display()))?;
-                toml::from_str(&text)
-                    .map_err(|e| SceneError::Parse { path: path.display().to_string(), message: e.to_string() })?
-            }
-            None => SceneFile::default(),
-        };
+        let settings = self.settings()?;
+        let mut file = settings::apply(SceneFile::read(self.scene.as_deref())?, &settings)?;
         if let Some(seed) = self.seed {
             file.seed = Some(seed);
         }

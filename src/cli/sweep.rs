@@ -8,6 +8,9 @@ use std::sync::OnceLock;
 use anyhow::Context;
 use plunge::run::sweep::{check_distinct_outputs, distinct_beds, failure_note, Manifest, SweepFile, SweepJob};
 use plunge::run::Impact;
+use plunge::scene::file::SceneFile;
+use plunge::scene::settings::{self, Setting};
+use plunge::scene::Scene;
 use plunge_format::output::PartialFile;
 
 use super::bed_cache::{prepare_bed, BedCache};
@@ -44,8 +47,15 @@ pub struct SweepCmd {
     /// the starting discs, the settling stepper and stop rule), and copy a bed from it instead
     /// of preparing it again when another sweep, or this one before, already did. The Slurm
     /// scripts pass it on.
+    /// With a sweep file that has `[vary]`, the cache defaults to OUT/bed-cache, so that the
+    /// combinations whose preparation agrees share their beds.
     #[arg(long, value_name = "DIR")]
     bed_cache: Option<PathBuf>,
+    /// Set a scene field of every job by its dotted name (`--set contact.stiffness_factor=16`),
+    /// as `plunge run --set` does; applied before the job's `[vary]` values. Repeatable; written
+    /// into the manifest with the sweep file.
+    #[arg(long = "set", value_name = "KEY=VALUE", requires = "sweep")]
+    set: Vec<String>,
     #[command(flatten)]
     slurm: SlurmArgs,
 }
@@ -65,6 +75,25 @@ fn ensure_bed(job: &SweepJob, cache: Option<&BedCache>) -> anyhow::Result<()> {
     prepare_bed(&scene, &job.bed, cache)?;
     PartialFile::remove_stale_leftovers(&job.bed, start);
     Ok(())
+}
+
+/// The first job of each distinct list of settings, in manifest order.
+fn distinct_settings(jobs: &[SweepJob]) -> Vec<&SweepJob> {
+    let mut firsts: Vec<&SweepJob> = Vec::new();
+    for job in jobs {
+        if !firsts.iter().any(|f| f.settings == job.settings) {
+            firsts.push(job);
+        }
+    }
+    firsts
+}
+
+/// Settings as `KEY=VALUE, …` (or "no settings").
+fn describe_settings(settings: &[Setting]) -> String {
+    if settings.is_empty() {
+        return "no settings".into();
+    }
+    settings.iter().map(Setting::to_string).collect::<Vec<_>>().join(", ")
 }
 
 /// Refuses to start more work after Ctrl-C.
@@ -136,9 +165,17 @@ impl SweepCmd {
     pub fn run(self) -> anyhow::Result<()> {
         std::fs::create_dir_all(&self.out).with_context(|| format!("cannot create {}", self.out.display()))?;
         let out = self.out.canonicalize()?;
+        let settings: Vec<Setting> =
+            self.set.iter().map(|text| Setting::parse(text).with_context(|| format!("--set {text}"))).collect::<anyhow::Result<_>>()?;
         let jobs = match &self.sweep {
             Some(path) => {
-                let jobs = SweepFile::from_path(path)?.jobs(&out);
+                let jobs = SweepFile::from_path(path)?.jobs(&out, &settings);
+                // The sweep's scene with each `[vary]` combination (and `--set`) is valid before
+                // anything is written or run; a job's own bad projectile or speed fails that job.
+                for job in distinct_settings(&jobs) {
+                    let file = settings::apply(SceneFile::read(job.scene.as_deref())?, &job.settings)?;
+                    Scene::try_from(file).with_context(|| format!("the sweep's scene with {}", describe_settings(&job.settings)))?;
+                }
                 // Checked before the manifest is written, so a bad sweep file leaves the old one.
                 check_distinct_outputs(&jobs)?;
                 Manifest::write(&out, &jobs).with_context(|| format!("cannot write {}", Manifest::path(&out).display()))?;
@@ -150,7 +187,9 @@ impl SweepCmd {
                 jobs
             }
         };
-        let cache = self.bed_cache.as_deref().map(BedCache::open).transpose()?;
+        let varies = jobs.iter().any(|j| !j.combination.is_empty());
+        let cache_dir = self.bed_cache.clone().or_else(|| varies.then(|| out.join("bed-cache")));
+        let cache = cache_dir.as_deref().map(BedCache::open).transpose()?;
         let cache = cache.as_ref();
         if let Some(task) = self.task {
             let job = jobs.get(task).with_context(|| format!("--task {task}: the manifest has {} lines", jobs.len()))?;
@@ -207,7 +246,15 @@ impl SweepCmd {
         // for it instead of preparing it too (only a failed bed is tried again, by its runs).
         let prepared: Vec<OnceLock<()>> = beds.iter().map(|_| OnceLock::new()).collect();
         let bed_of: Vec<usize> = jobs.iter().map(|j| beds.iter().position(|b| b.bed == j.bed).expect("every job's bed is listed")).collect();
-        let tasks: Vec<Task> = (0..beds.len()).map(Task::Bed).chain((0..jobs.len()).map(Task::Impact)).collect();
+        // With `[vary]`, one combination after the other (its beds, then its impacts), so that a
+        // stopped sweep leaves whole combinations behind it.
+        let combination_of = |job: &SweepJob| jobs.iter().position(|j| j.combination == job.combination).unwrap_or(0);
+        let mut tasks: Vec<(usize, Task)> = (0..beds.len())
+            .map(|k| (combination_of(beds[k]), Task::Bed(k)))
+            .chain((0..jobs.len()).map(|j| (combination_of(&jobs[j]), Task::Impact(j))))
+            .collect();
+        tasks.sort_by_key(|(combination, task)| (*combination, matches!(task, Task::Impact(_))));
+        let tasks: Vec<Task> = tasks.into_iter().map(|(_, task)| task).collect();
         bar.set_message("beds, then impacts");
         let results = run_pool(&tasks, workers, |task| match *task {
             Task::Bed(k) => {
@@ -226,7 +273,8 @@ impl SweepCmd {
         failures.sort_unstable();
         failures.dedup();
         if failures.is_empty() {
-            plunge_format::stderrln!("all {} jobs done; analyse with: plunge-stats {}/runs/*.mcap", jobs.len(), out.display());
+            let runs = if jobs.iter().any(|j| !j.combination.is_empty()) { "*/runs" } else { "runs" };
+            plunge_format::stderrln!("all {} jobs done; analyse with: plunge-stats --compare {}/{runs}/*.mcap", jobs.len(), out.display());
             Ok(())
         } else {
             anyhow::bail!("{} of {} jobs failed (tasks {:?}); rerun the sweep to retry them", failures.len(), jobs.len(), failures)

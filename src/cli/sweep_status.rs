@@ -9,9 +9,9 @@ use plunge_format::output::PartialFile;
 use plunge::record::metadata::{OUTCOME, STOP_REASON};
 use plunge::record::read::read_bed;
 use plunge::run::StopReason;
-use anyhow::Context;
 use plunge::record::metadata::flatten;
-use plunge::scene::{file::ProjectileFile, Scene, SceneError, SceneFile};
+use plunge::scene::settings;
+use plunge::scene::{file::ProjectileFile, Scene, SceneFile};
 use plunge_schemas::metadata::{RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED};
 use plunge_tools::provenance::{scene_difference, Metadata};
 use plunge_format::recording::Recording;
@@ -29,13 +29,7 @@ pub enum RunState {
 
 /// The scene of one job.
 pub fn job_scene(job: &SweepJob) -> anyhow::Result<Scene> {
-    let mut file: SceneFile = match &job.scene {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-            toml::from_str(&text).map_err(|e| SceneError::Parse { path: path.display().to_string(), message: e.to_string() })?
-        }
-        None => SceneFile::default(),
-    };
+    let mut file = settings::apply(SceneFile::read(job.scene.as_deref())?, &job.settings)?;
     file.seed = Some(job.seed);
     let p = file.projectile.get_or_insert_with(ProjectileFile::default);
     p.impact_speed_m_per_s = Some(job.impact_speed_m_per_s);
@@ -182,6 +176,25 @@ impl SweepStatus {
             self.beds_done,
             self.beds
         );
+        // Per `[vary]` combination, in manifest order.
+        let mut combinations: Vec<&[plunge::scene::settings::Setting]> = Vec::new();
+        for job in jobs.iter().filter(|j| !j.combination.is_empty()) {
+            if !combinations.contains(&job.combination.as_slice()) {
+                combinations.push(&job.combination);
+            }
+        }
+        for combination in combinations {
+            let tasks: Vec<usize> = jobs.iter().filter(|j| j.combination == combination).map(|j| j.task).collect();
+            let failed = self.failed.iter().filter(|(t, _)| tasks.contains(t)).count();
+            let missing = self.missing.iter().filter(|t| tasks.contains(t)).count();
+            let _ = writeln!(
+                text,
+                "  {}: {} runs: {} done, {failed} failed, {missing} missing",
+                plunge::run::names::combination_folder_name(combination),
+                tasks.len(),
+                tasks.len() - failed - missing
+            );
+        }
         for (task, why) in &self.failed {
             let _ = writeln!(text, "failed: task {task} ({}): {why}", jobs[*task].output.display());
         }

@@ -18,6 +18,21 @@ pub fn bed_file_name(seed: u64) -> String {
     format!("bed-seed{seed}.mcap")
 }
 
+/// The folder of a sweep's `[vary]` combination: `key=value` per key, joined by `,`
+/// (`contact.stiffness_factor=16,settle.protocol=pour`), characters a file name should not
+/// hold replaced by `_`.
+pub fn combination_folder_name(combination: &[crate::scene::settings::Setting]) -> String {
+    let part = |s: &crate::scene::settings::Setting| {
+        let value = match &s.value {
+            toml::Value::String(text) => text.clone(),
+            other => other.to_string(),
+        };
+        let safe = |c: char| if c.is_ascii_alphanumeric() || "._+-".contains(c) { c } else { '_' };
+        format!("{}={}", s.key, value.chars().map(safe).collect::<String>())
+    };
+    combination.iter().map(part).collect::<Vec<_>>().join(",")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -27,5 +42,8 @@ mod tests {
         assert_eq!(impact_file_name(1, None, None, 35.0), "run-seed1-v35mps.mcap");
         assert_eq!(impact_file_name(2, Some(0.004), Some(2500.0), 5.0), "run-seed2-D4mm-rho2500-v5mps.mcap");
         assert_eq!(bed_file_name(3), "bed-seed3.mcap");
+        let setting = |k: &str, v: toml::Value| crate::scene::settings::Setting::new(k, v).unwrap();
+        let combination = [setting("contact.stiffness_factor", toml::Value::Integer(16)), setting("settle.protocol", "lattice drop".into())];
+        assert_eq!(combination_folder_name(&combination), "contact.stiffness_factor=16,settle.protocol=lattice_drop");
     }
 }

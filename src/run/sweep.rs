@@ -1,12 +1,15 @@
-//! Sweeps: a grid of impact speeds × projectile diameters × densities × bed seeds, expanded
-//! into a manifest of self-contained jobs (one per line), so any job can run alone — on a
-//! local pool or as one task of a batch array.
+//! Sweeps: a grid of impact speeds × projectile diameters × densities × bed seeds, times the
+//! product of any scene keys' values (`[vary]`), expanded into a manifest of self-contained
+//! jobs (one per line), so any job can run alone — on a local pool or as one task of a batch
+//! array.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::names::{bed_file_name, impact_file_name};
+use super::names::{bed_file_name, combination_folder_name, impact_file_name};
+use crate::scene::settings::Setting;
 
 /// A sweep file (TOML). Paths are relative to the sweep file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -27,6 +30,11 @@ pub struct SweepFile {
     /// What each run records: `"analysis"` (the default) or `"full"`.
     #[serde(default)]
     pub recording: SweepRecording,
+    /// Scene keys to vary, each with its values (`"contact.stiffness_factor" = [1, 4, 16]`): the
+    /// sweep runs every combination with its other axes, each combination in its own folder
+    /// named by its values (its own experiment), keys in name order.
+    #[serde(default)]
+    pub vary: BTreeMap<String, Vec<toml::Value>>,
 }
 
 /// What each run of a sweep records.
@@ -76,6 +84,14 @@ pub struct SweepJob {
     /// What the run records.
     #[serde(default = "SweepRecording::before_the_choice")]
     pub recording: SweepRecording,
+    /// Scene fields set on top of the scene file, in order: the sweep's `--set`, then the
+    /// job's `[vary]` combination.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub settings: Vec<Setting>,
+    /// The job's `[vary]` combination (the keys that vary and their values here); empty
+    /// without `[vary]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub combination: Vec<Setting>,
     /// The bed recording this job uses (shared by the jobs of its seed).
     pub bed: PathBuf,
     /// The job's recording.
@@ -144,34 +160,79 @@ impl SweepFile {
         distinct("projectile_diameters_m", &file.projectile_diameters_m)?;
         distinct("projectile_densities_kg_per_m3", &file.projectile_densities_kg_per_m3)?;
         distinct("seeds", &file.seeds)?;
+        for (key, values) in &file.vary {
+            let invalid = |reason: String| SweepError::Invalid { field: "vary", reason: format!("`{key}`: {reason}") };
+            Setting::new(key, toml::Value::Boolean(false)).map_err(|e| invalid(e.to_string()))?;
+            if values.is_empty() {
+                return Err(invalid("must list at least one value".into()));
+            }
+            distinct_values(key, values)?;
+        }
         Ok(file)
     }
 
-    /// The jobs, seed-major (every impact on one bed together), with outputs under `out`.
-    pub fn jobs(&self, out: &Path) -> Vec<SweepJob> {
+    /// Every combination of the `[vary]` values, keys in name order, the last key fastest; one
+    /// empty combination without `[vary]`.
+    pub fn combinations(&self) -> Vec<Vec<Setting>> {
+        let mut combinations: Vec<Vec<Setting>> = vec![Vec::new()];
+        for (key, values) in &self.vary {
+            combinations = combinations
+                .into_iter()
+                .flat_map(|base| {
+                    values.iter().map(move |value| {
+                        let mut next = base.clone();
+                        next.push(Setting { key: key.clone(), value: value.clone() });
+                        next
+                    })
+                })
+                .collect();
+        }
+        combinations
+    }
+
+    /// The jobs, combination-major then seed-major (every impact on one bed together), with
+    /// outputs under `out` (under `out/<combination>/` with `[vary]`); `settings` (the
+    /// command line's `--set`) apply to every job, before its combination.
+    pub fn jobs(&self, out: &Path, settings: &[Setting]) -> Vec<SweepJob> {
         let optional = |v: &[f64]| if v.is_empty() { vec![None] } else { v.iter().map(|x| Some(*x)).collect() };
         let mut jobs = Vec::new();
-        for &seed in &self.seeds {
-            for diameter in optional(&self.projectile_diameters_m) {
-                for density in optional(&self.projectile_densities_kg_per_m3) {
-                    for &speed in &self.impact_speeds_m_per_s {
-                        jobs.push(SweepJob {
-                            task: jobs.len(),
-                            scene: self.scene.clone(),
-                            seed,
-                            impact_speed_m_per_s: speed,
-                            projectile_diameter_m: diameter,
-                            projectile_density_kg_per_m3: density,
-                            recording: self.recording,
-                            bed: out.join("beds").join(bed_file_name(seed)),
-                            output: out.join("runs").join(impact_file_name(seed, diameter, density, speed)),
-                        });
+        for combination in self.combinations() {
+            let folder = if combination.is_empty() { out.to_path_buf() } else { out.join(combination_folder_name(&combination)) };
+            let job_settings: Vec<Setting> = settings.iter().chain(&combination).cloned().collect();
+            for &seed in &self.seeds {
+                for diameter in optional(&self.projectile_diameters_m) {
+                    for density in optional(&self.projectile_densities_kg_per_m3) {
+                        for &speed in &self.impact_speeds_m_per_s {
+                            jobs.push(SweepJob {
+                                task: jobs.len(),
+                                scene: self.scene.clone(),
+                                seed,
+                                impact_speed_m_per_s: speed,
+                                projectile_diameter_m: diameter,
+                                projectile_density_kg_per_m3: density,
+                                recording: self.recording,
+                                settings: job_settings.clone(),
+                                combination: combination.clone(),
+                                bed: folder.join("beds").join(bed_file_name(seed)),
+                                output: folder.join("runs").join(impact_file_name(seed, diameter, density, speed)),
+                            });
+                        }
                     }
                 }
             }
         }
         jobs
     }
+}
+
+/// Refuses a `[vary]` list with a value twice.
+fn distinct_values(key: &str, values: &[toml::Value]) -> Result<(), SweepError> {
+    for (k, v) in values.iter().enumerate() {
+        if values[..k].contains(v) {
+            return Err(SweepError::Invalid { field: "vary", reason: format!("`{key}`: {v} is listed twice (two combinations would write one folder)") });
+        }
+    }
+    Ok(())
 }
 
 /// Refuses a list with a value twice.

@@ -47,6 +47,18 @@ pub struct SceneFile {
     pub sleep: Option<SleepFile>,
 }
 
+impl SceneFile {
+    /// Reads a scene file, or the `paper` preset's empty overlay when `path` is `None`.
+    pub fn read(path: Option<&std::path::Path>) -> Result<SceneFile, super::SceneError> {
+        let Some(path) = path else {
+            return Ok(SceneFile::default());
+        };
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| super::SceneError::Io { path: path.display().to_string(), source })?;
+        toml::from_str(&text).map_err(|e| super::SceneError::Parse { path: path.display().to_string(), message: e.to_string() })
+    }
+}
+
 /// `[bed]`: mono-sized bed discs.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -171,6 +183,11 @@ pub struct ContactsFile {
     /// Any disc against a wall.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wall: Option<LawFile>,
+    /// Every law's normal and tangential stiffness × f and normal damping × √f, the projectile's
+    /// own law included (dimensionless, > 0; default 1): restitution and damping ratio stay, and
+    /// contact times scale as f^−½. A stiffness ladder is one key.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness_factor: Option<f64>,
 }
 
 /// One contact law.

@@ -5,6 +5,7 @@ pub mod derived;
 pub mod error;
 pub mod file;
 pub mod preset;
+pub mod settings;
 pub mod step_study;
 mod cost;
 mod validate;
@@ -175,6 +176,17 @@ pub struct SleepSpec {
     pub calm_time_s: f64,
 }
 
+/// The contacts of a scene.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContactSpec {
+    /// The laws as run: the file's stiffnesses × `stiffness_factor` and its normal dampings ×
+    /// √`stiffness_factor` (so restitution and damping ratio stay; contact times scale as f^−½).
+    #[serde(flatten)]
+    pub laws: PairLaws,
+    /// The factor f applied to every law of the file (dimensionless; 1: as written).
+    pub stiffness_factor: f64,
+}
+
 /// Derived quantities of every pair type.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DerivedPairs {
@@ -231,10 +243,9 @@ pub struct Scene {
     pub thickness_m: f64,
     /// Contact conventions.
     pub options: ContactOptions,
-    /// Contact laws (under `contact`, as in the scene file, so that a recording's `scene`
-    /// metadata has `contact.bed_bed.normal_stiffness_n_per_m` etc.).
-    #[serde(rename = "contact")]
-    pub laws: PairLaws,
+    /// Contact laws and their stiffness factor (under `contact`, as in the scene file, so that a
+    /// recording's `scene` metadata has `contact.bed_bed.normal_stiffness_n_per_m` etc.).
+    pub contact: ContactSpec,
     /// Impact-run time step.
     pub time: TimeStep,
     /// Verlet skin (m).

@@ -113,6 +113,7 @@ pub fn paper() -> SceneFile {
         contact: Some(ContactsFile {
             bed_bed: Some(law(KN_PP, CN_PP, KT_PP, MU_PP)),
             wall: Some(law(KN_PW, CN_PW, KT_PW, MU_PW)),
+            stiffness_factor: Some(1.0),
         }),
         time: Some(TimeFile {
             dt_s: Some(DT * time_s()),

@@ -81,7 +81,7 @@ pub fn advice(scene: &Scene) -> StepAdvice {
     let inside = |x: f64, values: &[f64]| (values[0] * (1.0 - 1e-9)..=values[values.len() - 1] * (1.0 + 1e-9)).contains(&x);
     let checks = [
         ("bed", scene.bed == paper.bed),
-        ("contact", scene.laws == paper.laws),
+        ("contact", scene.contact == paper.contact),
         ("model", scene.options == paper.options),
         ("box", scene.container == paper.container),
         ("gravity", scene.gravity_m_per_s2 == paper.gravity_m_per_s2),

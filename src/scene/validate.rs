@@ -7,7 +7,7 @@ use super::derived::PairDerived;
 use super::error::{invalid, SceneError};
 use super::file::{LawFile, SceneFile, WallName};
 use super::preset::{preset, PRESET_NAMES};
-use super::{BedSpec, BoxSpec, DerivedPairs, ProjectileSpec, Scene, SettleSpec, SleepSpec, StepChoice, StopSpec, TimeStep};
+use super::{BedSpec, BoxSpec, ContactSpec, DerivedPairs, ProjectileSpec, Scene, SettleSpec, SleepSpec, StepChoice, StopSpec, TimeStep};
 use crate::bed::Protocol;
 use crate::physics::{ContactLaw, ContactOptions, PairLaws};
 
@@ -100,6 +100,20 @@ fn law(file: &LawFile, section: &str) -> Result<ContactLaw, SceneError> {
             &f("friction_coefficient"),
         )?,
     })
+}
+
+/// `law` with its stiffnesses × f and its normal damping × √f: the same damping ratio
+/// c_n / (2√(k_n m)) and restitution, contact times × f^−½.
+fn stiffened(law: ContactLaw, f: f64) -> ContactLaw {
+    if f == 1.0 {
+        return law;
+    }
+    ContactLaw {
+        normal_stiffness_n_per_m: law.normal_stiffness_n_per_m * f,
+        normal_damping_n_s_per_m: law.normal_damping_n_s_per_m * f.sqrt(),
+        tangential_stiffness_n_per_m: law.tangential_stiffness_n_per_m * f,
+        friction_coefficient: law.friction_coefficient,
+    }
 }
 
 /// A disc mass that the contact laws can divide by: a normal (not subnormal, not zero) f64.
@@ -273,6 +287,8 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
         }
         None => bed_bed,
     };
+    let stiffness_factor = positive(need(contact.stiffness_factor, "contact.stiffness_factor")?, "contact.stiffness_factor")?;
+    let [bed_bed, projectile_bed, wall] = [bed_bed, projectile_bed, wall].map(|l| stiffened(l, stiffness_factor));
     let options = ContactOptions {
         attractive_normal: need(model.attractive_normal, "model.attractive_normal")?,
         coulomb_limit: need(model.coulomb_limit, "model.coulomb_limit")?,
@@ -354,7 +370,7 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
         gravity_m_per_s2: DVec2::from_array(g),
         thickness_m: thickness,
         options,
-        laws: PairLaws { bed_bed, projectile_bed, wall },
+        contact: ContactSpec { laws: PairLaws { bed_bed, projectile_bed, wall }, stiffness_factor },
         time: step,
         skin_m: skin,
         settle: SettleSpec {

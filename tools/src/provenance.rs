@@ -71,13 +71,46 @@ fn derived(key: &str) -> bool {
     key == "preset"
         || key.starts_with("derived.")
         || key.ends_with(".mass_kg")
-        || ["stability_limit_s", "steps_per_contact", "unstable"].iter().any(|k| key == format!("time.{k}") || key == format!("settle.step.{k}"))
+        || ["stability_limit_s", "unstable"].iter().any(|k| key == format!("time.{k}") || key == format!("settle.step.{k}"))
+}
+
+/// Whether `key` of a step (`time` or `settle.step`) follows from the step's other keys in
+/// both scenes: a step both chose automatically is its N (`steps_per_contact`), its dt following
+/// from N and the contacts; any other step is its dt, N following from dt and the contacts.
+fn follows_from_the_step(key: &str, a: &BTreeMap<String, String>, b: &BTreeMap<String, String>) -> bool {
+    ["time", "settle.step"].iter().any(|step| {
+        let auto = [a, b].iter().all(|s| s.get(&format!("{step}.choice")).is_some_and(|c| c == "auto"));
+        key == format!("{step}.{}", if auto { "dt_s" } else { "steps_per_contact" })
+    })
+}
+
+/// Whether `key` is a contact law's stiffness or normal damping that differs between the two
+/// scenes only by their `contact.stiffness_factor` (× f, × √f for dampings): it follows from
+/// the factor, which is the difference.
+fn follows_from_the_stiffness_factor(key: &str, a: &BTreeMap<String, String>, b: &BTreeMap<String, String>) -> bool {
+    let power = if key.ends_with(".normal_stiffness_n_per_m") || key.ends_with(".tangential_stiffness_n_per_m") {
+        1.0
+    } else if key.ends_with(".normal_damping_n_s_per_m") {
+        0.5
+    } else {
+        return false;
+    };
+    if !key.starts_with("contact.") {
+        return false;
+    }
+    let number = |s: &BTreeMap<String, String>, k: &str| s.get(k).and_then(|v| v.parse::<f64>().ok());
+    let unscaled = |s: &BTreeMap<String, String>| Some(number(s, key)? / number(s, "contact.stiffness_factor")?.powf(power));
+    match (unscaled(a), unscaled(b)) {
+        (Some(x), Some(y)) => number(a, "contact.stiffness_factor") != number(b, "contact.stiffness_factor") && ((x - y) / x).abs() <= 1e-12,
+        _ => false,
+    }
 }
 
 /// Scene keys that recordings made before them lack, with the value they had then (a run
 /// recorded before bed protocols existed was poured; before the preparation options of
 /// session 17, beds were of equal discs at rest, the square lattice's keys did nothing).
 const ADDED_LATER: &[(&str, &str)] = &[
+    ("contact.stiffness_factor", "1.0"),
     ("settle.protocol", "pour"),
     ("bed.diameter_spread", "0.0"),
     ("settle.initial_velocity_rms_m_per_s", "0.0"),
@@ -147,14 +180,13 @@ pub fn scene_differences(first: &Metadata, second: &Metadata, allowed: &[String]
     let empty = BTreeMap::new();
     let a = first.get(SCENE).unwrap_or(&empty);
     let b = second.get(SCENE).unwrap_or(&empty);
-    let auto = |step: &str| [a, b].iter().all(|s| s.get(&format!("{step}.choice")).is_some_and(|c| c == "auto"));
     let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
     // The bed protocol first: it is what makes the lattice's own keys matter.
     keys.sort_by(|x, y| (*x != "settle.protocol").cmp(&(*y != "settle.protocol")).then(x.cmp(y)));
     keys.dedup();
     keys.into_iter()
         .filter(|key| *key != SCENE_IMPACT_SPEED && *key != SCENE_SEED && !derived(key) && !allowed.contains(key) && !inert(key, a, b))
-        .filter(|key| !(*key == "time.dt_s" && auto("time") || *key == "settle.step.dt_s" && auto("settle.step")))
+        .filter(|key| !follows_from_the_step(key, a, b) && !follows_from_the_stiffness_factor(key, a, b))
         .filter(|key| scene_value(a, key) != scene_value(b, key))
         .map(|key| SceneDifference { key: key.clone(), first: scene_value_or_absent(a, key), second: scene_value_or_absent(b, key) })
         .collect()
@@ -241,8 +273,22 @@ mod tests {
         assert_eq!(scene_difference(&a, &bigger, &keys_of_grouping("projectile_diameter_m")), None);
         // A given step is an input; an automatic one follows from the contacts.
         assert_eq!(scene_difference(&a, &with(&[("time.dt_s", "1e-7")]), &[]).map(|d| d.key), Some("time.dt_s".into()));
-        let auto = |dt| with(&[("time.choice", "auto"), ("time.dt_s", dt)]);
-        assert_eq!(scene_difference(&auto("5e-8"), &auto("1e-7"), &[]), None);
+        // An automatic step is its N: the same N on other contacts is one step choice; another
+        // N is another step, whatever dt it gives (issue 35: N = 50 and 100 once merged).
+        let auto = |dt, n| with(&[("time.choice", "auto"), ("time.dt_s", dt), ("time.steps_per_contact", n)]);
+        assert_eq!(scene_difference(&auto("5e-8", "100.0"), &auto("1e-7", "100.0"), &[]), None);
+        let other_n = scene_difference(&auto("5e-8", "100.0"), &auto("1e-7", "50.0"), &[]).expect("another N");
+        assert_eq!((other_n.key.as_str(), other_n.first.as_str(), other_n.second.as_str()), ("time.steps_per_contact", "100.0", "50.0"));
+        // A given step is its dt, whatever N it gives.
+        let given = |dt, n| with(&[("time.choice", "given"), ("time.dt_s", dt), ("time.steps_per_contact", n)]);
+        assert_eq!(scene_difference(&given("5e-8", "100.0"), &given("5e-8", "90.0"), &[]), None);
+        // Laws scaled by contact.stiffness_factor differ by the factor alone.
+        let stiff = |f: f64, k: f64, c: f64| scene(&[("contact.stiffness_factor", &f.to_string()), ("contact.bed_bed.normal_stiffness_n_per_m", &k.to_string()), ("contact.bed_bed.normal_damping_n_s_per_m", &c.to_string())]);
+        let (k, c) = (1241.946, 0.021066965963327);
+        let differences: Vec<String> = scene_differences(&stiff(1.0, k, c), &stiff(16.0, k * 16.0, c * 4.0), &[]).into_iter().map(|d| d.key).collect();
+        assert_eq!(differences, ["contact.stiffness_factor"]);
+        let differences: Vec<String> = scene_differences(&stiff(1.0, k, c), &stiff(16.0, k * 17.0, c * 4.0), &[]).into_iter().map(|d| d.key).collect();
+        assert_eq!(differences, ["contact.bed_bed.normal_stiffness_n_per_m", "contact.stiffness_factor"], "a law that differs beyond the factor is named");
         // A key only one run has is a difference too.
         let extra = with(&[("options.lever_arm", "contact_point")]);
         assert_eq!(scene_difference(&a, &extra, &[]).map(|d| (d.first, d.second)), Some(("absent".into(), "contact_point".into())));
