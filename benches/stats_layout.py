@@ -1,4 +1,5 @@
-"""Fields of `plunge-stats --json` in either layout: `plunge-stats/2` (its `layout` field) names
+"""Fields of `plunge-stats --json` in any layout: `plunge-stats/3` averages every run of a speed
+and flags a mean with censored runs (`mean_is_lower_bound`); `plunge-stats/2` (its `layout` field) names
 the mean's CI half-width `ci95_half_width_max_depth_m` and gives intervals as {low, high};
 layout 1 (no `layout` field, before 2026-12-24) had `ci95_max_depth_m` and [low, high] pairs.
 The committed docs/bed-structure/*.json files are of layout 1."""

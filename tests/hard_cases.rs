@@ -377,7 +377,9 @@ fn forced_blow_up_step(name: &str, factor: f64) -> u64 {
         "scene.toml",
         &scene_toml(|t| {
             set_dt(t, dt, true);
-            set(t, "projectile", "impact_speed_m_per_s", 0.0);
+            // A launch speed must be > 0 (energies are shares of the launch energy); far above
+            // the bed, a slow one leaves the bed alone as a projectile at rest would.
+            set(t, "projectile", "impact_speed_m_per_s", 1e-3);
             set(t, "projectile", "start_gap_m", FAR_ABOVE_M);
             set(t, "stop", "time_cap_s", 0.025);
             set(t, "stop", "arrest_window_s", 10.0);
@@ -445,7 +447,9 @@ fn largest_accepted_dt_keeps_a_bed_at_rest() {
         "scene.toml",
         &scene_toml(|t| {
             set_dt(t, 0.99 * stability_limit_s(), false);
-            set(t, "projectile", "impact_speed_m_per_s", 0.0);
+            // A launch speed must be > 0 (energies are shares of the launch energy); far above
+            // the bed, a slow one leaves the bed alone as a projectile at rest would.
+            set(t, "projectile", "impact_speed_m_per_s", 1e-3);
             set(t, "projectile", "start_gap_m", FAR_ABOVE_M);
             set(t, "stop", "time_cap_s", 0.025);
             set(t, "stop", "arrest_window_s", 10.0);

@@ -483,3 +483,19 @@ fn the_stiffness_factor_scales_contact_times_and_keeps_restitution() {
     // Without it the preset's laws are Table 1's, unscaled.
     assert_eq!(paper().contact.stiffness_factor, 1.0);
 }
+
+/// A launch speed must be a finite number > 0 m/s (issue 35: `-v 0` ran and recorded infinite
+/// energy shares; `-v -10` was a parse error about a flag): the scene key and the flag both
+/// refuse, naming themselves; a negative number parses as a number.
+#[test]
+fn a_launch_speed_must_be_positive_in_the_scene_and_on_the_command_line() {
+    for speed in ["0.0", "-10.0", "nan", "inf"] {
+        assert_invalid(&format!("[projectile]\nimpact_speed_m_per_s = {speed}\n"), "projectile.impact_speed_m_per_s", &["> 0"]);
+    }
+    for flag in ["0", "-10", "nan", "inf", "-1e-3"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_plunge")).args(["scene", "-v", flag]).output().expect("plunge scene");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "-v {flag}: {stderr}");
+        assert!(stderr.contains("--impact-speed-m-per-s") && stderr.contains("must be a finite number > 0 m/s"), "-v {flag}: {stderr}");
+    }
+}

@@ -349,8 +349,10 @@ fn the_same_impact_on_the_same_bed_is_counted_once() {
 }
 
 /// `plunge-stats --compare`'s grouping and exponent difference on two real experiments of the
-/// small scene: as it is (A) and with a projectile twice as dense (B), each at 10, 20 and 40 m/s
-/// on the beds of seeds 1–3 (the same bed files: the projectile is not in the preparation).
+/// small scene: as it is (A) and with a projectile twice as dense (B), each at 10, 15 and 20 m/s
+/// with a 4 ms cap (every run arrests: B bottoms out at 40 m/s in this 6 mm bed, and one of its
+/// 10 m/s runs is still sinking at the scene's 2 ms cap, cells that are bounds, not fitted) on
+/// the beds of seeds 1–3 (the same bed files: the projectile is not in the preparation).
 /// The experiments are found from the recordings' scenes alone and labelled by the one key in
 /// which they differ; their beds pair by seed; the difference is that of the two groups' fits.
 #[test]
@@ -362,11 +364,11 @@ fn compare_finds_two_real_experiments_and_pairs_their_beds() {
     let mut files = Vec::new();
     for (name, scene) in [("a", fixture("scenes/small.toml")), ("b", dense)] {
         for seed in [1, 2, 3] {
-            for v in [10, 20, 40] {
+            for v in [10, 15, 20] {
                 let out = format!("{name}-seed{seed}-v{v}.mcap");
                 let bed = dir.join(format!("bed-seed{seed}.mcap"));
                 let mut cmd = plunge();
-                cmd.current_dir(&dir).arg("run").arg("--scene").arg(&scene).args(["--seed", &seed.to_string(), "-v", &v.to_string(), "-o", &out]);
+                cmd.current_dir(&dir).arg("run").arg("--scene").arg(&scene).args(["--seed", &seed.to_string(), "-v", &v.to_string(), "--time-cap-s", "4e-3", "-o", &out]);
                 if bed.exists() {
                     cmd.arg("--bed").arg(&bed);
                 }

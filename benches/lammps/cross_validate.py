@@ -3,7 +3,11 @@
 
 Usage: benches/lammps/cross_validate.py [--speeds 35,65] [--mu 0,0.1] [--clamp 1,0]
                                         [--time-s 2e-3] [--lever-arm contact_point|radius]
-                                        [--svg DIR] [--keep DIR]
+                                        [--stiffness-factor F] [--svg DIR] [--keep DIR]
+
+--stiffness-factor F runs both codes with every law's stiffnesses × F and normal dampings × √F
+(plunge's `contact.stiffness_factor`, on a bed prepared under those contacts; LAMMPS gets the
+scaled laws from `plunge scene --json`).
 
 Prepares the paper preset's seed-1 bed with plunge (`plunge prepare -o bed.csv`), then for
 every case (friction μ, clamp, impact speed) runs
@@ -57,12 +61,15 @@ def scene_file(work, clamp, mu, lever_arm):
     return path
 
 
+SETTINGS = []  # `--set` arguments of every plunge command (main() fills them)
+
+
 def plunge_trajectory(bins, work, scene, bed, speed, time_s):
     """(steps, y, vy) of the projectile at every step of a plunge run, and the scene JSON."""
-    info = json.loads(run([bins / "plunge", "scene", "--scene", scene, "--json"]))["scene"]
+    info = json.loads(run([bins / "plunge", "scene", "--scene", scene, *SETTINGS, "--json"]))["scene"]
     dt = info["time"]["dt_s"]
     out = work / f"plunge-{scene.stem}-{speed}.mcap"
-    run([bins / "plunge", "run", "--scene", scene, "--bed", bed, "-v", str(speed),
+    run([bins / "plunge", "run", "--scene", scene, *SETTINGS, "--bed", bed, "-v", str(speed),
          "--time-cap-s", repr(time_s), "--sample-interval-s", repr(dt), "--frame-interval-s", "1",
          "--viewer-interval-s", "1", "--contact-events", "false", "--out-dir", work, "-o", out.name])
     lines = run([bins / "plunge-replay", out, "-y", "^/projectile/state$"]).splitlines()
@@ -169,16 +176,21 @@ def main():
                     help="plunge's lever arm: the recipe's contact_point (LAMMPS), or radius to see what it changes")
     ap.add_argument("--svg", help="folder for a depth(t) SVG of each case")
     ap.add_argument("--keep", help="keep the work folder here (bed, scenes, data file)")
+    ap.add_argument("--stiffness-factor", type=float, default=1.0,
+                    help="every law's stiffnesses × F, normal dampings × √F, in both codes (dimensionless)")
     args = ap.parse_args()
+    if args.stiffness_factor != 1.0:
+        SETTINGS.extend(["--set", f"contact.stiffness_factor={args.stiffness_factor!r}"])
 
     run(["cargo", "build", "--release", "--quiet", "--workspace", "--manifest-path", ROOT / "Cargo.toml"])
     bins = ROOT / "target/release"
     work = Path(args.keep or tempfile.mkdtemp(prefix="plunge-xval-"))
     work.mkdir(parents=True, exist_ok=True)
-    bed = work / "bed.csv"
+    bed = work / ("bed.csv" if args.stiffness_factor == 1.0 else f"bed-f{args.stiffness_factor:g}.csv")
     if not bed.exists():
-        run([bins / "plunge", "prepare", "-o", bed])
+        run([bins / "plunge", "prepare", *SETTINGS, "-o", bed])
 
+    print(f"stiffness factor {args.stiffness_factor:g}")
     print("| μ | clamp | v (m/s) | depth plunge (mm) | depth LAMMPS (mm) | difference | max abs. Δy over the first descent (m) | of the depth | descent steps plunge / LAMMPS |")
     print("|---|---|---|---|---|---|---|---|---|")
     for mu in map(float, args.mu.split(",")):

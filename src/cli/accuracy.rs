@@ -42,7 +42,7 @@ pub struct AccuracyCmd {
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5")]
     seeds: Vec<u64>,
     /// Impact speeds (m/s).
-    #[arg(long = "impact-speeds-m-per-s", value_delimiter = ',', default_value = "5,35,65")]
+    #[arg(long = "impact-speeds-m-per-s", value_delimiter = ',', default_value = "5,35,65", allow_hyphen_values = true, value_parser = super::scene_args::positive_speed)]
     impact_speeds_m_per_s: Vec<f64>,
     /// Projectile diameters (m) [default: the scene's].
     #[arg(long = "projectile-diameters-m", value_delimiter = ',')]

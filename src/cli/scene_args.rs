@@ -28,12 +28,23 @@ pub struct SceneChoice {
 /// Flags that override the impact's fields of the scene.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ImpactOverrides {
-    /// Impact speed in m/s (overrides `projectile.impact_speed_m_per_s`; paper default 35).
-    #[arg(long = "impact-speed-m-per-s", short = 'v')]
+    /// Impact speed in m/s, > 0 (overrides `projectile.impact_speed_m_per_s`; paper default 35).
+    #[arg(long = "impact-speed-m-per-s", short = 'v', allow_hyphen_values = true, value_parser = positive_speed)]
     pub impact_speed_m_per_s: Option<f64>,
     /// Time cap of an impact run in s (overrides `stop.time_cap_s`; default 0.01).
     #[arg(long = "time-cap-s")]
     pub time_cap_s: Option<f64>,
+}
+
+/// A launch speed: a finite number > 0 (m/s). A value starting with `-` is taken as the value (a negative number), refused
+/// by this rule, not read as flags.
+pub(super) fn positive_speed(text: &str) -> Result<f64, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{text:?} is not a number: {e}"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("the impact speed must be a finite number > 0 m/s (got {text})"))
+    }
 }
 
 /// The scene of a command that runs impacts: its choice and the impact overrides.

@@ -239,7 +239,7 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
     }
     let p_density =
         positive(need(proj.density_kg_per_m3, "projectile.density_kg_per_m3")?, "projectile.density_kg_per_m3")?;
-    let speed = non_negative(
+    let speed = positive(
         need(proj.impact_speed_m_per_s, "projectile.impact_speed_m_per_s")?,
         "projectile.impact_speed_m_per_s",
     )?;

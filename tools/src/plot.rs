@@ -232,7 +232,7 @@ fn nice_step(raw: f64) -> f64 {
 }
 
 /// How a point is marked: filled circle (n ≥ 2, with its CI bar), hollow circle (one run, no
-/// CI), triangle where runs that were not arrested were left out.
+/// CI), triangle where some runs are censored (not arrested: the mean is a lower bound).
 fn marker<DB: DrawingBackend>(
     point: &SpeedPoint,
     colour: RGBColor,
@@ -254,7 +254,6 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
     let (body, caption) = root.split_vertically(height - 56);
     let (plot, legend) = body.split_horizontally(width - 300);
     let all: Vec<_> = groups.iter().flat_map(measured).collect();
-    // Every speed, those without an arrested run too (they are marked on the axis).
     let speeds = || groups.iter().flat_map(|g| g.points.iter().map(|p| p.impact_speed_m_per_s));
     let v_max = speeds().fold(1.0, f64::max) * 1.1;
     let v_min = speeds().fold(f64::INFINITY, f64::min).min(v_max / 2.0) / 1.2;
@@ -275,13 +274,13 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, groups: &[GroupStats]
     }
     legend_panel(&legend, groups, names)?;
     caption.draw_text(
-        "Points: mean max depth of the arrested runs at one speed; bars: 95 % CI of the mean (Student t);",
+        "Points: mean max depth of the runs at one speed; bars: 95 % CI of the mean (Student t);",
         &(FONT, 15).into_font().color(&BLACK),
         (20, 6),
     )?;
     caption.draw_text(
-        "number beside a point: runs n (+ not arrested, left out). Hollow: one run, no CI; triangle: some runs not arrested; \
-         ×: none arrested; a chevron: a bar cut by the axis.",
+        "number beside a point: runs n (k censored). Hollow: one run, no CI; triangle: censored runs, the mean a lower bound \
+         (not fitted); a chevron: a bar cut by the axis.",
         &(FONT, 15).into_font().color(&BLACK),
         (20, 28),
     )?;
@@ -324,15 +323,6 @@ where
         chart.draw_series(points.iter().filter(|(_, m, c)| c.is_some_and(|c| m - c < d_floor)).map(|(p, ..)| {
             EmptyElement::at((p.impact_speed_m_per_s, d_floor)) + PathElement::new(vec![(-4, -6), (0, 0), (4, -6)], colour.stroke_width(1))
         }))?;
-        // A speed where no run arrested has no mean: a cross just above the axis with its
-        // count, each group's a row higher.
-        let unmeasured = g.points.iter().filter(|p| p.mean_max_depth_m.is_none() && p.not_arrested > 0);
-        let lift = 14 * k as i32;
-        chart.draw_series(unmeasured.map(|p| {
-            EmptyElement::at((p.impact_speed_m_per_s, d_floor))
-                + Cross::new((0, -7 - lift), 5, colour.stroke_width(2))
-                + Text::new(format!("(+{})", p.not_arrested), (7, -14 - lift), (FONT, 12).into_font().color(&colour))
-        }))?;
         if log_axes {
             if let Some(f) = &g.fit {
                 // Over the fitted speeds only; a power law is straight on log-log axes, so its
@@ -348,7 +338,7 @@ where
         chart.draw_series(points.iter().map(|(p, m, _)| EmptyElement::at((p.impact_speed_m_per_s, *m)) + marker(p, colour)))?;
         let font = (FONT, 12).into_font().color(&colour);
         chart.draw_series(points.iter().map(|(p, m, _)| {
-            let text = if p.not_arrested > 0 { format!("{} (+{})", p.runs, p.not_arrested) } else { p.runs.to_string() };
+            let text = if p.not_arrested > 0 { format!("{} ({} censored)", p.runs, p.not_arrested) } else { p.runs.to_string() };
             // Even groups' counts right of their points, odd groups' left, each pair a line
             // lower than the one before: coinciding points (the slowest speeds, where depths
             // are alike) keep readable labels.

@@ -65,6 +65,46 @@ pub fn content_key(metadata: &Metadata) -> Option<String> {
     Some(format!("{bed}|{}", scene.unwrap_or_default()))
 }
 
+/// One recording given to a tool that counts impacts: its file, its [`content_key`] and, if it
+/// is not a whole run, why ([`incomplete`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RunCopy<'a> {
+    /// The file as given.
+    pub file: &'a str,
+    /// Its impact's identity (bed content and scene), if it has one.
+    pub key: Option<String>,
+    /// Why it is not a whole run (sliced, recovered, interrupted, cut, failed, resumed tail).
+    pub partial: Option<String>,
+}
+
+/// The identity rule: which recordings count, and why each other one is left out. One impact
+/// counts once, however many copies of it are given and in whatever order: a whole recording
+/// is preferred to any partial copy (sliced, recovered, cut, interrupted), and among equals the
+/// first file by name. A partial recording is left out for what it is unless `include_partial`,
+/// and a copy of a kept impact is named with the file kept. `None` for a recording that counts.
+pub fn count_once(copies: &[RunCopy<'_>], include_partial: bool) -> Vec<Option<String>> {
+    // The copy each key keeps: the best by (partial, file name) among those that may count.
+    let mut kept: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, c) in copies.iter().enumerate() {
+        let (Some(key), true) = (&c.key, include_partial || c.partial.is_none()) else { continue };
+        let rank = |k: usize| (copies[k].partial.is_some(), copies[k].file);
+        kept.entry(key.as_str()).and_modify(|best| if rank(i) < rank(*best) { *best = i }).or_insert(i);
+    }
+    copies
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            if let (Some(why), false) = (&c.partial, include_partial) {
+                return Some(why.clone());
+            }
+            match c.key.as_deref().and_then(|key| kept.get(key)) {
+                Some(&k) if k != i => Some(format!("the same impact as {} (same bed, scene and speed): counted once", copies[k].file)),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
 /// Scene keys whose value follows from other keys of the scene (masses, contact-derived
 /// quantities, a step's checks), or is a label (`preset`): never a difference of their own.
 fn derived(key: &str) -> bool {
@@ -293,6 +333,60 @@ mod tests {
         let extra = with(&[("options.lever_arm", "contact_point")]);
         assert_eq!(scene_difference(&a, &extra, &[]).map(|d| (d.first, d.second)), Some(("absent".into(), "contact_point".into())));
         assert_eq!(keys_of_grouping("scene.contact.bed_bed.friction_coefficient"), vec!["contact.bed_bed.friction_coefficient".to_string()]);
+    }
+
+    /// Every order of a list of copies (Heap's algorithm).
+    fn orders<T: Clone>(items: &[T]) -> Vec<Vec<T>> {
+        fn heap<T: Clone>(k: usize, a: &mut Vec<T>, out: &mut Vec<Vec<T>>) {
+            if k <= 1 {
+                out.push(a.clone());
+                return;
+            }
+            for i in 0..k {
+                heap(k - 1, a, out);
+                let j = if k % 2 == 0 { i } else { 0 };
+                a.swap(j, k - 1);
+            }
+        }
+        let mut out = Vec::new();
+        heap(items.len(), &mut items.to_vec(), &mut out);
+        out
+    }
+
+    /// The identity rule's table: each case a set of copies and, per file, the file it counts
+    /// as (`Some(itself)`: counted; `Some(other)`: a copy of it; `None`: left out as partial),
+    /// checked in every order of the command line.
+    #[test]
+    fn one_impact_counts_once_in_every_order() {
+        let copy = |file: &'static str, key: Option<&str>, partial: bool| RunCopy { file, key: key.map(String::from), partial: partial.then(|| format!("{file} is partial")) };
+        type Case = (&'static str, Vec<RunCopy<'static>>, bool, Vec<(&'static str, Option<&'static str>)>);
+        let cases: Vec<Case> = vec![
+            ("a slice before its whole run", vec![copy("slice.mcap", Some("k"), true), copy("whole.mcap", Some("k"), false)], false,
+             vec![("slice.mcap", None), ("whole.mcap", Some("whole.mcap"))]),
+            ("recovered and interrupted copies", vec![copy("rec.mcap", Some("k"), true), copy("int.mcap", Some("k"), true), copy("z-whole.mcap", Some("k"), false)], false,
+             vec![("rec.mcap", None), ("int.mcap", None), ("z-whole.mcap", Some("z-whole.mcap"))]),
+            ("two whole copies: the first by name", vec![copy("b.mcap", Some("k"), false), copy("a.mcap", Some("k"), false)], false,
+             vec![("b.mcap", Some("a.mcap")), ("a.mcap", Some("a.mcap"))]),
+            ("partials included: the whole one still wins", vec![copy("a-slice.mcap", Some("k"), true), copy("b-whole.mcap", Some("k"), false)], true,
+             vec![("a-slice.mcap", Some("b-whole.mcap")), ("b-whole.mcap", Some("b-whole.mcap"))]),
+            ("only a partial copy, included", vec![copy("slice.mcap", Some("k"), true)], true, vec![("slice.mcap", Some("slice.mcap"))]),
+            ("different impacts never merge", vec![copy("a.mcap", Some("k1"), false), copy("b.mcap", Some("k2"), false), copy("c.mcap", None, false)], false,
+             vec![("a.mcap", Some("a.mcap")), ("b.mcap", Some("b.mcap")), ("c.mcap", Some("c.mcap"))]),
+        ];
+        for (name, copies, include_partial, expected) in cases {
+            for order in orders(&copies) {
+                let verdicts = count_once(&order, include_partial);
+                for (c, verdict) in order.iter().zip(&verdicts) {
+                    let want = expected.iter().find(|(f, _)| *f == c.file).expect("listed").1;
+                    let got = match verdict {
+                        None => Some(c.file),
+                        Some(why) if why.starts_with("the same impact as ") => order.iter().map(|o| o.file).find(|f| why.contains(&format!("as {f} "))),
+                        Some(_) => None,
+                    };
+                    assert_eq!(got, want, "{name}: {} in order {:?}: {verdict:?}", c.file, order.iter().map(|o| o.file).collect::<Vec<_>>());
+                }
+            }
+        }
     }
 
     #[test]

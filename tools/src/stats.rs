@@ -2,9 +2,14 @@
 //! speed, a power-law fit depth = A·v^b in log space with a bootstrap CI on b, and local
 //! slopes d ln(depth) / d ln(v) between neighbouring speeds (crossovers show as changes).
 //!
-//! Only arrested runs enter the means and the fit unless [`FitOptions::include_not_arrested`]:
-//! a run stopped by the time cap, the floor or the user has a depth that is a bound, not a
-//! measurement. Every point says how many runs it has and how many were left out.
+//! A run stopped by the time cap or the floor has a depth that is a lower bound, not a
+//! measurement (a censored run). A speed with censored runs is never presented as a measured
+//! mean: its mean is over every run, each censored one at its depth when it stopped, and is
+//! flagged as a lower bound of the cell's mean (the censored runs would only have gone deeper);
+//! it stays out of the power-law fit and its local slopes are flagged. With
+//! [`FitOptions::include_not_arrested`] the bounds are averaged and fitted as depths (the old
+//! meaning, for studies that accept it). Every point says how many runs arrested and how many
+//! did not.
 
 use std::collections::BTreeMap;
 
@@ -25,7 +30,8 @@ pub struct FitOptions {
     pub min_speed_m_per_s: Option<f64>,
     /// Highest impact speed in the fit (m/s; `None`: no bound).
     pub max_speed_m_per_s: Option<f64>,
-    /// Also average runs that were not arrested (time cap, bottomed out, interrupted).
+    /// Average and fit runs that were not arrested (time cap, bottomed out) as if their depth
+    /// were measured.
     pub include_not_arrested: bool,
 }
 
@@ -40,18 +46,25 @@ impl FitOptions {
 pub struct SpeedPoint {
     /// Impact speed (m/s).
     pub impact_speed_m_per_s: f64,
-    /// Runs (bed seeds) in the mean.
+    /// Runs (bed seeds) in the mean: every run at this speed but interrupted ones.
     pub runs: usize,
-    /// Runs at this speed that were not arrested (counted in `runs` only with
-    /// `include_not_arrested`).
+    /// Runs at this speed that arrested.
+    pub arrested: usize,
+    /// Runs at this speed that were not arrested (time cap, floor: censored, their depth a
+    /// lower bound; interrupted: left out of the mean).
     pub not_arrested: usize,
-    /// Mean max depth (m; `None` without runs).
+    /// Whether the mean is a lower bound of the cell's mean: some runs are censored (and
+    /// `include_not_arrested` is off).
+    pub mean_is_lower_bound: bool,
+    /// Mean max depth over every run (m; `None` without runs); a lower bound when
+    /// `mean_is_lower_bound`.
     pub mean_max_depth_m: Option<f64>,
     /// Sample standard deviation (m; `None` below two runs).
     pub std_max_depth_m: Option<f64>,
     /// Half-width of the 95 % CI of the mean, Student t (m; `None` below two runs).
     pub ci95_half_width_max_depth_m: Option<f64>,
-    /// Whether the point is in the power-law fit (it has runs and is in the speed range).
+    /// Whether the point is in the power-law fit (it has runs, is in the speed range and its
+    /// mean is not a bound).
     pub in_fit: bool,
 }
 
@@ -101,6 +114,8 @@ pub struct LocalSlope {
     pub geometric_mean_speed_m_per_s: f64,
     /// ln(d₂/d₁) / ln(v₂/v₁).
     pub exponent: f64,
+    /// Whether either mean is a lower bound (censored runs): the slope is not a measurement.
+    pub censored: bool,
 }
 
 /// Two-sided 95 % Student-t quantile for `dof` degrees of freedom (the 0.975 quantile, from
@@ -152,23 +167,26 @@ fn ensemble<'a>(runs: &[&'a RunStats], options: &FitOptions) -> Ensemble<'a> {
     }
     let mut speeds: Vec<(f64, Vec<&RunStats>)> = by_speed.into_values().map(|v| (v[0].impact_speed_m_per_s, v)).collect();
     speeds.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let counted = |r: &&&RunStats| options.include_not_arrested || r.stop_reason == StopReason::Arrested;
     let points: Vec<SpeedPoint> = speeds
         .iter()
         .map(|(v, all)| {
-            let depths: Vec<f64> = all.iter().filter(counted).map(|r| r.max_depth_m).collect();
+            // An interrupted run (stopped by its user) measured nothing, not even a bound.
+            let depths: Vec<f64> = all.iter().filter(|r| r.stop_reason != StopReason::Interrupted).map(|r| r.max_depth_m).collect();
             let n = depths.len();
+            let arrested = all.iter().filter(|r| r.stop_reason == StopReason::Arrested).count();
             let mean = (n > 0).then(|| depths.iter().sum::<f64>() / n as f64);
             let std = mean.filter(|_| n > 1).map(|m| (depths.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt());
+            let censored = arrested < n && !options.include_not_arrested;
             SpeedPoint {
                 impact_speed_m_per_s: *v,
                 runs: n,
-                not_arrested: all.iter().filter(|r| r.stop_reason != StopReason::Arrested).count(),
+                arrested,
+                not_arrested: all.len() - arrested,
+                mean_is_lower_bound: censored,
                 mean_max_depth_m: mean,
                 std_max_depth_m: std,
                 ci95_half_width_max_depth_m: std.map(|s| t95(n - 1) * s / (n as f64).sqrt()),
-                // A speed where most runs did not arrest says more about the cap than the law.
-                in_fit: n > 0 && options.in_range(*v) && (options.include_not_arrested || 2 * n >= all.len()),
+                in_fit: n > 0 && options.in_range(*v) && !censored,
             }
         })
         .collect();
@@ -176,7 +194,7 @@ fn ensemble<'a>(runs: &[&'a RunStats], options: &FitOptions) -> Ensemble<'a> {
         .iter()
         .zip(&points)
         .filter(|(_, p)| p.in_fit)
-        .map(|((v, all), _)| (*v, all.iter().filter(counted).copied().collect()))
+        .map(|((v, all), _)| (*v, all.iter().filter(|r| r.stop_reason != StopReason::Interrupted).copied().collect()))
         .collect();
     (points, fitted)
 }
@@ -204,13 +222,15 @@ pub fn group_stats(group: &str, runs: &[&RunStats], options: &FitOptions) -> Gro
         points: means.len(),
         speed_range_m_per_s: (means[0].0, means[means.len() - 1].0),
     });
-    let all_means: Vec<(f64, f64)> = points.iter().filter_map(|p| Some((p.impact_speed_m_per_s, p.mean_max_depth_m?))).collect();
+    let all_means: Vec<(f64, f64, bool)> =
+        points.iter().filter_map(|p| Some((p.impact_speed_m_per_s, p.mean_max_depth_m?, p.mean_is_lower_bound))).collect();
     let local_slopes = all_means
         .windows(2)
         .filter(|w| w[0].1 > 0.0 && w[1].1 > 0.0)
         .map(|w| LocalSlope {
             geometric_mean_speed_m_per_s: (w[0].0 * w[1].0).sqrt(),
             exponent: (w[1].1 / w[0].1).ln() / (w[1].0 / w[0].0).ln(),
+            censored: w[0].2 || w[1].2,
         })
         .collect();
     GroupStats { group: group.to_string(), points, fit, local_slopes }

@@ -650,3 +650,30 @@ fn a_bed_and_the_impact_on_it_have_the_same_structure() {
     let json: serde_json::Value = serde_json::from_str(&stdout).expect("json");
     assert_eq!(json["beds"][0]["structure"]["window_discs"].as_u64(), Some(bed.window_discs as u64));
 }
+
+/// Issue 35: a sliced copy given before its whole recording no longer takes the whole one down
+/// with it (the copy left out as a slice, the whole run as "the same impact as" the copy: no
+/// run, exit 0); and a selection that leaves no run exits 1 saying why, `--compare` too.
+#[test]
+fn a_slice_before_its_whole_run_leaves_the_run_counted_and_no_run_is_an_error() {
+    let dir = std::env::temp_dir().join(format!("plunge-identity-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let slice = dir.join("a-slice.mcap");
+    let made = Command::new(SLICE).arg(golden_run()).arg("-o").arg(&slice).args(["--every", "2"]).output().expect("plunge-slice");
+    assert!(made.status.success(), "{made:?}");
+    for order in [[slice.as_os_str(), golden_run().as_os_str()], [golden_run().as_os_str(), slice.as_os_str()]] {
+        let (stdout, stderr) = run_tool(STATS, &[std::ffi::OsStr::new("--json"), order[0], order[1]]);
+        let json: serde_json::Value = serde_json::from_str(&stdout).expect("json");
+        let runs = json["runs"].as_array().expect("runs");
+        assert_eq!(runs.len(), 1, "{stderr}");
+        assert!(runs[0]["file"].as_str().expect("file").ends_with("golden/run.mcap"), "{stdout}");
+        assert!(stderr.contains("sliced"), "{stderr}");
+    }
+    for extra in [&[][..], &["--compare"][..]] {
+        let out = Command::new(STATS).args(extra).arg(&slice).output().expect("plunge-stats");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{extra:?}: {stderr}");
+        assert!(stderr.contains("no run to analyse") && out.stdout.is_empty(), "{extra:?}: {stderr}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

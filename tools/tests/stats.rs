@@ -786,7 +786,7 @@ fn grouped_statistics_match_a_hand_computation() {
 }
 
 #[test]
-fn runs_that_were_not_arrested_are_counted_but_kept_out_of_means_and_fits() {
+fn censored_runs_make_a_mean_a_lower_bound_kept_out_of_the_fit() {
     let runs = power_law_runs(0.0);
     // The 40 m/s run of seed 11 hit the time cap at a tenth of its depth, and the 20 m/s run of
     // seed 12 bottomed out 50 % deeper: neither depth is a measurement.
@@ -804,22 +804,29 @@ fn runs_that_were_not_arrested_are_counted_but_kept_out_of_means_and_fits() {
     let refs: Vec<&RunStats> = spoilt.iter().collect();
     let g = group_stats("g", &refs, &FitOptions::default());
     let at = |v: f64| g.points.iter().find(|p| p.impact_speed_m_per_s == v).expect("point");
-    assert_eq!((at(40.0).runs, at(40.0).not_arrested), (4, 1));
-    assert_eq!((at(20.0).runs, at(20.0).not_arrested), (4, 1));
-    assert_eq!((at(5.0).runs, at(5.0).not_arrested), (5, 0));
-    // Noise-free arrested runs: the means and the fit are exact again.
-    assert_close("mean at 40 m/s", at(40.0).mean_max_depth_m.expect("mean"), PREFACTOR * 40f64.sqrt(), 1e-12);
+    for v in [40.0, 20.0] {
+        let p = at(v);
+        assert_eq!((p.runs, p.arrested, p.not_arrested, p.mean_is_lower_bound, p.in_fit), (5, 4, 1, true, false), "{v} m/s");
+    }
+    let p5 = at(5.0);
+    assert_eq!((p5.runs, p5.arrested, p5.not_arrested, p5.mean_is_lower_bound, p5.in_fit), (5, 5, 0, false, true));
+    // The censored cell's mean is over every run, each censored one at its stopping depth.
+    let all_at_40: Vec<f64> = spoilt.iter().filter(|r| r.impact_speed_m_per_s == 40.0).map(|r| r.max_depth_m).collect();
+    assert_close("bound at 40 m/s", at(40.0).mean_max_depth_m.expect("mean"), all_at_40.iter().sum::<f64>() / 5.0, 1e-12);
+    // The fit takes the uncensored speeds only, exact on noise-free runs; the censored slopes are flagged.
     let fit = g.fit.expect("fit");
+    assert_eq!((fit.points, fit.speed_range_m_per_s), (2, (5.0, 10.0)));
     assert!((fit.exponent - EXPONENT).abs() < 1e-12, "b = {}", fit.exponent);
+    assert_eq!(g.local_slopes.iter().map(|s| s.censored).collect::<Vec<_>>(), [false, true, true]);
 
-    // Asked to, they are averaged in, and the fit moves.
+    // Asked to, the bounds are averaged in as depths, and the fit moves.
     let options = FitOptions { include_not_arrested: true, ..FitOptions::default() };
     let g = group_stats("g", &refs, &options);
     let p40 = g.points.iter().find(|p| p.impact_speed_m_per_s == 40.0).expect("point");
-    assert_eq!((p40.runs, p40.not_arrested), (5, 1));
+    assert_eq!((p40.runs, p40.not_arrested, p40.mean_is_lower_bound, p40.in_fit), (5, 1, false, true));
     assert!((g.fit.expect("fit").exponent - EXPONENT).abs() > 0.01);
 
-    // A speed whose every run was not arrested has no mean, no CI and is not fitted.
+    // A speed whose every run was interrupted has no mean, no CI and is not fitted.
     for r in spoilt.iter_mut().filter(|r| r.impact_speed_m_per_s == 5.0) {
         r.stop_reason = StopReason::Interrupted;
     }
@@ -828,8 +835,30 @@ fn runs_that_were_not_arrested_are_counted_but_kept_out_of_means_and_fits() {
     let p5 = &g.points[0];
     assert_eq!((p5.impact_speed_m_per_s, p5.runs, p5.not_arrested, p5.in_fit), (5.0, 0, 5, false));
     assert_eq!((p5.mean_max_depth_m, p5.ci95_half_width_max_depth_m), (None, None));
-    let fit = g.fit.expect("fit");
-    assert_eq!((fit.points, fit.speed_range_m_per_s), (3, (10.0, 40.0)));
+}
+
+/// Issue 35: a cell where the deepest run is still sinking at the cap does not report a lower
+/// mean than the same cell with that run arrested at the same depth (averaging the arrested
+/// runs alone did: the censored run's depth, the largest, was dropped).
+#[test]
+fn a_censored_deepest_run_does_not_lower_its_cells_mean() {
+    let runs = power_law_runs(0.05);
+    let deepest = runs.iter().filter(|r| r.impact_speed_m_per_s == 20.0).max_by(|a, b| a.max_depth_m.total_cmp(&b.max_depth_m)).expect("a run").seed;
+    let mut censored = runs.clone();
+    for r in censored.iter_mut().filter(|r| r.impact_speed_m_per_s == 20.0 && r.seed == deepest) {
+        r.stop_reason = StopReason::NotArrested;
+    }
+    let mean_at_20 = |runs: &[RunStats]| {
+        let refs: Vec<&RunStats> = runs.iter().collect();
+        let g = group_stats("g", &refs, &FitOptions::default());
+        let p = g.points.iter().find(|p| p.impact_speed_m_per_s == 20.0).expect("point").clone();
+        p
+    };
+    let (with_arrest, with_censoring) = (mean_at_20(&runs), mean_at_20(&censored));
+    assert!(with_censoring.mean_max_depth_m.expect("mean") >= with_arrest.mean_max_depth_m.expect("mean"));
+    assert!(with_censoring.mean_is_lower_bound && !with_censoring.in_fit && !with_arrest.mean_is_lower_bound);
+    let arrested_only: Vec<f64> = censored.iter().filter(|r| r.impact_speed_m_per_s == 20.0 && r.seed != deepest).map(|r| r.max_depth_m).collect();
+    assert!(arrested_only.iter().sum::<f64>() / (arrested_only.len() as f64) < with_arrest.mean_max_depth_m.expect("mean"), "the old mean was biased low");
 }
 
 #[test]
@@ -1101,8 +1130,8 @@ fn every_run_of_a_bed_counts_in_the_bootstrap_and_mostly_unarrested_speeds_are_n
     assert!(fit.exponent > EXPONENT + 0.01, "b = {}", fit.exponent);
     assert!(lo <= fit.exponent && fit.exponent <= hi && hi - lo > 1e-3, "b = {} outside or at a point CI [{lo}, {hi}]", fit.exponent);
 
-    // At 5 m/s three of the five runs hit the time cap: the two that arrested are the
-    // shallow tail, not the ensemble, so the speed is shown but not fitted.
+    // At 5 m/s three of the five runs hit the time cap: the cell's mean is a lower bound, shown
+    // but not fitted.
     let mut capped = runs;
     for r in capped.iter_mut().filter(|r| r.impact_speed_m_per_s == 5.0 && r.seed <= 13) {
         r.stop_reason = StopReason::NotArrested;
@@ -1110,7 +1139,7 @@ fn every_run_of_a_bed_counts_in_the_bootstrap_and_mostly_unarrested_speeds_are_n
     let refs: Vec<&RunStats> = capped.iter().collect();
     let g = group_stats("capped", &refs, &FitOptions::default());
     let p5 = &g.points[0];
-    assert_eq!((p5.impact_speed_m_per_s, p5.runs, p5.not_arrested, p5.in_fit), (5.0, 2, 3, false));
+    assert_eq!((p5.impact_speed_m_per_s, p5.runs, p5.not_arrested, p5.mean_is_lower_bound, p5.in_fit), (5.0, 5, 3, true, false));
     assert_eq!(g.fit.expect("fit").points, 3);
     // Averaged in on request, it is fitted again.
     let g = group_stats("capped", &refs, &FitOptions { include_not_arrested: true, ..FitOptions::default() });
@@ -1166,7 +1195,7 @@ fn compare_shows_experiments_side_by_side_with_the_difference_of_their_exponents
         serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("json")
     };
     let report = json(&[&soft, &stiff]);
-    assert_eq!(report["layout"], "plunge-stats/2");
+    assert_eq!(report["layout"], "plunge-stats/3");
     assert_eq!(report["group_by"], "experiment");
     let experiments = report["experiments"].as_array().expect("experiments");
     assert_eq!(experiments.len(), 2);

@@ -1,7 +1,6 @@
 //! `plunge-stats FILES…`: penetration statistics from impact recordings alone — one row per
 //! run, ensembles over bed seeds per group with power-law fits, tables, CSV, JSON and plots.
 
-use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -176,10 +175,13 @@ fn distinct_resamples(n: usize) -> u64 {
     (1..=n as u64).fold(1u64, |c, k| c.saturating_mul(n as u64 - 1 + k) / k)
 }
 
-/// The version of `--json`'s layout (its `layout` field): 2 names CI half-widths and
-/// intervals apart (`ci95_half_width_max_depth_m`; `exponent_ci95: {low, high}`) and labels
-/// the local slopes; 1 (no `layout` field) had `ci95_max_depth_m`, `[low, high]` pairs.
-const JSON_LAYOUT: &str = "plunge-stats/2";
+/// The version of `--json`'s layout (its `layout` field): 3 averages every run of a speed and
+/// flags a mean with censored runs as a lower bound (`arrested`, `not_arrested`,
+/// `mean_is_lower_bound`; local slopes' `censored`), where 2 averaged the arrested runs only;
+/// 2 names CI half-widths and intervals apart (`ci95_half_width_max_depth_m`;
+/// `exponent_ci95: {low, high}`) and labels the local slopes; 1 (no `layout` field) had
+/// `ci95_max_depth_m`, `[low, high]` pairs.
+const JSON_LAYOUT: &str = "plunge-stats/3";
 
 /// An experiment's exponent against the first experiment's.
 #[derive(serde::Serialize)]
@@ -250,26 +252,27 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
     }
     for g in groups {
         outln!(out, "\n{group_by} = {}", g.group);
-        outln!(out, "  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}", "v0_m/s", "n", "not_arrested", "mean_depth_mm", "±ci95_mm", "fit");
+        outln!(out, "  {:>8} {:>5} {:>8} {:>12} {:>13} {:>12} {:>10} {:>4}", "v0_m/s", "n", "arrested", "not_arrested", "mean_depth_mm", "±ci95_mm", "sd_mm", "fit");
         for p in &g.points {
-            outln!(out, 
-                "  {:>8} {:>5} {:>12} {:>13} {:>12} {:>4}",
+            let mean = mm(p.mean_max_depth_m, 4);
+            outln!(out,
+                "  {:>8} {:>5} {:>8} {:>12} {:>13} {:>12} {:>10} {:>4}",
                 p.impact_speed_m_per_s,
                 p.runs,
+                p.arrested,
                 p.not_arrested,
-                mm(p.mean_max_depth_m, 4),
+                if p.mean_is_lower_bound { format!("≥{mean}") } else { mean },
                 mm(p.ci95_half_width_max_depth_m, 4),
+                mm(p.std_max_depth_m, 4),
                 if p.in_fit { "yes" } else { "no" }
             );
         }
-        let mostly_not_arrested: Vec<String> = g
-            .points
-            .iter()
-            .filter(|p| !p.in_fit && p.runs > 0 && p.runs < p.not_arrested)
-            .map(|p| p.impact_speed_m_per_s.to_string())
-            .collect();
-        if !mostly_not_arrested.is_empty() {
-            outln!(out, "  note: left out of the fit, most runs did not arrest: {} m/s (--include-not-arrested averages them in)", mostly_not_arrested.join(", "));
+        let censored: Vec<String> = g.points.iter().filter(|p| p.mean_is_lower_bound).map(|p| p.impact_speed_m_per_s.to_string()).collect();
+        if !censored.is_empty() {
+            outln!(out,
+                "  note: censored at {} m/s: runs stopped by the time cap or the floor (depth a lower bound): the mean (≥) is a lower bound, left out of the fit, its local slopes not measured (--include-not-arrested averages them in as depths)",
+                censored.join(", ")
+            );
         }
         match &g.fit {
             Some(f) => {
@@ -290,7 +293,11 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
             None => outln!(out, "  power law: needs two fitted speeds or more"),
         }
         if !g.local_slopes.is_empty() {
-            let slopes: Vec<String> = g.local_slopes.iter().map(|s| format!("{:.1} m/s: {:.3}", s.geometric_mean_speed_m_per_s, s.exponent)).collect();
+            let slopes: Vec<String> = g
+                .local_slopes
+                .iter()
+                .map(|s| format!("{:.1} m/s: {:.3}{}", s.geometric_mean_speed_m_per_s, s.exponent, if s.censored { " (censored: a bound's slope)" } else { "" }))
+                .collect();
             outln!(out, "  local slopes: {}", slopes.join(", "));
         }
     }
@@ -366,7 +373,7 @@ fn main() -> ExitCode {
     let mut runs: Vec<(String, RunStats)> = Vec::new();
     let mut scenes: Vec<provenance::Metadata> = Vec::new();
     let mut left_out: Vec<(String, String)> = Vec::new();
-    let mut seen: HashMap<String, String> = HashMap::new();
+    let mut analysed: Vec<(String, RunStats, provenance::Metadata, Option<String>)> = Vec::new();
     let mut failed = 0;
     if let Some(dir) = &args.run_plots {
         if let Err(e) = create_plot_folder("--run-plots", dir) {
@@ -384,25 +391,11 @@ fn main() -> ExitCode {
             }
             let stats = analysis.stats;
             let metadata = rec.metadata()?;
-            let why = if args.include_partial { None } else { provenance::incomplete(&metadata, stats.stop_reason) };
-            let duplicate = provenance::content_key(&metadata).and_then(|key| match seen.get(&key) {
-                Some(first) => Some(format!("the same impact as {first} (same bed, scene and speed): counted once")),
-                None => {
-                    seen.insert(key, stats.file.clone());
-                    None
-                }
-            });
-            Ok((group_value(&args.group_by, &stats, &rec)?, stats, metadata, why.or(duplicate)))
+            let partial = provenance::incomplete(&metadata, stats.stop_reason);
+            Ok((group_value(&args.group_by, &stats, &rec)?, stats, metadata, partial))
         });
         match outcome {
-            Ok((_, stats, _, Some(why))) => {
-                plunge_format::stderrln!("left out: {}: {why}", stats.file);
-                left_out.push((stats.file, why));
-            }
-            Ok((group, stats, metadata, None)) => {
-                runs.push((group, stats));
-                scenes.push(metadata);
-            }
+            Ok(entry) => analysed.push(entry),
             Err(e) if e.is::<UnknownColumn>() => {
                 plunge_format::stderrln!("error: {e}");
                 return ExitCode::from(plunge_format::command_line::USAGE_ERROR);
@@ -412,6 +405,32 @@ fn main() -> ExitCode {
                 failed += 1;
             }
         }
+    }
+    // One impact counts once, whichever copy of it comes first on the command line.
+    let copies: Vec<provenance::RunCopy<'_>> = analysed
+        .iter()
+        .map(|(_, stats, metadata, partial)| provenance::RunCopy { file: &stats.file, key: provenance::content_key(metadata), partial: partial.clone() })
+        .collect();
+    let verdicts = provenance::count_once(&copies, args.include_partial);
+    for ((group, stats, metadata, _), verdict) in analysed.into_iter().zip(verdicts) {
+        match verdict {
+            Some(why) => {
+                plunge_format::stderrln!("left out: {}: {why}", stats.file);
+                left_out.push((stats.file, why));
+            }
+            None => {
+                runs.push((group, stats));
+                scenes.push(metadata);
+            }
+        }
+    }
+    if runs.is_empty() {
+        plunge_format::stderrln!(
+            "error: no run to analyse: of {} files, {} left out (listed above), {failed} unreadable",
+            args.files.len(),
+            left_out.len()
+        );
+        return ExitCode::FAILURE;
     }
     if !args.allow_mixed && !args.compare {
         let allowed = provenance::keys_of_grouping(&args.group_by);
