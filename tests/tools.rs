@@ -399,3 +399,41 @@ fn compare_finds_two_real_experiments_and_pairs_their_beds() {
     assert!(ci.low < ci.high, "three different beds give a spread: {ci:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Issue 35: `plunge-replay --at-s` answers only with a frame the time belongs to. A sweep's
+/// run records frames at its start and end only: a time between is refused naming both frames
+/// (it answered with one of them, exit 0), `--nearest` takes the nearer; a time beyond the end
+/// is refused; a time inside a run recorded every 10 µs is answered as before.
+#[test]
+fn at_s_is_answered_only_by_a_frame_within_the_recordings_frame_interval() {
+    let dir = temp_dir("at-s");
+    let scene = fixture("scenes/small.toml");
+    let replay = PathBuf::from(env!("CARGO_BIN_EXE_plunge")).with_file_name("plunge-replay");
+    let at = |run: &str, t: &str, nearest: bool| {
+        let mut cmd = Command::new(&replay);
+        cmd.arg(dir.join(run)).args(["--at-s", t]);
+        if nearest {
+            cmd.arg("--nearest");
+        }
+        cmd.output().expect("plunge-replay")
+    };
+    // A sweep-style recording: `recording = "analysis"` records no frames between start and end.
+    let sweep = dir.join("sweep.toml");
+    std::fs::write(&sweep, format!("scene = {:?}\nimpact_speeds_m_per_s = [20]\nseeds = [1]\n", scene.display().to_string())).expect("sweep file");
+    run_ok(plunge().arg("sweep").arg(&sweep).arg("--out").arg(dir.join("sweep")).args(["--jobs", "1"]));
+    let swept = "sweep/runs/run-seed1-v20mps.mcap";
+    let refused = at(swept, "3e-4", false);
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("frames on either side are at 0 s (step 0)") && refused.stdout.is_empty(), "{stderr}");
+    let nearest = at(swept, "3e-4", true);
+    assert!(nearest.status.success() && String::from_utf8_lossy(&nearest.stderr).contains("frame at t = 0 s"), "{nearest:?}");
+    assert!(at(swept, "0", false).status.success(), "the start frame itself");
+    // A run with frames every 10 µs: any time inside, not beyond.
+    run_ok(plunge().arg("run").arg("--scene").arg(&scene).arg("--out-dir").arg(&dir).args(["-o", "full.mcap", "--time-cap-s", "3e-4"]));
+    assert!(at("full.mcap", "1.234e-4", false).status.success());
+    let beyond = at("full.mcap", "5", false);
+    assert_eq!(beyond.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&beyond.stderr).contains("beyond the recording"), "{beyond:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -459,13 +459,18 @@ fn csv_takes_one_topic() {
 #[test]
 fn at_picks_the_frame_at_or_before_and_prints_every_disc() {
     let file = indexed();
-    let f = bed_state_at(&file, 25e-6).expect("frame");
+    let f = bed_state_at(&file, 25e-6, false).expect("frame");
     assert_eq!(f.frame.time_s, frame_time(2), "the frame just before 25 µs");
-    assert_eq!(bed_state_at(&file, frame_time(3)).expect("frame").frame.time_s, frame_time(3), "a frame exactly at T");
-    assert_eq!(bed_state_at(&file, 29.9999e-6).expect("frame").frame.time_s, frame_time(2), "just before a frame");
-    assert_eq!(bed_state_at(&file, 1.0).expect("frame").frame.time_s, frame_time(3), "after the end: the last frame");
-    let err = bed_state_at(&file, -1e-6).expect_err("before the first frame");
+    assert_eq!(bed_state_at(&file, frame_time(3), false).expect("frame").frame.time_s, frame_time(3), "a frame exactly at T");
+    assert_eq!(bed_state_at(&file, 29.9999e-6, false).expect("frame").frame.time_s, frame_time(2), "just before a frame");
+    // Beyond the recording: refused, naming its last frame, unless the nearest is asked for.
+    let err = bed_state_at(&file, 1.0, false).expect_err("after the end");
+    assert!(matches!(err, ReplayError::Unavailable { .. }) && err.to_string().contains("beyond the recording"), "{err}");
+    assert_eq!(bed_state_at(&file, 1.0, true).expect("frame").frame.time_s, frame_time(3), "--nearest: the last frame");
+    assert_eq!(bed_state_at(&file, 29.9999e-6, true).expect("frame").frame.time_s, frame_time(3), "--nearest: the nearer frame");
+    let err = bed_state_at(&file, -1e-6, false).expect_err("before the first frame");
     assert!(matches!(err, ReplayError::Unavailable { .. }), "{err}");
+    assert_eq!(bed_state_at(&file, -1e-6, true).expect("frame").frame.time_s, frame_time(0), "--nearest: the first frame");
 
     let mut out = Vec::new();
     plunge_tools::replay::write_bed_state_csv(&mut out, &f.frame).expect("csv");
@@ -566,7 +571,7 @@ fn files_without_summary_replay_the_same() {
         assert_eq!(file.metadata_value("run", "kind"), Some("impact"), "{}: metadata found linearly", file.name());
         let frames = json_lines(file, &filter(&["^/particles/state$"], &[], log_time(10e-6), Some(log_time(30e-6))));
         assert_eq!(frames.len(), 2);
-        assert_eq!(bed_state_at(file, 25e-6).expect("frame").frame.time_s, frame_time(2));
+        assert_eq!(bed_state_at(file, 25e-6, false).expect("frame").frame.time_s, frame_time(2));
         let dir = temp_dir(&format!("linear-{}", file.name()));
         let report = draw_picture(file, &dir.join("p.svg"), &PictureOptions::default()).expect("picture");
         assert_eq!(report.panels.len(), 5);
@@ -594,7 +599,7 @@ fn files_read_from_disk_replay_as_from_memory() {
     let all = filter(&[], &[], 0, None);
     assert_eq!(json_lines(&on_disk, &all), json_lines(&in_memory, &all));
     for k in 0..4 {
-        let (a, b) = (bed_state_at(&on_disk, frame_time(k)).expect("frame"), bed_state_at(&in_memory, frame_time(k)).expect("frame"));
+        let (a, b) = (bed_state_at(&on_disk, frame_time(k), false).expect("frame"), bed_state_at(&in_memory, frame_time(k), false).expect("frame"));
         assert_eq!(a, b, "frame {k}");
     }
     // One flipped byte in a particle frame's chunk refuses the file at open (data-section CRC),

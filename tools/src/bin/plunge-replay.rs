@@ -103,9 +103,15 @@ struct Args {
 
     /// Print the whole bed at simulated time T (s) as CSV
     /// (id,x_m,y_m,vx_m_per_s,vy_m_per_s,angle_rad,omega_rad_per_s,radius_m): the
-    /// /particles/state frame at or just before T; stderr says which frame was used.
+    /// /particles/state frame at or just before T; stderr says which frame was used. A time
+    /// beyond the recording, or farther after its frame than the recording's frame interval
+    /// (a sweep's runs record frames at the start and the end only), exits 1 naming the frames
+    /// on either side, unless --nearest.
     #[arg(long = "at-s", visible_alias = "at", value_name = "T", conflicts_with_all = STREAM_ONLY, conflicts_with = "picture")]
     at: Option<f64>,
+    /// With --at-s: answer with the frame nearest to T, however far.
+    #[arg(long, requires = "at")]
+    nearest: bool,
 
     /// Draw a row of bed panels to OUT (.png or .svg): discs at world size coloured by speed
     /// (m/s, 0 to the 99th percentile of the bed discs shown, or --speed-range-m-per-s), the
@@ -170,7 +176,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     }
     let mut out = BufWriter::new(std::io::stdout().lock());
     if let Some(t) = args.at {
-        let frame = bed_state_at(&file, t)?;
+        let frame = bed_state_at(&file, t, args.nearest)?;
         plunge_format::stderrln!(
             "plunge-replay: bed at t = {} s: frame at t = {} s (step {}, sequence {}, {} discs)",
             number(t),

@@ -11,8 +11,8 @@ use super::frames::{FrameCatalogue, RecordedFrame};
 pub const BED_STATE_HEADER: &str = "id,x_m,y_m,vx_m_per_s,vy_m_per_s,angle_rad,omega_rad_per_s,radius_m";
 
 /// The `/particles/state` frame at or just before simulated time `time_s` (s).
-pub fn bed_state_at(file: &McapFile, time_s: f64) -> Result<RecordedFrame> {
-    FrameCatalogue::new(file)?.at_or_before(time_s)
+pub fn bed_state_at(file: &McapFile, time_s: f64, nearest: bool) -> Result<RecordedFrame> {
+    FrameCatalogue::new(file)?.at(time_s, nearest)
 }
 
 /// Writes `frame` as CSV: [`BED_STATE_HEADER`], then one row per disc (f32 values as the

@@ -179,4 +179,72 @@ impl<'a> FrameCatalogue<'a> {
             plunge_format::number::number(first.frame.time_s)
         )))
     }
+
+    /// The frame that answers "the bed at `time_s`": the one at or just before it, provided the
+    /// time lies inside the recording and within the recording's frame interval of that frame
+    /// ([`Self::largest_gap_s`]); otherwise an error naming the frames on either side. With
+    /// `nearest`, the nearest frame answers any time.
+    pub fn at(&self, time_s: f64, nearest: bool) -> Result<RecordedFrame> {
+        let before = self.at_or_before(time_s);
+        let k = match &before {
+            Ok(frame) => self.entries.partition_point(|(t, _)| *t <= frame.log_time_ns),
+            Err(_) => 0,
+        };
+        let after = if k < self.entries.len() { Some(self.get(k)?) } else { None };
+        let before = match (before, &after) {
+            (Ok(b), _) => Some(b),
+            (Err(_), Some(_)) => None,
+            (Err(e), None) => return Err(e),
+        };
+        let show = |f: &RecordedFrame| format!("{} s (step {})", plunge_format::number::number(f.frame.time_s), f.frame.step);
+        if nearest {
+            return Ok(match (before, after) {
+                (Some(b), Some(a)) if a.frame.time_s - time_s < time_s - b.frame.time_s => a,
+                (Some(b), _) => b,
+                (None, Some(a)) => a,
+                (None, None) => unreachable!("handled above"),
+            });
+        }
+        let unavailable = |reason: String| ReplayError::Unavailable { path: self.file.name().to_string(), reason };
+        let Some(before) = before else {
+            let first = after.as_ref().map(show).unwrap_or_default();
+            return Err(unavailable(format!("t = {} s is before the first {} frame, at {first} (--nearest takes it)", plunge_format::number::number(time_s), topics::PARTICLES_STATE)));
+        };
+        let Some(after) = after else {
+            if time_s > before.frame.time_s + TIME_TOLERANCE_S {
+                return Err(unavailable(format!(
+                    "t = {} s is beyond the recording: its last {} frame is at {} (--nearest takes it)",
+                    plunge_format::number::number(time_s),
+                    topics::PARTICLES_STATE,
+                    show(&before)
+                )));
+            }
+            return Ok(before);
+        };
+        let gap = self.largest_gap_s(&before, &after);
+        if time_s - before.frame.time_s > gap + TIME_TOLERANCE_S {
+            return Err(unavailable(format!(
+                "no {} frame within {} s (the recording's frame interval) of t = {} s: the frames on either side are at {} and {} (--nearest takes the nearer)",
+                topics::PARTICLES_STATE,
+                plunge_format::number::number(gap),
+                plunge_format::number::number(time_s),
+                show(&before),
+                show(&after)
+            )));
+        }
+        Ok(before)
+    }
+
+    /// How far after a frame a time may be and still be answered by it (s): the recording's
+    /// periodic frame interval (`run.frame_interval_s`; 0, a frame every step: its step
+    /// `run.dt_s`); none (0) when it records no periodic frames (∞: a sweep's start and end);
+    /// for an older file without the key, the interval between the two frames around the time.
+    fn largest_gap_s(&self, before: &RecordedFrame, after: &RecordedFrame) -> f64 {
+        match self.file.metadata_f64("run", "frame_interval_s") {
+            Some(interval) if interval.is_infinite() => 0.0,
+            Some(interval) if interval > 0.0 => interval,
+            Some(_) => self.file.metadata_f64("run", "dt_s").unwrap_or(after.frame.time_s - before.frame.time_s),
+            None => after.frame.time_s - before.frame.time_s,
+        }
+    }
 }
