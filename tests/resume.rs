@@ -126,3 +126,51 @@ fn a_killed_run_resumed_is_the_whole_run_and_one_impact_with_it() {
     assert_eq!(content_key(&whole), content_key(&metadata(&run)), "and the same impact as the run");
     assert!(content_key(&whole).is_some());
 }
+
+/// Issue 35: a run stopped by SIGTERM (Slurm's time limit) is finished as interrupted with a
+/// checkpoint at the stop; `plunge resume` without options continues it from its last periodic
+/// checkpoint to the run's own stop rule, and the whole run it writes is the uninterrupted
+/// run bit for bit. `--list` names every checkpoint and why it was written.
+#[test]
+fn a_run_stopped_by_sigterm_resumes_without_options_to_the_uninterrupted_run() {
+    let dir = prepared("resume-sigterm");
+    // Long enough to be stopped mid-run (the arrest rule off: it runs to its 0.3 s cap).
+    let extra = ["--set", "stop.arrest_window_s=1", "--time-cap-s", "0.3", "--sample-interval-s", "1e-4"];
+    let mut whole_args = run_args(&extra);
+    whole_args[6] = "whole.mcap".into();
+    run_ok("uninterrupted run", plunge_cmd(dir.path()).args(&whole_args));
+    let whole = dir.join("whole.mcap");
+    let mut child = plunge_cmd(dir.path()).args(run_args(&extra)).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().expect("spawn");
+    // Stopped once it has written a periodic checkpoint after the start.
+    let partial_has_checkpoint = || {
+        std::fs::read_dir(dir.path()).expect("dir").filter_map(Result::ok).any(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.starts_with("run.mcap.") && name.ends_with(".partial") && e.metadata().is_ok_and(|m| m.len() > 200_000)
+        })
+    };
+    let started = std::time::Instant::now();
+    while !partial_has_checkpoint() && started.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let status = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().expect("kill");
+    assert!(status.success());
+    let out = child.wait_with_output().expect("wait");
+    assert_eq!(out.status.code(), Some(143), "{}", String::from_utf8_lossy(&out.stderr));
+    let stopped = dir.join("run.mcap");
+    let outcome = &metadata(&stopped)["outcome"];
+    assert_eq!(outcome["stop_reason"], "interrupted");
+    let end: u64 = outcome["steps"].parse().expect("steps");
+    assert!(checkpoint_steps(&stopped).contains(&end), "a checkpoint at the stop");
+
+    let listed = run_ok("list", plunge_cmd(dir.path()).args(["resume", "--list", "run.mcap"]));
+    let listed = String::from_utf8_lossy(&listed.stdout).into_owned();
+    assert!(listed.starts_with("step\ttime_s\twritten\n0\t0\tstart\n") && listed.contains("\tperiodic\n"), "{listed}");
+    assert!(listed.trim_end().ends_with("end (interrupted)") && listed.contains(&format!("\n{end}\t")), "{listed}");
+
+    let resumed = run_ok("resume", plunge_cmd(dir.path()).args(["resume", "run.mcap", "-o", "resumed.mcap"]));
+    let step = resumed_from_step(&resumed);
+    assert!(0 < step && step < end, "from the last periodic checkpoint before the stop at {end}: {step}");
+    assert_same_messages(&whole, &dir.join("resumed.mcap"), "resumed after SIGTERM");
+    assert_eq!(statistics(&whole), statistics(&dir.join("resumed.mcap")), "statistics");
+    assert_eq!(metadata(&whole)["outcome"], metadata(&dir.join("resumed.mcap"))["outcome"], "outcome");
+}

@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use plunge::record::metadata::flatten;
-use plunge::record::read::checkpoint_of;
+use plunge::record::metadata::STOP_REASON;
+use plunge::record::read::{checkpoint_headers, checkpoint_of};
+use plunge::run::StopReason;
 use plunge::record::Recorder;
 use plunge::run::Impact;
 use plunge::scene::Scene;
@@ -25,12 +27,17 @@ use super::run::{projectile_context, report_recorded, run_recorded, SURFACE_KEY}
 pub struct ResumeCmd {
     /// The impact recording (from `plunge run`).
     recording: PathBuf,
-    /// Step of the checkpoint to resume from [default: the last one].
+    /// Step of the checkpoint to resume from [default: the last one; for a run stopped by a
+    /// signal (interrupted), the last one before the stop, so that the whole run it writes is
+    /// the uninterrupted run bit for bit].
     #[arg(long)]
     step: Option<u64>,
+    /// List the recording's checkpoints (step, time, why written) and exit.
+    #[arg(long, conflicts_with_all = ["step", "output"])]
+    list: bool,
     /// Output recording of the whole run.
-    #[arg(long, short = 'o')]
-    output: PathBuf,
+    #[arg(long, short = 'o', required_unless_present = "list")]
+    output: Option<PathBuf>,
     #[command(flatten)]
     progress: ProgressArgs,
     /// Print the summary as one JSON object.
@@ -44,10 +51,16 @@ pub struct ResumeCmd {
 
 impl ResumeCmd {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
-        refuse_same_file(&self.recording, "recording to resume", &self.output)?;
-        plunge_format::output::PartialFile::check_destination(&self.output)?;
-        let progress = self.progress.interval()?;
         let name = self.recording.display().to_string();
+        if self.list {
+            let recording = Recording::open_with(&self.recording, self.allow_unfinished)?;
+            plunge_format::stdout!("{}", checkpoint_list(&recording)?);
+            return Ok(std::process::ExitCode::SUCCESS);
+        }
+        let output = self.output.clone().context("--output is required")?;
+        refuse_same_file(&self.recording, "recording to resume", &output)?;
+        plunge_format::output::PartialFile::check_destination(&output)?;
+        let progress = self.progress.interval()?;
         let recording = Recording::open_with(&self.recording, self.allow_unfinished)?;
         let metadata = recording.metadata_so_far().clone();
         let run = metadata.get(RUN).with_context(|| format!("{name}: no run metadata (not a plunge recording?)"))?;
@@ -62,9 +75,25 @@ impl ResumeCmd {
             .with_context(|| format!("{name}: its run metadata has no surface height (not an impact recording?)"))?
             .parse()?;
         let options = recorded_options(run).with_context(|| format!("{name}: cannot record the continuation as the run was recorded"))?;
-        let checkpoint = checkpoint_of(&recording, self.step)?;
+        let end = metadata.get(OUTCOME).and_then(|o| o.get("steps")).and_then(|s| s.parse::<u64>().ok());
+        let interrupted = metadata.get(OUTCOME).and_then(|o| o.get(STOP_REASON)).is_some_and(|r| r == StopReason::Interrupted.name());
+        let chosen = match (self.step, end) {
+            // A run stopped by a signal wrote a checkpoint at the stop, beside that step's
+            // end-of-run messages; the periodic checkpoint before it continues the run as if
+            // it had never stopped.
+            (None, Some(end)) if interrupted => Some(
+                checkpoint_headers(&recording)?
+                    .iter()
+                    .rev()
+                    .find(|h| h.step < end)
+                    .with_context(|| format!("{name}: no checkpoint before its stop at step {end}"))?
+                    .step,
+            ),
+            (given, _) => given,
+        };
+        let checkpoint = checkpoint_of(&recording, chosen)?;
         let step = checkpoint.header.step;
-        if let Some(end) = metadata.get(OUTCOME).and_then(|o| o.get("steps")).and_then(|s| s.parse::<u64>().ok()) {
+        if let Some(end) = end {
             anyhow::ensure!(step < end, "{name}: the run ended at step {end}, so its checkpoint at step {step} has nothing to continue (give the --step of an earlier one)");
         }
         let monitors = checkpoint.impact.with_context(|| {
@@ -80,12 +109,33 @@ impl ResumeCmd {
         let scene_record = metadata.get(SCENE).cloned().unwrap_or_else(|| flatten(&scene));
         let records = vec![(SCENE.to_string(), scene_record), (RUN.to_string(), run)];
         let dt = scene.time.dt_s;
-        let mut recorder = create_recorder_with(&self.output, &scene, options, dt, Some(projectile_context(&impact)), records)?;
+        let mut recorder = create_recorder_with(&output, &scene, options, dt, Some(projectile_context(&impact)), records)?;
         copy_first_part(&recording, step, &mut recorder).with_context(|| format!("{name}: copying its messages up to step {step}"))?;
         recorder.continue_after(&impact.world, monitors.since_launch.launch_total_energy_j);
         let online = run_recorded(&scene, impact, recorder, progress)?;
-        report_recorded(&scene, &online, &self.output, self.json)
+        report_recorded(&scene, &online, &output, self.json)
     }
+}
+
+/// The checkpoints of `recording`, one a line: step, simulated time (s) and why it was written
+/// (the start; periodic, every `--checkpoint-interval-s`; the end of the run, with its stop
+/// reason).
+fn checkpoint_list(recording: &Recording) -> anyhow::Result<String> {
+    let outcome = recording.metadata_so_far().get(OUTCOME).cloned().unwrap_or_default();
+    let end = outcome.get("steps").and_then(|s| s.parse::<u64>().ok());
+    let reason = outcome.get(STOP_REASON).cloned().unwrap_or_else(|| "no outcome: cut before its end".into());
+    let mut text = String::from("step\ttime_s\twritten\n");
+    for h in checkpoint_headers(recording)? {
+        let why = if h.step == 0 {
+            "start".to_string()
+        } else if Some(h.step) == end {
+            format!("end ({reason})")
+        } else {
+            "periodic".to_string()
+        };
+        text += &format!("{}\t{}\t{why}\n", h.step, number(h.time_s));
+    }
+    Ok(text)
 }
 
 /// Copies every message of `recording` up to and including its `/checkpoint` of `step` (the

@@ -64,6 +64,24 @@ pub fn bed_scene(path: &Path) -> Result<std::collections::BTreeMap<String, Strin
     Ok(recording.metadata_so_far().get(plunge_schemas::metadata::SCENE).cloned().unwrap_or_default())
 }
 
+/// The (step, time (s)) of every `/checkpoint` of `recording`, in order, without decoding their
+/// states (an unfinished file: those before the damage).
+pub fn checkpoint_headers(recording: &Recording) -> Result<Vec<RecordHeader>, RecordError> {
+    let name = recording.path().to_string();
+    let (messages, damage) = recording.messages_before_damage(&[topics::CHECKPOINT])?;
+    if let Some(damage) = damage.filter(|_| recording.is_finished()) {
+        return Err(damage.into());
+    }
+    messages
+        .iter()
+        .map(|message| {
+            pb::root_as_checkpoint(&message.data)
+                .map(|c| RecordHeader { step: c.step(), time_s: c.time_s() })
+                .map_err(|e| RecordError::Decode { path: name.clone(), topic: topics::CHECKPOINT.into(), sequence: message.sequence, reason: e.to_string() })
+        })
+        .collect()
+}
+
 /// The checkpoint at `step` (or the last one) of `recording`.
 pub fn checkpoint_of(recording: &Recording, step: Option<u64>) -> Result<CheckpointData, RecordError> {
     let name = recording.path().to_string();
