@@ -174,3 +174,41 @@ fn a_run_stopped_by_sigterm_resumes_without_options_to_the_uninterrupted_run() {
     assert_eq!(statistics(&whole), statistics(&dir.join("resumed.mcap")), "statistics");
     assert_eq!(metadata(&whole)["outcome"], metadata(&dir.join("resumed.mcap"))["outcome"], "outcome");
 }
+
+/// Issue 35: a sweep stopped by SIGTERM mid-job (Slurm's time limit) and run again continues
+/// the stopped job from its last checkpoint instead of starting it again, and the run it
+/// leaves is the uninterrupted sweep's bit for bit.
+#[test]
+fn a_sweep_rerun_continues_a_job_stopped_by_sigterm() {
+    let dir = TempDir::new("resume-sweep");
+    let sweep = dir.write(
+        "sweep.toml",
+        &format!("scene = {:?}\nimpact_speeds_m_per_s = [20]\nseeds = [1]\n", small_scene_path().display().to_string()),
+    );
+    let args = |out: &str| -> Vec<String> {
+        ["sweep", &sweep.display().to_string(), "--out", out, "--jobs", "1", "--set", "stop.arrest_window_s=1", "--set", "stop.time_cap_s=1"]
+            .map(String::from)
+            .to_vec()
+    };
+    run_ok("uninterrupted sweep", plunge_cmd(dir.path()).args(args("whole")));
+    let mut child = plunge_cmd(dir.path()).args(args("stopped")).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().expect("spawn");
+    let runs = dir.join("stopped").join("runs");
+    let growing = || {
+        std::fs::read_dir(&runs).is_ok_and(|d| d.filter_map(Result::ok).any(|e| e.file_name().to_string_lossy().ends_with(".partial")))
+    };
+    let started = std::time::Instant::now();
+    while !growing() && started.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // A second into the job (its 1 s cap takes several): past some of its checkpoints.
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    assert!(std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().expect("kill").success());
+    assert_eq!(child.wait().expect("wait").code(), Some(143), "stopped mid-job");
+    let run = "runs/run-seed1-v20mps.mcap";
+    assert_eq!(metadata(&dir.join("stopped").join(run))["outcome"]["stop_reason"], "interrupted");
+    let again = run_ok("sweep again", plunge_cmd(dir.path()).args(args("stopped")));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("continuing"), "{}", describe("sweep again", &again));
+    assert_same_messages(&dir.join("whole").join(run), &dir.join("stopped").join(run), "the continued job");
+    assert_eq!(metadata(&dir.join("whole").join(run))["outcome"], metadata(&dir.join("stopped").join(run))["outcome"]);
+    assert!(!dir.join("stopped").join(format!("{run}.interrupted")).exists(), "the stopped attempt is replaced");
+}

@@ -15,10 +15,11 @@ use plunge_format::output::PartialFile;
 
 use super::bed_cache::{prepare_bed, BedCache};
 use super::pool::{default_workers, run_pool};
+use super::resume::continue_run;
 use super::run::{load_bed, record_run};
 use super::signals;
 use super::slurm::SlurmArgs;
-use super::sweep_status::{bed_ready, job_scene, run_state, RunState, SweepStatus};
+use super::sweep_status::{bed_ready, interrupted_attempt, job_scene, killed_attempt, run_state, RunState, SweepStatus};
 
 /// Run a sweep of impacts.
 #[derive(clap::Args, Debug)]
@@ -96,6 +97,17 @@ fn describe_settings(settings: &[Setting]) -> String {
     settings.iter().map(Setting::to_string).collect::<Vec<_>>().join(", ")
 }
 
+/// A run a signal stopped is not done: an error (the process then exits 128 + the signal), its
+/// recording finished as interrupted for the next sweep to continue.
+fn not_stopped(reason: plunge::run::StopReason) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        reason != plunge::run::StopReason::Interrupted,
+        "stopped by {}: its recording is finished as interrupted; run the sweep again to continue it from its last checkpoint",
+        signals::name()
+    );
+    Ok(())
+}
+
 /// Refuses to start more work after Ctrl-C.
 fn not_interrupted() -> anyhow::Result<()> {
     anyhow::ensure!(!signals::stopped(), "stopped by {}: not started", signals::name());
@@ -109,6 +121,9 @@ fn run_job(job: &SweepJob, cache: Option<&BedCache>) -> anyhow::Result<bool> {
     }
     not_interrupted()?;
     ensure_bed(job, cache)?;
+    if continue_stopped_attempt(job)? {
+        return Ok(true);
+    }
     let scene = job_scene(job)?;
     let (bed, bed_path) = load_bed(&scene, Some(&job.bed), Path::new("."))?;
     if let Some(dir) = job.output.parent() {
@@ -117,10 +132,51 @@ fn run_job(job: &SweepJob, cache: Option<&BedCache>) -> anyhow::Result<bool> {
     // No analysis here: plunge-stats reads the recordings afterwards.
     // No progress rows: a pool runs several jobs at once, and the manifest tracks them.
     let start = std::time::SystemTime::now();
-    record_run(&scene, Impact::launch(&scene, &bed), &job.output, job.recording.options(), &bed_path, None)?;
+    let summary = record_run(&scene, Impact::launch(&scene, &bed), &job.output, job.recording.options(), &bed_path, None)?;
+    not_stopped(summary.stop_reason)?;
     // Earlier attempts' cut files are superseded by the whole recording.
     PartialFile::remove_stale_leftovers(&job.output, start);
     Ok(true)
+}
+
+/// Continues an earlier attempt at `job` from its last checkpoint instead of starting again:
+/// one stopped by a signal (its recording finished as interrupted: Slurm's time limit, a
+/// requeue, Ctrl-C), or killed (its unfinished `.partial`), when it is of this job. The whole
+/// run is the uninterrupted one bit for bit (`plunge resume`). `Ok(false)`: nothing to continue.
+fn continue_stopped_attempt(job: &SweepJob) -> anyhow::Result<bool> {
+    let start = std::time::SystemTime::now();
+    let from = if interrupted_attempt(job) {
+        // The whole run replaces the interrupted one under the job's name.
+        let mut stopped = job.output.clone().into_os_string();
+        stopped.push(".interrupted");
+        let stopped = PathBuf::from(stopped);
+        std::fs::rename(&job.output, &stopped).with_context(|| format!("cannot move {} aside to continue it", job.output.display()))?;
+        Some((stopped, false))
+    } else {
+        killed_attempt(job).map(|partial| (partial, true))
+    };
+    let Some((from, unfinished)) = from else {
+        return Ok(false);
+    };
+    plunge_format::stderrln!("task {}: continuing {} from its last checkpoint", job.task, from.display());
+    match continue_run(&from, &job.output, None, unfinished, None).and_then(|(_, summary)| not_stopped(summary.stop_reason)) {
+        Ok(()) => {
+            PartialFile::remove_stale_leftovers(&job.output, start);
+            if !unfinished {
+                std::fs::remove_file(&from).with_context(|| format!("cannot remove {}", from.display()))?;
+            }
+            Ok(true)
+        }
+        Err(e) if !unfinished => {
+            // Put the interrupted recording back: nothing recorded is lost.
+            let _ = std::fs::rename(&from, &job.output);
+            Err(e)
+        }
+        Err(e) => {
+            plunge_format::stderrln!("task {}: cannot continue {} ({}): running it again", job.task, from.display(), plunge_format::command_line::error_text(&e));
+            Ok(false)
+        }
+    }
 }
 
 /// [`run_job`], leaving the error beside the run (for `--status`) when it fails and clearing an
@@ -273,8 +329,8 @@ impl SweepCmd {
         failures.sort_unstable();
         failures.dedup();
         if failures.is_empty() {
-            let runs = if jobs.iter().any(|j| !j.combination.is_empty()) { "*/runs" } else { "runs" };
-            plunge_format::stderrln!("all {} jobs done; analyse with: plunge-stats --compare {}/{runs}/*.mcap", jobs.len(), out.display());
+            let analyse = if jobs.iter().any(|j| !j.combination.is_empty()) { "plunge-stats --compare {}/*/runs/*.mcap" } else { "plunge-stats {}/runs/*.mcap" };
+            plunge_format::stderrln!("all {} jobs done; analyse with: {}", jobs.len(), analyse.replace("{}", &out.display().to_string()));
             Ok(())
         } else {
             anyhow::bail!("{} of {} jobs failed (tasks {:?}); rerun the sweep to retry them", failures.len(), jobs.len(), failures)

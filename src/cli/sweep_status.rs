@@ -83,6 +83,25 @@ fn not_of_job(metadata: &Metadata, job: &SweepJob) -> Option<String> {
     None
 }
 
+/// Whether `job`'s recording is a finished run of this job stopped by a signal (interrupted),
+/// which a sweep rerun continues.
+pub fn interrupted_attempt(job: &SweepJob) -> bool {
+    let Ok(rec) = Recording::open(&job.output) else { return false };
+    let Ok(metadata) = rec.metadata() else { return false };
+    let interrupted = metadata.get(OUTCOME).and_then(|o| o.get(STOP_REASON)).is_some_and(|r| r == StopReason::Interrupted.name());
+    rec.is_finished() && interrupted && not_of_job(&metadata, job).is_none()
+}
+
+/// The newest unfinished `.partial` of `job`'s recording (a killed attempt) that is of this job,
+/// which a sweep rerun continues from its last checkpoint.
+pub fn killed_attempt(job: &SweepJob) -> Option<std::path::PathBuf> {
+    let mut partials = PartialFile::leftovers(&job.output);
+    partials.sort_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok());
+    partials.into_iter().rev().find(|p| {
+        Recording::open_with(p, true).is_ok_and(|rec| !rec.is_finished() && not_of_job(rec.metadata_so_far(), job).is_none())
+    })
+}
+
 /// A bed recording that is there and holds a settled bed (see [`read_bed`]).
 pub fn bed_ready(path: &Path) -> bool {
     read_bed(path).is_ok()
