@@ -47,6 +47,7 @@ from scipy import stats
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 
 BOOTSTRAP_RESAMPLES = 2000
 REST_WINDOW_S = 2e-3
@@ -385,22 +386,35 @@ def figures(name, cells, factors, out):
         if cens:
             axes[0].plot([c[0] for c in cens], [c[1] for c in cens], marker="^", linestyle="none", color=line[0].get_color(), markerfacecolor="none")
     axes[0].set_xscale("log"), axes[0].set_yscale("log")
+    all_speeds = sorted({v for _, dd, v in cells if dd == d})
+    axes[0].set_xticks(all_speeds, [f"{v:g}" for v in all_speeds])
+    axes[0].xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+    low, high = axes[0].get_ylim()
+    ticks = [t for t in (1, 2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 25, 30, 40) if low <= t <= high]
+    axes[0].set_yticks(ticks, [f"{t:g}" for t in ticks])
+    axes[0].yaxis.set_minor_locator(matplotlib.ticker.NullLocator())
     axes[0].set_xlabel("impact speed (m/s)"), axes[0].set_ylabel("mean max depth below the highest top (mm)")
     axes[0].set_title(f"{name}: 3 mm projectile (open triangles: censored, lower bounds)")
     axes[0].legend(fontsize=8)
     speeds = sorted({v for _, dd, v in cells if dd == d})
     for v in speeds:
-        xs, ys, es = [], [], []
+        xs, ys, es, cens = [], [], [], []
         for f in factors:
             rs = cells.get((f, d, v))
             if rs:
                 c = cell_summary(rs)
                 if c["mean_max_depth_highest_top_m"] is not None:
                     xs.append(float(f)), ys.append(c["mean_max_depth_highest_top_m"] * 1e3), es.append((c["ci95_max_depth_highest_top_m"] or 0) * 1e3)
-        axes[1].errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=f"{v:g} m/s")
+                else:
+                    cens.append((float(f), c["lower_bound_max_depth_highest_top_m"] * 1e3))
+        line = axes[1].errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=f"{v:g} m/s")
+        if cens:
+            axes[1].plot([c[0] for c in cens], [c[1] for c in cens], marker="^", linestyle="none", color=line[0].get_color(), markerfacecolor="none")
     axes[1].set_xscale("log")
+    axes[1].set_xticks([float(f) for f in factors], factors)
+    axes[1].xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
     axes[1].set_xlabel("stiffness factor f (k × f, c_n × √f)"), axes[1].set_ylabel("mean max depth below the highest top (mm)")
-    axes[1].set_title("depth against stiffness")
+    axes[1].set_title("depth against stiffness (open triangles: lower bounds)")
     axes[1].legend(fontsize=8)
     fig.tight_layout()
     for ext in ["png", "svg"]:

@@ -140,7 +140,7 @@ fn a_run_stopped_by_sigterm_resumes_without_options_to_the_uninterrupted_run() {
     whole_args[6] = "whole.mcap".into();
     run_ok("uninterrupted run", plunge_cmd(dir.path()).args(&whole_args));
     let whole = dir.join("whole.mcap");
-    let mut child = plunge_cmd(dir.path()).args(run_args(&extra)).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().expect("spawn");
+    let child = plunge_cmd(dir.path()).args(run_args(&extra)).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().expect("spawn");
     // Stopped once it has written a periodic checkpoint after the start.
     let partial_has_checkpoint = || {
         std::fs::read_dir(dir.path()).expect("dir").filter_map(Result::ok).any(|e| {

@@ -39,8 +39,9 @@ impl SceneCmd {
             stiffness_for_10_percent_n_per_m: d.effective_mass_kg * (v / target).powi(2),
         };
         let step_advice = plunge::scene::step_study::advice(&scene);
+        let stiff_advice = plunge::scene::stiff_limit::advice(&scene);
         if self.json {
-            let out = serde_json::json!({ "scene": scene, "overlap_advice": advice, "step_study": step_advice });
+            let out = serde_json::json!({ "scene": scene, "overlap_advice": advice, "step_study": step_advice, "stiff_limit_study": stiff_advice });
             plunge_format::stdoutln!("{}", serde_json::to_string_pretty(&out)?);
             return Ok(());
         }
@@ -110,6 +111,7 @@ impl SceneCmd {
             advice.stiffness_for_10_percent_n_per_m,
             advice.stiffness_for_10_percent_n_per_m / scene.contact.laws.projectile_bed.normal_stiffness_n_per_m
         );
+        plunge_format::stdoutln!("{}", stiff_advice.line());
         Ok(())
     }
 }

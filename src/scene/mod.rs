@@ -7,6 +7,7 @@ pub mod file;
 pub mod preset;
 pub mod settings;
 pub mod step_study;
+pub mod stiff_limit;
 mod cost;
 mod validate;
 
