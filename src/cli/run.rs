@@ -47,10 +47,16 @@ pub struct RunCmd {
     json: bool,
 }
 
-/// Scene keys a bed must share with the scene it is used in: the grains, the box, gravity and
-/// the materials. (Conventions and the impact step may differ: the same bed under another
-/// contact convention is a legitimate study.)
-const BED_KEYS: [&str; 6] = ["bed.", "box.", "thickness_m", "gravity_m_per_s2", "contact.bed_bed.", "contact.wall."];
+/// Scene keys a bed must share with the scene it is used in: the grains, the box, gravity, the
+/// materials and the preparation (`settle.*`: a run on a bed of another preparation would be
+/// filed under the run scene's preparation, in the wrong experiment). Conventions and the
+/// impact step may differ: the same bed under another contact convention is a legitimate study.
+const BED_KEYS: [&str; 7] = ["bed.", "box.", "thickness_m", "gravity_m_per_s2", "contact.bed_bed.", "contact.wall.", "settle."];
+
+/// Keys under [`BED_KEYS`] that follow from others compared there (the settling step's dt and
+/// checks follow from its N and the contacts), or that the projectile alone can move (t_c,min
+/// counts the projectile's pairs): not the bed's to differ in.
+const BED_KEYS_DERIVED: [&str; 3] = ["settle.step.dt_s", "settle.step.stability_limit_s", "settle.step.unstable"];
 
 /// The scene with the seed of the bed recording `bed` (a run's seed names its packing; another
 /// `--seed` is refused), after checking that the bed is this scene's: the first key of
@@ -66,7 +72,8 @@ fn scene_on_bed(scene_args: &SceneArgs, bed: &Path) -> anyhow::Result<Option<Sce
     }
     let scene = SceneArgs { choice: SceneChoice { seed: Some(seed), ..scene_args.choice.clone() }, ..scene_args.clone() }.load()?;
     let of_scene = flatten(&scene);
-    for (key, bed_value) in of_bed.iter().filter(|(k, _)| BED_KEYS.iter().any(|p| k.starts_with(p))) {
+    let compared = |k: &str| BED_KEYS.iter().any(|p| k.starts_with(p)) && !BED_KEYS_DERIVED.contains(&k);
+    for (key, bed_value) in of_bed.iter().filter(|(k, _)| compared(k)) {
         if let Some(scene_value) = of_scene.get(key).filter(|v| *v != bed_value) {
             anyhow::bail!(
                 "the bed {} is not this scene's bed: {key} is {bed_value} in the bed and {scene_value} in the scene",
