@@ -150,6 +150,9 @@ fn status_reports_a_failed_task_and_only_missing_arrays_list_just_the_tasks_to_r
     assert!(beds.contains("#SBATCH --partition=p1\n"), "{beds}");
     let impacts = std::fs::read_to_string(out.join("slurm/impacts.sbatch")).expect("impacts script");
     assert!(impacts.contains("#SBATCH --array=0-3\n") && impacts.contains("--task \"$SLURM_ARRAY_TASK_ID\""), "{impacts}");
+    // A time limit reaches plunge as SIGTERM in time to finish the recording as interrupted,
+    // and a requeued task continues it (plunge exec'd: it is the batch shell).
+    assert!(impacts.contains("#SBATCH --signal=B:TERM@120\n#SBATCH --requeue\n") && impacts.contains("\nexec "), "{impacts}");
     // Break task 2 in the manifest (a negative speed), then run every task as a batch array would.
     let manifest_path = out.join("manifest.jsonl");
     let manifest = std::fs::read_to_string(&manifest_path).expect("manifest");

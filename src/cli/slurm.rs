@@ -98,6 +98,11 @@ impl SlurmArgs {
         let _ = writeln!(s, "#SBATCH --time={}", self.time_limit);
         let _ = writeln!(s, "#SBATCH --mem={}M", self.mem_mib);
         let _ = writeln!(s, "#SBATCH --cpus-per-task={}", self.cpus_per_task);
+        // SIGTERM to plunge (the batch shell, by `exec`) two minutes before the time limit: it
+        // finishes the running impact's recording as interrupted, and a rerun or a requeue of the
+        // task continues it from its last checkpoint (`plunge sweep` does).
+        let _ = writeln!(s, "#SBATCH --signal=B:TERM@120");
+        let _ = writeln!(s, "#SBATCH --requeue");
         if let Some(p) = &self.partition {
             let _ = writeln!(s, "#SBATCH --partition={p}");
         }
