@@ -422,11 +422,7 @@ impl AccuracyCmd {
     }
 
     pub fn run(self) -> anyhow::Result<()> {
-        let overrides: Vec<plunge::scene::settings::Setting> = self
-            .set
-            .iter()
-            .map(|text| plunge::scene::settings::Setting::parse(text).with_context(|| format!("--set {text}")))
-            .collect::<anyhow::Result<_>>()?;
+        let overrides = super::scene_args::parse_settings(&self.set)?;
         let base_file = plunge::scene::settings::apply(SceneFile::read(self.scene.as_deref())?, &overrides)?;
         let base = Scene::try_from(base_file.clone())?;
         let settings = self.settings(&base);

@@ -36,6 +36,11 @@ pub struct ImpactOverrides {
     pub time_cap_s: Option<f64>,
 }
 
+/// The `--set KEY=VALUE` texts of a command line, parsed (an error names the flag's text).
+pub(super) fn parse_settings(texts: &[String]) -> anyhow::Result<Vec<Setting>> {
+    texts.iter().map(|text| Setting::parse(text).with_context(|| format!("--set {text}"))).collect()
+}
+
 /// A launch speed: a finite number > 0 (m/s). A value starting with `-` is taken as the value (a negative number), refused
 /// by this rule, not read as flags.
 pub(super) fn positive_speed(text: &str) -> Result<f64, String> {
@@ -69,13 +74,8 @@ impl SceneChoice {
         self.load_with(None)
     }
 
-    /// The `--set` settings, parsed.
-    pub fn settings(&self) -> anyhow::Result<Vec<Setting>> {
-        self.set.iter().map(|text| Setting::parse(text).with_context(|| format!("--set {text}"))).collect()
-    }
-
     fn load_with(&self, impact: Option<&ImpactOverrides>) -> anyhow::Result<Scene> {
-        let settings = self.settings()?;
+        let settings = parse_settings(&self.set)?;
         let mut file = settings::apply(SceneFile::read(self.scene.as_deref())?, &settings)?;
         if let Some(seed) = self.seed {
             file.seed = Some(seed);

@@ -17,6 +17,7 @@ use super::bed_cache::{prepare_bed, BedCache};
 use super::pool::{default_workers, run_pool};
 use super::resume::continue_run;
 use super::run::{load_bed, record_run};
+use super::scene_args::parse_settings;
 use super::signals;
 use super::slurm::SlurmArgs;
 use super::sweep_status::{bed_ready, interrupted_attempt, job_scene, killed_attempt, run_state, RunState, SweepStatus};
@@ -221,8 +222,7 @@ impl SweepCmd {
     pub fn run(self) -> anyhow::Result<()> {
         std::fs::create_dir_all(&self.out).with_context(|| format!("cannot create {}", self.out.display()))?;
         let out = self.out.canonicalize()?;
-        let settings: Vec<Setting> =
-            self.set.iter().map(|text| Setting::parse(text).with_context(|| format!("--set {text}"))).collect::<anyhow::Result<_>>()?;
+        let settings = parse_settings(&self.set)?;
         let jobs = match &self.sweep {
             Some(path) => {
                 let jobs = SweepFile::from_path(path)?.jobs(&out, &settings);
@@ -329,8 +329,9 @@ impl SweepCmd {
         failures.sort_unstable();
         failures.dedup();
         if failures.is_empty() {
-            let analyse = if jobs.iter().any(|j| !j.combination.is_empty()) { "plunge-stats --compare {}/*/runs/*.mcap" } else { "plunge-stats {}/runs/*.mcap" };
-            plunge_format::stderrln!("all {} jobs done; analyse with: {}", jobs.len(), analyse.replace("{}", &out.display().to_string()));
+            let out = out.display();
+            let analyse = if jobs.iter().any(|j| !j.combination.is_empty()) { format!("plunge-stats --compare {out}/*/runs/*.mcap") } else { format!("plunge-stats {out}/runs/*.mcap") };
+            plunge_format::stderrln!("all {} jobs done; analyse with: {analyse}", jobs.len());
             Ok(())
         } else {
             anyhow::bail!("{} of {} jobs failed (tasks {:?}); rerun the sweep to retry them", failures.len(), jobs.len(), failures)

@@ -162,7 +162,7 @@ impl SweepFile {
         distinct("seeds", &file.seeds)?;
         for (key, values) in &file.vary {
             let invalid = |reason: String| SweepError::Invalid { field: "vary", reason: format!("`{key}`: {reason}") };
-            Setting::new(key, toml::Value::Boolean(false)).map_err(|e| invalid(e.to_string()))?;
+            Setting::check_key(key).map_err(|e| invalid(e.to_string()))?;
             if values.is_empty() {
                 return Err(invalid("must list at least one value".into()));
             }

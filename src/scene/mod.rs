@@ -284,9 +284,7 @@ impl Scene {
 
     /// Reads and validates a scene file.
     pub fn from_path(path: &std::path::Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| SceneError::Io { path: path.display().to_string(), source })?;
-        Self::from_toml(&text, &path.display().to_string())
+        Self::try_from(SceneFile::read(Some(path))?)
     }
 
     /// Parses and validates scene TOML; `origin` names the source in messages.

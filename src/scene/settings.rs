@@ -40,7 +40,8 @@ impl Setting {
         Ok(Setting { key: key.to_string(), value })
     }
 
-    fn check_key(key: &str) -> Result<(), SceneError> {
+    /// Refuses a key that is not a dotted name of word parts (`contact.bed_bed.friction_coefficient`).
+    pub fn check_key(key: &str) -> Result<(), SceneError> {
         let well_formed = !key.is_empty()
             && key.split('.').all(|part| !part.is_empty() && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
         if well_formed {

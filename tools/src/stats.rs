@@ -167,11 +167,12 @@ fn ensemble<'a>(runs: &[&'a RunStats], options: &FitOptions) -> Ensemble<'a> {
     }
     let mut speeds: Vec<(f64, Vec<&RunStats>)> = by_speed.into_values().map(|v| (v[0].impact_speed_m_per_s, v)).collect();
     speeds.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // An interrupted run (stopped by its user) measured nothing, not even a bound.
+    let measured = |r: &&&RunStats| r.stop_reason != StopReason::Interrupted;
     let points: Vec<SpeedPoint> = speeds
         .iter()
         .map(|(v, all)| {
-            // An interrupted run (stopped by its user) measured nothing, not even a bound.
-            let depths: Vec<f64> = all.iter().filter(|r| r.stop_reason != StopReason::Interrupted).map(|r| r.max_depth_m).collect();
+            let depths: Vec<f64> = all.iter().filter(measured).map(|r| r.max_depth_m).collect();
             let n = depths.len();
             let arrested = all.iter().filter(|r| r.stop_reason == StopReason::Arrested).count();
             let mean = (n > 0).then(|| depths.iter().sum::<f64>() / n as f64);
@@ -194,7 +195,7 @@ fn ensemble<'a>(runs: &[&'a RunStats], options: &FitOptions) -> Ensemble<'a> {
         .iter()
         .zip(&points)
         .filter(|(_, p)| p.in_fit)
-        .map(|((v, all), _)| (*v, all.iter().filter(|r| r.stop_reason != StopReason::Interrupted).copied().collect()))
+        .map(|((v, all), _)| (*v, all.iter().filter(measured).copied().collect()))
         .collect();
     (points, fitted)
 }
