@@ -179,7 +179,7 @@ fn a_failed_write_names_its_reason_and_the_cut_file_which_recovers() {
     let dir = scene_and_bed("write-fails");
     // SIGXFSZ ignored (inherited through exec), so that the write fails with EFBIG instead.
     let script = format!(
-        "trap '' XFSZ; ulimit -f 256; exec {} run --scene scene.toml --bed bed.mcap -v 20 --frame-interval-s 0 -o run.mcap",
+        "trap '' XFSZ; ulimit -f 1024; exec {} run --scene scene.toml --bed bed.mcap -v 20 --frame-interval-s 0 -o run.mcap",
         env!("CARGO_BIN_EXE_plunge")
     );
     let out = output("run under ulimit -f", Command::new("sh").arg("-c").arg(&script).current_dir(dir.path()));

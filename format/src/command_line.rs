@@ -31,6 +31,16 @@ pub fn error_text(e: &anyhow::Error) -> String {
     text
 }
 
+/// A flag's value that must be a finite number > 0 (a value starting with `-` is refused by
+/// this rule when the flag allows hyphen values, not read as flags).
+pub fn positive_number(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err(format!("must be a finite number > 0 (got {text})")),
+        Err(e) => Err(format!("{text:?} is not a number: {e}")),
+    }
+}
+
 /// A range `MIN,MAX` of two numbers (a flag's value), MIN ≤ MAX.
 pub fn number_range(text: &str) -> Result<(f64, f64), String> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();

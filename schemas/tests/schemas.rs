@@ -320,6 +320,9 @@ fn checkpoint_round_trip_is_bit_exact() {
             max_overlap_ratio: 0.07,
             launch_total_energy_j: -1.0e-300,
             asleep_disc_steps: u64::MAX,
+            rest_since_s: Some(2.5e-3),
+            first_descent_max_depth_m: Some(-0.0),
+            time_of_first_descent_max_depth_s: None,
         },
     ));
     let args = plunge::CheckpointArgs {
@@ -405,6 +408,7 @@ fn checkpoint_round_trip_is_bit_exact() {
     let bits = [m.max_depth_m(), m.time_of_max_depth_s(), m.peak_deceleration_m_per_s2(), m.max_overlap_ratio(), m.launch_total_energy_j()].map(f64::to_bits);
     assert_eq!(bits, [f64::NEG_INFINITY, -0.0, 1.0 / 3.0, 0.07, -1.0e-300].map(f64::to_bits));
     assert_eq!(m.asleep_disc_steps(), u64::MAX);
+    assert_eq!((m.rest_since_s(), m.first_descent_max_depth_m().map(f64::to_bits), m.time_of_first_descent_max_depth_s()), (Some(2.5e-3), Some((-0.0f64).to_bits()), None));
 }
 
 #[test]

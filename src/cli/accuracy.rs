@@ -516,7 +516,7 @@ impl AccuracyCmd {
                 steps_per_contact: summary.steps_per_contact,
                 max_depth_m: summary.max_depth_m,
                 final_depth_m: summary.final_depth_m,
-                arrested: summary.stop_reason == StopReason::Arrested,
+                arrested: summary.stop_reason.depth_is_measured(),
                 steps: summary.steps,
                 wall_time_s: summary.wall_time_s,
                 max_overlap_ratio: summary.max_overlap_ratio,

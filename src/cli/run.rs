@@ -324,8 +324,18 @@ fn print_summary(s: &RunSummary, scene: &Scene) {
         s.max_depth_m / s.projectile_diameter_m
     );
     plunge_format::stdoutln!("time of max depth     {:.4} ms", s.time_of_max_depth_s * 1e3);
+    if scene.stop.rule == plunge_format::descent::StopRule::Rest {
+        plunge_format::stdoutln!(
+            "first descent         {:.3} mm at {:.4} ms (its deepest point)",
+            s.first_descent_max_depth_m * 1e3,
+            s.time_of_first_descent_max_depth_s * 1e3
+        );
+    }
     plunge_format::stdoutln!("final depth           {:.3} mm", s.final_depth_m * 1e3);
-    plunge_format::stdoutln!("stop                  {}", s.stop_reason.label());
+    match s.exit_speed_m_per_s {
+        Some(v) => plunge_format::stdoutln!("stop                  {} at {v:.3} m/s", s.stop_reason.label()),
+        None => plunge_format::stdoutln!("stop                  {}", s.stop_reason.label()),
+    }
     plunge_format::stdoutln!("peak deceleration     {:.4e} m/s²", s.peak_deceleration_m_per_s2);
     plunge_format::stdoutln!(
         "max overlap ratio     {:.3} (δ / smaller radius){}",

@@ -332,6 +332,9 @@ pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8
                 max_overlap_ratio: m.since_launch.max_overlap_ratio,
                 launch_total_energy_j: m.since_launch.launch_total_energy_j,
                 asleep_disc_steps: m.since_launch.asleep_disc_steps,
+                rest_since_s: m.descent.rest_since_s,
+                first_descent_max_depth_m: Some(m.descent.first_descent_max_depth_m),
+                time_of_first_descent_max_depth_s: Some(m.descent.time_of_first_descent_max_depth_s),
             },
         )
     });

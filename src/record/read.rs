@@ -193,6 +193,10 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
                 over: m.descent_over(),
                 max_depth_m: m.max_depth_m(),
                 time_of_max_depth_s: m.time_of_max_depth_s(),
+                rest_since_s: m.rest_since_s(),
+                // A checkpoint of before stop rules other than the first descent's: the two maxima agree.
+                first_descent_max_depth_m: m.first_descent_max_depth_m().unwrap_or(m.max_depth_m()),
+                time_of_first_descent_max_depth_s: m.time_of_first_descent_max_depth_s().unwrap_or(m.time_of_max_depth_s()),
             },
             since_launch: SinceLaunch {
                 peak_deceleration_m_per_s2: m.peak_deceleration_m_per_s2(),

@@ -204,6 +204,7 @@ impl Impact {
         self.rule.observe(ProjectileProbe {
             time_s: self.world.step as f64 * dt,
             depth_m: self.surface_m - (y - r),
+            vx_m_per_s: p.velocity_m_per_s[i].x,
             vy_m_per_s: p.velocity_m_per_s[i].y,
             lowest_point_m: y - r,
             touching: self.world.tally.projectile_contact_count > 0,
@@ -225,6 +226,9 @@ impl Impact {
             max_depth_m: self.rule.max_depth.0,
             max_depth_over_grain_diameter: self.rule.max_depth.0 / (2.0 * scene.bed.radius_m),
             time_of_max_depth_s: self.rule.max_depth.1,
+            first_descent_max_depth_m: self.rule.first_descent_max_depth.0,
+            time_of_first_descent_max_depth_s: self.rule.first_descent_max_depth.1,
+            exit_speed_m_per_s: self.rule.exit_speed_m_per_s,
             first_contact_s: self.rule.first_contact_s,
             final_depth_m: self.surface_m - (p.position_m[i].y - p.radius_m[i]),
             stop_reason: reason,
@@ -258,5 +262,10 @@ fn descent_params(scene: &Scene) -> DescentParams {
         arrest_velocity_fraction: scene.stop.arrest_velocity_fraction,
         arrest_window_s: scene.stop.arrest_window_s,
         time_cap_s: scene.stop.time_cap_s,
+        rule: scene.stop.rule,
+        rest_speed_m_per_s: scene.stop.rest_speed_m_per_s,
+        rest_window_s: scene.stop.rest_window_s,
+        gravity_m_per_s2: scene.gravity_m_per_s2.length(),
+        grain_diameter_m: 2.0 * scene.bed.radius_m,
     }
 }

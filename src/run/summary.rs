@@ -15,12 +15,21 @@ pub struct RunSummary {
     pub seed: u64,
     /// Surface height under the impact point (m).
     pub surface_height_m: f64,
-    /// Deepest point of the first descent below the surface (m).
+    /// Deepest point below the surface (m): of the first descent under stop rule
+    /// `first_descent`, of the whole motion under rule `rest`.
     pub max_depth_m: f64,
     /// The same in bed-grain diameters d.
     pub max_depth_over_grain_diameter: f64,
     /// Time of the deepest point, since launch (s).
     pub time_of_max_depth_s: f64,
+    /// Deepest point of the first descent below the surface (m; the impact's penetration,
+    /// before any slow sinking that follows; = `max_depth_m` under rule `first_descent`).
+    pub first_descent_max_depth_m: f64,
+    /// Time of that point, since launch (s).
+    pub time_of_first_descent_max_depth_s: f64,
+    /// The projectile's upward speed when it was found rebounding (m/s; stop reason `rebounded` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exit_speed_m_per_s: Option<f64>,
     /// Time of first contact with the bed, since launch (s).
     pub first_contact_s: Option<f64>,
     /// Depth at the end of the run (m).

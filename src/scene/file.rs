@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use plunge_format::descent::StopRule;
+
 /// A scene file. See `fixtures/scenes/paper.toml` for every field with its default.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -309,6 +311,16 @@ pub struct StopFile {
     /// … and stays there for this long (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub arrest_window_s: Option<f64>,
+    /// Which rule stops a run: `first_descent` (where the first descent ends, the default) or
+    /// `rest` (at rest, out of the bed, at the floor or the cap; plunge_format::descent).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rule: Option<StopRule>,
+    /// Rule `rest`: at rest when the projectile's speed stays ≤ this … (m/s)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rest_speed_m_per_s: Option<f64>,
+    /// … for this long (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rest_window_s: Option<f64>,
     /// Warn when an overlap exceeds this fraction of the smaller radius (model validity).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub overlap_warning_ratio: Option<f64>,

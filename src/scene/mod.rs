@@ -19,6 +19,7 @@ pub use error::SceneError;
 pub use file::{SceneFile, WallName};
 
 use crate::physics::{ContactOptions, PairLaws, SleepConfig, Wall};
+use plunge_format::descent::StopRule;
 
 /// The bed discs: equal, or with radii spread uniformly around a mean.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -160,6 +161,12 @@ pub struct StopSpec {
     pub arrest_velocity_fraction: f64,
     /// … for this long (s).
     pub arrest_window_s: f64,
+    /// Which rule stops a run.
+    pub rule: StopRule,
+    /// Rule `rest`: at rest when the projectile's speed stays ≤ this … (m/s)
+    pub rest_speed_m_per_s: f64,
+    /// … for this long (s).
+    pub rest_window_s: f64,
     /// Warn when an overlap exceeds this fraction of the smaller radius.
     pub overlap_warning_ratio: f64,
 }

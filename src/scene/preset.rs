@@ -6,6 +6,7 @@ use super::file::{
     SleepFile, StopFile, TimeFile, WallName,
 };
 use crate::physics::{CoulombLimit, LeverArm};
+use plunge_format::descent::StopRule;
 
 /// Table 1 of the paper, dimensionless, and the scales that make it SI.
 pub mod table1 {
@@ -140,6 +141,9 @@ pub fn paper() -> SceneFile {
             time_cap_s: Some(0.01),
             arrest_velocity_fraction: Some(0.01),
             arrest_window_s: Some(2.0e-4),
+            rule: Some(StopRule::FirstDescent),
+            rest_speed_m_per_s: Some(1.0e-3),
+            rest_window_s: Some(1.0e-3),
             overlap_warning_ratio: Some(0.1),
         }),
         sleep: Some(SleepFile {

@@ -394,6 +394,9 @@ fn build(name: String, f: SceneFile) -> Result<Scene, SceneError> {
             time_cap_s: positive(need(stop.time_cap_s, "stop.time_cap_s")?, "stop.time_cap_s")?,
             arrest_velocity_fraction: fraction,
             arrest_window_s: non_negative(need(stop.arrest_window_s, "stop.arrest_window_s")?, "stop.arrest_window_s")?,
+            rule: need(stop.rule, "stop.rule")?,
+            rest_speed_m_per_s: positive(need(stop.rest_speed_m_per_s, "stop.rest_speed_m_per_s")?, "stop.rest_speed_m_per_s")?,
+            rest_window_s: positive(need(stop.rest_window_s, "stop.rest_window_s")?, "stop.rest_window_s")?,
             overlap_warning_ratio: positive(
                 need(stop.overlap_warning_ratio, "stop.overlap_warning_ratio")?,
                 "stop.overlap_warning_ratio",

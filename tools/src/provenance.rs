@@ -151,6 +151,7 @@ fn follows_from_the_stiffness_factor(key: &str, a: &BTreeMap<String, String>, b:
 /// session 17, beds were of equal discs at rest, the square lattice's keys did nothing).
 const ADDED_LATER: &[(&str, &str)] = &[
     ("contact.stiffness_factor", "1.0"),
+    ("stop.rule", "first_descent"),
     ("settle.protocol", "pour"),
     ("bed.diameter_spread", "0.0"),
     ("settle.initial_velocity_rms_m_per_s", "0.0"),
@@ -175,11 +176,15 @@ fn scene_value<'a>(scene: &'a BTreeMap<String, String>, key: &str) -> Option<&'a
 }
 
 /// Scene keys that do nothing in both scenes: a lattice's own keys when neither bed starts on
-/// that lattice.
+/// that lattice, the rest rule's when neither run stops by it.
 fn inert(key: &str, a: &BTreeMap<String, String>, b: &BTreeMap<String, String>) -> bool {
     let protocol_of_key = match key {
         "settle.lattice_jitter" => "lattice_drop",
         "settle.square_lattice_spacing_m" | "settle.square_lattice_offset_m" => "square_lattice_drop",
+        // The rest rule's own keys, when neither run stops by it.
+        "stop.rest_speed_m_per_s" | "stop.rest_window_s" => {
+            return [a, b].iter().all(|s| scene_value(s, "stop.rule") != Some("rest"));
+        }
         _ => return false,
     };
     [a, b].iter().all(|s| scene_value(s, "settle.protocol") != Some(protocol_of_key))

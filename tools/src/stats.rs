@@ -48,7 +48,8 @@ pub struct SpeedPoint {
     pub impact_speed_m_per_s: f64,
     /// Runs (bed seeds) in the mean: every run at this speed but interrupted ones.
     pub runs: usize,
-    /// Runs at this speed that arrested.
+    /// Runs at this speed whose depth is measured ([`StopReason::depth_is_measured`]: arrested
+    /// by the first descent's end, at rest, or out of the bed).
     pub arrested: usize,
     /// Runs at this speed that were not arrested (time cap, floor: censored, their depth a
     /// lower bound; interrupted: left out of the mean).
@@ -174,7 +175,7 @@ fn ensemble<'a>(runs: &[&'a RunStats], options: &FitOptions) -> Ensemble<'a> {
         .map(|(v, all)| {
             let depths: Vec<f64> = all.iter().filter(measured).map(|r| r.max_depth_m).collect();
             let n = depths.len();
-            let arrested = all.iter().filter(|r| r.stop_reason == StopReason::Arrested).count();
+            let arrested = all.iter().filter(|r| r.stop_reason.depth_is_measured()).count();
             let mean = (n > 0).then(|| depths.iter().sum::<f64>() / n as f64);
             let std = mean.filter(|_| n > 1).map(|m| (depths.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt());
             let censored = arrested < n && !options.include_not_arrested;

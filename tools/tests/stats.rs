@@ -1003,8 +1003,8 @@ fn depths_from_the_highest_top_surface_move_by_the_difference_of_the_surfaces() 
     };
     let file = fixture.write();
     let rec = Recording::open(&file.0).expect("open");
-    let recorded = analyse_in_full_with(&rec, SurfaceDefinition::ColumnMean).expect("analyse").stats;
-    let highest = analyse_in_full_with(&rec, SurfaceDefinition::HighestTop).expect("analyse").stats;
+    let recorded = analyse_in_full_with(&rec, SurfaceDefinition::ColumnMean, None).expect("analyse").stats;
+    let highest = analyse_in_full_with(&rec, SurfaceDefinition::HighestTop, None).expect("analyse").stats;
     assert_eq!(recorded, analyse(&rec).expect("analyse"), "column-mean is the default");
     assert_eq!(recorded.surface_height_m, SURFACE_M, "the recording's surface");
     assert_eq!(highest.surface_height_m, top_of_column_12);

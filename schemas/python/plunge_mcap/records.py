@@ -48,6 +48,7 @@ LEDGER_FIELDS = (
 IMPACT_MONITOR_FIELDS = (
     "first_contact_s", "arrest_since_s", "descent_over", "max_depth_m", "time_of_max_depth_s",
     "peak_deceleration_m_per_s2", "max_overlap_ratio", "launch_total_energy_j", "asleep_disc_steps",
+    "rest_since_s", "first_descent_max_depth_m", "time_of_first_descent_max_depth_s",
 )
 
 # Layouts of FlatBuffers structs in a vector (little-endian), read as structured arrays: the

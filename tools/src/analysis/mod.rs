@@ -9,7 +9,7 @@ pub mod surface;
 use serde::Serialize;
 
 use plunge_format::recording::{Recording, RecordingError};
-use plunge_format::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason};
+use plunge_format::descent::{DescentParams, FirstDescent, ProjectileProbe, StopReason, StopRule};
 use drag::DragFit;
 use surface::SurfaceDefinition;
 
@@ -34,12 +34,20 @@ pub struct RunStats {
     pub grain_diameter_m: f64,
     /// Surface height y_s the depth is measured from (m).
     pub surface_height_m: f64,
-    /// Deepest point of the first descent (m).
+    /// Deepest point of the run (m): of the first descent under stop rule `first_descent`,
+    /// of the whole motion under rule `rest` (the recording's rule, or the one it is judged by).
     pub max_depth_m: f64,
     /// The same in grain diameters.
     pub max_depth_over_grain_diameter: f64,
     /// When it was reached (s).
     pub time_of_max_depth_s: f64,
+    /// Deepest point of the first descent (m): the impact's penetration before any slow
+    /// sinking that follows (= `max_depth_m` under rule `first_descent`).
+    pub first_descent_max_depth_m: f64,
+    /// The stop rule the run was judged by.
+    pub stop_rule: StopRule,
+    /// The projectile's upward speed when it was found rebounding (m/s; stop reason `rebounded`).
+    pub exit_speed_m_per_s: Option<f64>,
     /// First contact with the bed (s).
     pub first_contact_s: Option<f64>,
     /// Depth at the last sample: at the time cap for a run that was not arrested (m).
@@ -76,6 +84,26 @@ pub struct RunStats {
     pub drag: Option<DragFit>,
 }
 
+/// The rest speed of recordings made before `stop.rest_speed_m_per_s` was recorded (the
+/// preset's; m/s).
+pub const DEFAULT_REST_SPEED_M_PER_S: f64 = 1.0e-3;
+/// The rest window of recordings made before `stop.rest_window_s` was recorded (s).
+pub const DEFAULT_REST_WINDOW_S: f64 = 1.0e-3;
+
+/// A stop rule to judge recordings by instead of the one they were run with
+/// (`plunge-stats --stop-rule`): the verdict and the depths are the rule's, replayed on the
+/// samples; a run the recording ends before the rule decides is `not_arrested` (its depth a
+/// lower bound). The final depth and the energy partition stay those of the recording's end.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rejudge {
+    /// The rule.
+    pub rule: StopRule,
+    /// Its rest speed (m/s), if not the recording's own.
+    pub rest_speed_m_per_s: Option<f64>,
+    /// Its rest window (s), if not the recording's own.
+    pub rest_window_s: Option<f64>,
+}
+
 /// The scene and run parameters an analysis needs, from the metadata.
 struct RunParams {
     speed: f64,
@@ -104,6 +132,15 @@ fn params(rec: &Recording) -> Result<RunParams, RecordingError> {
         None => return Err(RecordingError::Missing { path: path.into(), what: "not a plunge impact recording (no run.kind metadata)".into() }),
     }
     let n = |record: &str, key: &str| Recording::metadata_number(&metadata, path, record, key);
+    // Stop-rule keys recorded since the rule `rest` exists; older recordings stopped by the first descent.
+    let rule = match metadata.get("scene").and_then(|m| m.get("stop.rule")) {
+        None => StopRule::FirstDescent,
+        Some(name) => StopRule::parse(name).ok_or_else(|| RecordingError::Missing {
+            path: path.into(),
+            what: format!("a known stop rule: metadata scene.stop.rule = {name:?} is neither first_descent nor rest"),
+        })?,
+    };
+    let or_default = |key: &str, default: f64| if metadata.get("scene").is_some_and(|m| m.contains_key(key)) { n("scene", key) } else { Ok(default) };
     let gravity: Vec<f64> = metadata
         .get("scene")
         .and_then(|m| m.get("gravity_m_per_s2"))
@@ -134,6 +171,11 @@ fn params(rec: &Recording) -> Result<RunParams, RecordingError> {
             arrest_velocity_fraction: n("scene", "stop.arrest_velocity_fraction")?,
             arrest_window_s: n("scene", "stop.arrest_window_s")?,
             time_cap_s: n("scene", "stop.time_cap_s")?,
+            rule,
+            rest_speed_m_per_s: or_default("stop.rest_speed_m_per_s", DEFAULT_REST_SPEED_M_PER_S)?,
+            rest_window_s: or_default("stop.rest_window_s", DEFAULT_REST_WINDOW_S)?,
+            gravity_m_per_s2: gravity.iter().map(|g| g * g).sum::<f64>().sqrt(),
+            grain_diameter_m: 2.0 * n("scene", "bed.radius_m")?,
         },
         overlap_threshold: n("scene", "stop.overlap_warning_ratio")?,
         outcome: metadata.get("outcome").and_then(|m| m.get("stop_reason")).and_then(|s| StopReason::parse(s)),
@@ -161,13 +203,18 @@ pub struct Analysis {
 
 /// [`analyse`], keeping what it read (for per-run plots).
 pub fn analyse_in_full(rec: &Recording) -> Result<Analysis, RecordingError> {
-    analyse_in_full_with(rec, SurfaceDefinition::default())
+    analyse_in_full_with(rec, SurfaceDefinition::default(), None)
 }
 
 /// [`analyse_in_full`] with depths measured from the surface of `surface` (the samples it
-/// returns carry those depths too).
-pub fn analyse_in_full_with(rec: &Recording, surface: SurfaceDefinition) -> Result<Analysis, RecordingError> {
+/// returns carry those depths too), judged by the recording's stop rule or by `rejudge`.
+pub fn analyse_in_full_with(rec: &Recording, surface: SurfaceDefinition, rejudge: Option<Rejudge>) -> Result<Analysis, RecordingError> {
     let mut p = params(rec)?;
+    if let Some(r) = rejudge {
+        p.descent.rule = r.rule;
+        p.descent.rest_speed_m_per_s = r.rest_speed_m_per_s.unwrap_or(p.descent.rest_speed_m_per_s);
+        p.descent.rest_window_s = r.rest_window_s.unwrap_or(p.descent.rest_window_s);
+    }
     let mut proj = samples::projectile_samples(rec)?;
     let energy = samples::energy_samples(rec)?;
     let missing = |what: &str| RecordingError::Missing { path: rec.path().into(), what: what.into() };
@@ -196,6 +243,7 @@ pub fn analyse_in_full_with(rec: &Recording, surface: SurfaceDefinition) -> Resu
         let reason = descent.observe(ProjectileProbe {
             time_s: t,
             depth_m: s.depth_m,
+            vx_m_per_s: s.vx_m_per_s,
             vy_m_per_s: s.vy_m_per_s,
             lowest_point_m: s.y_m - radius,
             touching: s.contact_count > 0,
@@ -206,9 +254,21 @@ pub fn analyse_in_full_with(rec: &Recording, surface: SurfaceDefinition) -> Resu
         }
         if replayed.is_none() {
             replayed = reason;
+            if replayed.is_some() && rejudge.is_some() {
+                break;
+            }
         }
     }
-    let stop_reason = p.outcome.or(replayed).unwrap_or(StopReason::NotArrested);
+    let stop_reason = match rejudge {
+        // The recording ended before the rule decided: the cap, the floor, a signal or
+        // another rule stopped it, so its maximum is at most a lower bound.
+        Some(_) => replayed.unwrap_or(match p.outcome {
+            Some(StopReason::BottomedOut) => StopReason::BottomedOut,
+            Some(StopReason::Interrupted) => StopReason::Interrupted,
+            _ => StopReason::NotArrested,
+        }),
+        None => p.outcome.or(replayed).unwrap_or(StopReason::NotArrested),
+    };
 
     let column = p.grain_diameter;
     // The projectile is the last disc of an impact recording's frames. On the last frame the
@@ -239,6 +299,9 @@ pub fn analyse_in_full_with(rec: &Recording, surface: SurfaceDefinition) -> Resu
         max_depth_m: descent.max_depth.0,
         max_depth_over_grain_diameter: descent.max_depth.0 / p.grain_diameter,
         time_of_max_depth_s: descent.max_depth.1,
+        first_descent_max_depth_m: descent.first_descent_max_depth.0,
+        stop_rule: p.descent.rule,
+        exit_speed_m_per_s: descent.exit_speed_m_per_s,
         first_contact_s: descent.first_contact_s,
         final_depth_m: last.depth_m,
         final_time_s: last.time_s - first.time_s,
@@ -275,8 +338,17 @@ impl RunStats {
                 self.time_of_max_depth_s * 1e3
             ),
         );
+        if self.stop_rule == StopRule::Rest {
+            line("first descent", format!("{:.3} mm (its deepest point)", self.first_descent_max_depth_m * 1e3));
+        }
         line("final depth", format!("{:.3} mm at {:.4} ms", self.final_depth_m * 1e3, self.final_time_s * 1e3));
-        line("stop", self.stop_reason.label().to_string());
+        line(
+            "stop",
+            match self.exit_speed_m_per_s {
+                Some(v) => format!("{} at {v:.3} m/s", self.stop_reason.label()),
+                None => self.stop_reason.label().to_string(),
+            },
+        );
         line("peak deceleration", format!("{:.4e} m/s²", self.peak_deceleration_m_per_s2));
         line("crater width", format!("{:.2} mm", self.crater_width_m * 1e3));
         line(

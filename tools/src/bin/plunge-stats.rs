@@ -8,7 +8,8 @@ use std::process::ExitCode;
 use clap::Parser;
 use plunge_tools::analysis::structure;
 use plunge_tools::analysis::surface::SurfaceDefinition;
-use plunge_tools::analysis::{analyse_in_full_with, RunStats};
+use plunge_format::descent::StopRule;
+use plunge_tools::analysis::{analyse_in_full_with, Rejudge, RunStats};
 use plunge_tools::figure_file::FigureFormat;
 use plunge_tools::provenance;
 use plunge_format::recording::Recording;
@@ -83,6 +84,27 @@ struct Args {
     /// bed seed when both experiments ran on the same seeds).
     #[arg(long, conflicts_with_all = ["group_by", "allow_mixed"])]
     compare: bool,
+    /// Judge the runs by this stop rule instead of the one they ran with, replayed on their
+    /// samples: `rest` (at rest, out of the bed, floor or cap; the depth the maximum of the
+    /// whole motion) or `first-descent`. A run whose recording ends before the rule decides
+    /// counts as not arrested (its depth a lower bound).
+    #[arg(long, value_enum)]
+    stop_rule: Option<StopRuleArg>,
+    /// With --stop-rule rest: the rest speed (m/s; default the recording's, else 0.001).
+    #[arg(long, requires = "stop_rule", allow_hyphen_values = true, value_parser = plunge_format::command_line::positive_number)]
+    rest_speed_m_per_s: Option<f64>,
+    /// With --stop-rule rest: the rest window (s; default the recording's, else 0.001).
+    #[arg(long, requires = "stop_rule", allow_hyphen_values = true, value_parser = plunge_format::command_line::positive_number)]
+    rest_window_s: Option<f64>,
+}
+
+/// The stop rules `--stop-rule` names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum StopRuleArg {
+    /// Where the first descent ends.
+    FirstDescent,
+    /// At rest, out of the bed, at the floor or the cap.
+    Rest,
 }
 
 impl Args {
@@ -92,6 +114,17 @@ impl Args {
             max_speed_m_per_s: self.fit_max_speed_m_per_s,
             include_not_arrested: self.include_not_arrested,
         }
+    }
+
+    fn rejudge(&self) -> Option<Rejudge> {
+        self.stop_rule.map(|rule| Rejudge {
+            rule: match rule {
+                StopRuleArg::FirstDescent => StopRule::FirstDescent,
+                StopRuleArg::Rest => StopRule::Rest,
+            },
+            rest_speed_m_per_s: self.rest_speed_m_per_s,
+            rest_window_s: self.rest_window_s,
+        })
     }
 }
 
@@ -107,13 +140,13 @@ macro_rules! outln {
     };
 }
 
-const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual,drag_poor_fit,poncelet_alpha_per_m,poncelet_gamma_m_per_s2,poncelet_relative_residual";
+const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual,drag_poor_fit,poncelet_alpha_per_m,poncelet_gamma_m_per_s2,poncelet_relative_residual,first_descent_max_depth_m,stop_rule,exit_speed_m_per_s";
 
 fn csv_row(r: &RunStats) -> String {
     let drag = r.drag.map_or([f64::NAN; 4], |d| [d.alpha_per_m, d.beta_per_s, d.gamma_m_per_s2, d.relative_residual]);
     let poncelet = r.drag.map_or([f64::NAN; 3], |d| [d.poncelet.alpha_per_m, d.poncelet.gamma_m_per_s2, d.poncelet.relative_residual]);
     format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.file,
         r.impact_speed_m_per_s,
         r.projectile_diameter_m,
@@ -140,7 +173,10 @@ fn csv_row(r: &RunStats) -> String {
         r.drag.is_some_and(|d| d.poor_fit),
         poncelet[0],
         poncelet[1],
-        poncelet[2]
+        poncelet[2],
+        r.first_descent_max_depth_m,
+        r.stop_rule.name(),
+        r.exit_speed_m_per_s.map_or(String::new(), |v| v.to_string())
     )
 }
 
@@ -383,7 +419,7 @@ fn main() -> ExitCode {
     }
     for file in &args.files {
         let outcome = Recording::open(file).map_err(anyhow::Error::from).and_then(|rec| {
-            let analysis = analyse_in_full_with(&rec, args.surface)?;
+            let analysis = analyse_in_full_with(&rec, args.surface, args.rejudge())?;
             if let Some(dir) = &args.run_plots {
                 let name = std::path::Path::new(file).file_stem().unwrap_or_default().to_string_lossy().into_owned();
                 let path = dir.join(format!("{name}.{}", args.format.extension()));

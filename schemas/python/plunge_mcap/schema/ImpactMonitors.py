@@ -52,7 +52,7 @@ class ImpactMonitors(object):
             return bool(self._tab.Get(flatbuffers.number_types.BoolFlags, o + self._tab.Pos))
         return False
 
-    # Deepest point of the first descent below the surface so far; -inf before the first observation (m).
+    # Deepest point below the surface so far: of the first descent under stop rule first_descent, of the whole motion under rule rest; -inf before the first observation (m).
     # ImpactMonitors
     def MaxDepthM(self):
         o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(10))
@@ -100,8 +100,32 @@ class ImpactMonitors(object):
             return self._tab.Get(flatbuffers.number_types.Uint64Flags, o + self._tab.Pos)
         return 0
 
+    # Stop rule rest: since when the projectile has moved at most the rest speed; absent when it has not (s).
+    # ImpactMonitors
+    def RestSinceS(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(22))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
+    # Deepest point of the first descent below the surface so far; absent in checkpoints written before it (then max_depth_m) (m).
+    # ImpactMonitors
+    def FirstDescentMaxDepthM(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(24))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
+    # When that depth was reached, since launch; absent with it (s).
+    # ImpactMonitors
+    def TimeOfFirstDescentMaxDepthS(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(26))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
 def ImpactMonitorsStart(builder):
-    builder.StartObject(9)
+    builder.StartObject(12)
 
 def Start(builder):
     ImpactMonitorsStart(builder)
@@ -159,6 +183,24 @@ def ImpactMonitorsAddAsleepDiscSteps(builder, asleepDiscSteps):
 
 def AddAsleepDiscSteps(builder, asleepDiscSteps):
     ImpactMonitorsAddAsleepDiscSteps(builder, asleepDiscSteps)
+
+def ImpactMonitorsAddRestSinceS(builder, restSinceS):
+    builder.PrependFloat64Slot(9, restSinceS, None)
+
+def AddRestSinceS(builder, restSinceS):
+    ImpactMonitorsAddRestSinceS(builder, restSinceS)
+
+def ImpactMonitorsAddFirstDescentMaxDepthM(builder, firstDescentMaxDepthM):
+    builder.PrependFloat64Slot(10, firstDescentMaxDepthM, None)
+
+def AddFirstDescentMaxDepthM(builder, firstDescentMaxDepthM):
+    ImpactMonitorsAddFirstDescentMaxDepthM(builder, firstDescentMaxDepthM)
+
+def ImpactMonitorsAddTimeOfFirstDescentMaxDepthS(builder, timeOfFirstDescentMaxDepthS):
+    builder.PrependFloat64Slot(11, timeOfFirstDescentMaxDepthS, None)
+
+def AddTimeOfFirstDescentMaxDepthS(builder, timeOfFirstDescentMaxDepthS):
+    ImpactMonitorsAddTimeOfFirstDescentMaxDepthS(builder, timeOfFirstDescentMaxDepthS)
 
 def ImpactMonitorsEnd(builder):
     return builder.EndObject()

@@ -31,6 +31,9 @@ impl<'a> ImpactMonitors<'a> {
   pub const VT_MAX_OVERLAP_RATIO: ::flatbuffers::VOffsetT = 16;
   pub const VT_LAUNCH_TOTAL_ENERGY_J: ::flatbuffers::VOffsetT = 18;
   pub const VT_ASLEEP_DISC_STEPS: ::flatbuffers::VOffsetT = 20;
+  pub const VT_REST_SINCE_S: ::flatbuffers::VOffsetT = 22;
+  pub const VT_FIRST_DESCENT_MAX_DEPTH_M: ::flatbuffers::VOffsetT = 24;
+  pub const VT_TIME_OF_FIRST_DESCENT_MAX_DEPTH_S: ::flatbuffers::VOffsetT = 26;
 
   #[inline]
   pub unsafe fn init_from_table(table: ::flatbuffers::Table<'a>) -> Self {
@@ -42,6 +45,9 @@ impl<'a> ImpactMonitors<'a> {
     args: &'args ImpactMonitorsArgs
   ) -> ::flatbuffers::WIPOffset<ImpactMonitors<'bldr>> {
     let mut builder = ImpactMonitorsBuilder::new(_fbb);
+    if let Some(x) = args.time_of_first_descent_max_depth_s { builder.add_time_of_first_descent_max_depth_s(x); }
+    if let Some(x) = args.first_descent_max_depth_m { builder.add_first_descent_max_depth_m(x); }
+    if let Some(x) = args.rest_since_s { builder.add_rest_since_s(x); }
     builder.add_asleep_disc_steps(args.asleep_disc_steps);
     builder.add_launch_total_energy_j(args.launch_total_energy_j);
     builder.add_max_overlap_ratio(args.max_overlap_ratio);
@@ -79,7 +85,7 @@ impl<'a> ImpactMonitors<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<bool>(ImpactMonitors::VT_DESCENT_OVER, Some(false)).unwrap()}
   }
-  /// Deepest point of the first descent below the surface so far; -inf before the first observation (m).
+  /// Deepest point below the surface so far: of the first descent under stop rule first_descent, of the whole motion under rule rest; -inf before the first observation (m).
   #[inline]
   pub fn max_depth_m(&self) -> f64 {
     // Safety:
@@ -127,6 +133,30 @@ impl<'a> ImpactMonitors<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<u64>(ImpactMonitors::VT_ASLEEP_DISC_STEPS, Some(0)).unwrap()}
   }
+  /// Stop rule rest: since when the projectile has moved at most the rest speed; absent when it has not (s).
+  #[inline]
+  pub fn rest_since_s(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(ImpactMonitors::VT_REST_SINCE_S, None)}
+  }
+  /// Deepest point of the first descent below the surface so far; absent in checkpoints written before it (then max_depth_m) (m).
+  #[inline]
+  pub fn first_descent_max_depth_m(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(ImpactMonitors::VT_FIRST_DESCENT_MAX_DEPTH_M, None)}
+  }
+  /// When that depth was reached, since launch; absent with it (s).
+  #[inline]
+  pub fn time_of_first_descent_max_depth_s(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(ImpactMonitors::VT_TIME_OF_FIRST_DESCENT_MAX_DEPTH_S, None)}
+  }
 }
 
 impl ::flatbuffers::Verifiable for ImpactMonitors<'_> {
@@ -144,6 +174,9 @@ impl ::flatbuffers::Verifiable for ImpactMonitors<'_> {
      .visit_field::<f64>("max_overlap_ratio", Self::VT_MAX_OVERLAP_RATIO, false)?
      .visit_field::<f64>("launch_total_energy_j", Self::VT_LAUNCH_TOTAL_ENERGY_J, false)?
      .visit_field::<u64>("asleep_disc_steps", Self::VT_ASLEEP_DISC_STEPS, false)?
+     .visit_field::<f64>("rest_since_s", Self::VT_REST_SINCE_S, false)?
+     .visit_field::<f64>("first_descent_max_depth_m", Self::VT_FIRST_DESCENT_MAX_DEPTH_M, false)?
+     .visit_field::<f64>("time_of_first_descent_max_depth_s", Self::VT_TIME_OF_FIRST_DESCENT_MAX_DEPTH_S, false)?
      .finish();
     Ok(())
   }
@@ -158,6 +191,9 @@ pub struct ImpactMonitorsArgs {
     pub max_overlap_ratio: f64,
     pub launch_total_energy_j: f64,
     pub asleep_disc_steps: u64,
+    pub rest_since_s: Option<f64>,
+    pub first_descent_max_depth_m: Option<f64>,
+    pub time_of_first_descent_max_depth_s: Option<f64>,
 }
 impl<'a> Default for ImpactMonitorsArgs {
   #[inline]
@@ -172,6 +208,9 @@ impl<'a> Default for ImpactMonitorsArgs {
       max_overlap_ratio: 0.0,
       launch_total_energy_j: 0.0,
       asleep_disc_steps: 0,
+      rest_since_s: None,
+      first_descent_max_depth_m: None,
+      time_of_first_descent_max_depth_s: None,
     }
   }
 }
@@ -218,6 +257,18 @@ impl<'a: 'b, 'b, A: ::flatbuffers::Allocator + 'a> ImpactMonitorsBuilder<'a, 'b,
     self.fbb_.push_slot::<u64>(ImpactMonitors::VT_ASLEEP_DISC_STEPS, asleep_disc_steps, 0);
   }
   #[inline]
+  pub fn add_rest_since_s(&mut self, rest_since_s: f64) {
+    self.fbb_.push_slot_always::<f64>(ImpactMonitors::VT_REST_SINCE_S, rest_since_s);
+  }
+  #[inline]
+  pub fn add_first_descent_max_depth_m(&mut self, first_descent_max_depth_m: f64) {
+    self.fbb_.push_slot_always::<f64>(ImpactMonitors::VT_FIRST_DESCENT_MAX_DEPTH_M, first_descent_max_depth_m);
+  }
+  #[inline]
+  pub fn add_time_of_first_descent_max_depth_s(&mut self, time_of_first_descent_max_depth_s: f64) {
+    self.fbb_.push_slot_always::<f64>(ImpactMonitors::VT_TIME_OF_FIRST_DESCENT_MAX_DEPTH_S, time_of_first_descent_max_depth_s);
+  }
+  #[inline]
   pub fn new(_fbb: &'b mut ::flatbuffers::FlatBufferBuilder<'a, A>) -> ImpactMonitorsBuilder<'a, 'b, A> {
     let start = _fbb.start_table();
     ImpactMonitorsBuilder {
@@ -244,6 +295,9 @@ impl ::core::fmt::Debug for ImpactMonitors<'_> {
       ds.field("max_overlap_ratio", &self.max_overlap_ratio());
       ds.field("launch_total_energy_j", &self.launch_total_energy_j());
       ds.field("asleep_disc_steps", &self.asleep_disc_steps());
+      ds.field("rest_since_s", &self.rest_since_s());
+      ds.field("first_descent_max_depth_m", &self.first_descent_max_depth_m());
+      ds.field("time_of_first_descent_max_depth_s", &self.time_of_first_descent_max_depth_s());
       ds.finish()
   }
 }
