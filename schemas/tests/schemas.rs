@@ -268,6 +268,9 @@ fn energy_round_trip() {
         contact_count: 1234,
         slept_j: 2.0e-9,
         lever_arm_work_j: -3.5e-8,
+        contact_work_j: Some(-0.75),
+        gravity_work_j: Some(1.0 / 3.0),
+        half_kick_j: None,
     };
     let root = plunge::Energy::create(&mut fbb, &args);
     plunge::finish_energy_buffer(&mut fbb, root);
@@ -285,6 +288,7 @@ fn energy_round_trip() {
         (-1.0e-12, 0.01)
     );
     assert_eq!((e.contact_count(), e.slept_j(), e.lever_arm_work_j()), (1234, 2.0e-9, -3.5e-8));
+    assert_eq!((e.contact_work_j(), e.gravity_work_j(), e.half_kick_j()), (Some(-0.75), Some(1.0 / 3.0), None));
 }
 
 #[test]
@@ -354,6 +358,9 @@ fn checkpoint_round_trip_is_bit_exact() {
         lever_arm_work_j: 0.25,
         impact,
         open_contacts,
+        contact_work_j: Some(-0.0),
+        gravity_work_j: Some(f64::MIN_POSITIVE / 4.0),
+        half_kick_j: Some(1.0e-300),
     };
     let root = plunge::Checkpoint::create(&mut fbb, &args);
     plunge::finish_checkpoint_buffer(&mut fbb, root);
@@ -401,6 +408,8 @@ fn checkpoint_round_trip_is_bit_exact() {
     let calm: Vec<u32> = c.calm_steps().expect("calm_steps").iter().collect();
     assert_eq!((asleep, calm, c.slept_j()), (vec![true, false, true, false, false], vec![0, 7, 0, u32::MAX, 1], 0.7));
     assert_eq!(c.lever_arm_work_j(), 0.25);
+    let works = [c.contact_work_j(), c.gravity_work_j(), c.half_kick_j()].map(|x| x.map(f64::to_bits));
+    assert_eq!(works, [Some((-0.0f64).to_bits()), Some((f64::MIN_POSITIVE / 4.0).to_bits()), Some(1.0e-300f64.to_bits())]);
     let open: Vec<(u32, u32, u64)> = c.open_contacts().expect("open contacts").iter().map(|o| (o.first(), o.second(), o.peak_normal_force_n().to_bits())).collect();
     assert_eq!(open, [(1, 3, 2.5e-3f64.to_bits()), (2, u32::MAX - 1, f64::MIN_POSITIVE.to_bits())]);
     let m = c.impact().expect("impact monitors");

@@ -5,7 +5,8 @@
 //! 2. rebuild the neighbour lists if some disc moved more than half the skin;
 //! 3. contact forces at the new positions, with the half-step velocities in the dashpot and
 //!    the slip (so damping is first-order accurate in dt, as in LAMMPS);
-//! 4. second half kick, energy ledger, finite-state and blow-up checks, then the sink.
+//! 4. second half kick (booking each force's work at the full-step velocities,
+//!    [`super::energy`]), energy ledger, finite-state and blow-up checks, then the sink.
 //!
 //! On a rayon pool of more than one thread, forces and integration of large beds run in
 //! parallel. Every sum is taken in chunks of a fixed size and the chunks in order, and the
@@ -18,7 +19,7 @@ use rayon::prelude::*;
 use super::bed_blocks::BedBlocks;
 use super::contact_forces::{self, ContactForceRecord};
 use super::contacts::{ContactEvent, ContactSet};
-use super::energy::EnergyLedger;
+use super::energy::{DiscWork, EnergyLedger};
 use super::error::StepError;
 use super::forces::{evaluate, ForceContext, PairLaws};
 use super::kernel::Kernel;
@@ -182,11 +183,20 @@ impl Stepper {
         ledger.kinetic_j = 0.0;
         ledger.rotational_j = 0.0;
         ledger.gravitational_j = 0.0;
+        let mut work = DiscWork::default();
+        let sleeping = self.sleeping(world);
         for i in 0..p.len() {
             ledger.kinetic_j += 0.5 * p.mass_kg[i] * p.velocity_m_per_s[i].length_squared();
             ledger.rotational_j += 0.5 * p.inertia_kg_m2(i) * p.omega_rad_per_s[i].powi(2);
             ledger.gravitational_j -= p.mass_kg[i] * self.config.gravity_m_per_s2.dot(p.position_m[i]);
+            if !(sleeping && p.asleep[i]) {
+                let (f, t) = (p.contact_force_n[i], p.contact_torque_n_m[i]);
+                work.add(f, t, p.velocity_m_per_s[i], p.omega_rad_per_s[i], p.mass_kg[i], p.inv_mass_per_kg[i], p.inv_inertia[i]);
+            }
         }
+        // The works of the priming forces are not booked (they are the next step's first half
+        // kick): the half kick they will give is.
+        ledger.half_kick_j = work.works(self.config.gravity_m_per_s2, self.config.dt_s).half_kick_j;
         ledger.elastic_j = world.tally.elastic_j;
         world.ledger = ledger;
         self.blow_up_scale_j = ledger.active_j();
@@ -299,7 +309,7 @@ impl Stepper {
             self.evaluate_forces::<false>(world, dt)
         };
         self.hold_and_wake(world);
-        let (mut kinetic_j, mut rotational_j) = if self.sleeping(world) {
+        let (mut kinetic_j, mut rotational_j, work) = if self.sleeping(world) {
             self.kick::<true>(&mut world.particles)
         } else {
             self.kick::<false>(&mut world.particles)
@@ -320,6 +330,10 @@ impl Stepper {
         ledger.dissipated_normal_j += world.tally.dissipated_normal_j;
         ledger.dissipated_friction_j += world.tally.dissipated_friction_j;
         ledger.lever_arm_work_j += world.tally.lever_arm_work_j;
+        let works = work.works(self.config.gravity_m_per_s2, dt);
+        ledger.contact_work_j += works.contact_j;
+        ledger.gravity_work_j += works.gravity_j;
+        ledger.half_kick_j = works.half_kick_j;
         self.check(world, total_before_j)?;
         let view = StepView { contact_forces: &self.contact_forces, ..world.view(dt, &self.events) };
         sink.end_step(&view).map_err(StepError::Sink)
@@ -378,8 +392,8 @@ impl Stepper {
     }
 
     /// Second half kick (with `SLEEPING`, of the awake discs); returns the kinetic and
-    /// rotational energies.
-    fn kick<const SLEEPING: bool>(&self, p: &mut Particles) -> (f64, f64) {
+    /// rotational energies and the forces' works over their impulses.
+    fn kick<const SLEEPING: bool>(&self, p: &mut Particles) -> (f64, f64, DiscWork) {
         let half_dt = 0.5 * self.config.dt_s;
         let g = self.config.gravity_m_per_s2;
         let rotation = self.config.laws.exert_torque();
@@ -389,6 +403,7 @@ impl Stepper {
             let (half_dt, g, rotation) = (half_dt, g, rotation);
             let mut kinetic2 = 0.0;
             let mut rotational2 = 0.0;
+            let mut work = DiscWork::default();
             let (n, start) = (v.len(), c * DISCS_PER_CHUNK);
             let w = &mut w[..n];
             let (f, t) = (&contact_force_n[start..][..n], &contact_torque_n_m[start..][..n]);
@@ -405,19 +420,21 @@ impl Stepper {
                 }
                 kinetic2 += m[k] * v[k].length_squared();
                 rotational2 += w[k] * w[k] / inv_i[k];
+                work.add(f[k], t[k], v[k], w[k], m[k], inv_m[k], inv_i[k]);
             }
-            (kinetic2, rotational2)
+            (kinetic2, rotational2, work)
         };
         let min_len = self.chunks_per_job(velocity_m_per_s.len());
-        let partials: Vec<(f64, f64)> = velocity_m_per_s
+        let partials: Vec<(f64, f64, DiscWork)> = velocity_m_per_s
             .par_chunks_mut(DISCS_PER_CHUNK)
             .zip(omega_rad_per_s.par_chunks_mut(DISCS_PER_CHUNK))
             .enumerate()
             .with_min_len(min_len)
             .map(|(c, slices)| chunk(c, slices))
             .collect();
-        let (kinetic2, rotational2) = partials.iter().fold((0.0, 0.0), |(k, r), (pk, pr)| (k + pk, r + pr));
-        (0.5 * kinetic2, 0.5 * rotational2)
+        let (kinetic2, rotational2, work) =
+            partials.iter().fold((0.0, 0.0, DiscWork::default()), |(k, r, w), (pk, pr, pw)| (k + pk, r + pr, w.plus(*pw)));
+        (0.5 * kinetic2, 0.5 * rotational2, work)
     }
 
     /// Stops the run on a disc that moved more than its radius in this step (the velocity of

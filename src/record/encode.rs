@@ -231,6 +231,9 @@ pub fn energy(fbb: &mut FlatBufferBuilder<'_>, e: &EnergyData) -> Vec<u8> {
             contact_count: e.contact_count,
             slept_j: l.slept_j,
             lever_arm_work_j: l.lever_arm_work_j,
+            contact_work_j: Some(l.contact_work_j),
+            gravity_work_j: Some(l.gravity_work_j),
+            half_kick_j: Some(l.half_kick_j),
         },
     );
     fbb.finish(root, None);
@@ -370,6 +373,9 @@ pub fn checkpoint(fbb: &mut FlatBufferBuilder<'_>, c: &CheckpointData) -> Vec<u8
             lever_arm_work_j: l.lever_arm_work_j,
             impact,
             open_contacts,
+            contact_work_j: Some(l.contact_work_j),
+            gravity_work_j: Some(l.gravity_work_j),
+            half_kick_j: Some(l.half_kick_j),
         },
     );
     fbb.finish(root, None);

@@ -184,6 +184,10 @@ fn decode(c: &pb::Checkpoint<'_>) -> Result<CheckpointData, String> {
             dissipated_friction_j: c.dissipated_friction_j(),
             slept_j: c.slept_j(),
             lever_arm_work_j: c.lever_arm_work_j(),
+            // Checkpoints written before the booked works: a continuation books from zero.
+            contact_work_j: c.contact_work_j().unwrap_or(0.0),
+            gravity_work_j: c.gravity_work_j().unwrap_or(0.0),
+            half_kick_j: c.half_kick_j().unwrap_or(0.0),
         },
         calm_steps,
         impact: c.impact().map(|m| ImpactMonitors {

@@ -151,6 +151,10 @@ fn energy(fbb: &mut FlatBufferBuilder<'_>) -> Vec<u8> {
             contact_count: 7,
             slept_j: 0.0,
             lever_arm_work_j: 0.0,
+            // A recording of before the booked works.
+            contact_work_j: None,
+            gravity_work_j: None,
+            half_kick_j: None,
         },
     );
     fbb.finish(root, None);

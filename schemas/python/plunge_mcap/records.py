@@ -16,11 +16,12 @@ PROJECTILE_FIELDS = (
     "step", "time_s", "x_m", "y_m", "vx_m_per_s", "vy_m_per_s", "angle_rad", "omega_rad_per_s",
     "force_x_n", "force_y_n", "torque_n_m", "contact_count", "depth_m",
 )
-#: Fields of plunge.Energy (schemas/fbs/plunge/Energy.fbs).
+#: Fields of plunge.Energy (schemas/fbs/plunge/Energy.fbs); the booked works and the half kick
+#: are NaN in recordings made before them.
 ENERGY_FIELDS = (
     "step", "time_s", "kinetic_j", "rotational_j", "gravitational_j", "elastic_j",
     "dissipated_normal_j", "dissipated_friction_j", "balance_error_j", "max_overlap_ratio",
-    "contact_count", "slept_j", "lever_arm_work_j",
+    "contact_count", "slept_j", "lever_arm_work_j", "contact_work_j", "gravity_work_j", "half_kick_j",
 )
 #: Per-disc columns of plunge.ParticleFrame (schemas/fbs/plunge/ParticleFrame.fbs).
 FRAME_COLUMNS = ("id", "x_m", "y_m", "vx_m_per_s", "vy_m_per_s", "angle_rad", "omega_rad_per_s", "radius_m")
@@ -39,10 +40,11 @@ CHECKPOINT_COLUMNS = (
     "x_m", "y_m", "vx_m_per_s", "vy_m_per_s", "angle_rad", "omega_rad_per_s", "radius_m", "mass_kg",
     "force_x_n", "force_y_n", "torque_n_m",
 )
-#: The ledger of plunge.Checkpoint (J).
+#: The ledger of plunge.Checkpoint (J; the booked works and the half kick None in checkpoints
+#: written before them).
 LEDGER_FIELDS = (
     "kinetic_j", "rotational_j", "gravitational_j", "elastic_j", "dissipated_normal_j", "dissipated_friction_j",
-    "slept_j", "lever_arm_work_j",
+    "slept_j", "lever_arm_work_j", "contact_work_j", "gravity_work_j", "half_kick_j",
 )
 #: The impact monitors a checkpoint of an impact carries (schemas/fbs/plunge/Checkpoint.fbs).
 IMPACT_MONITOR_FIELDS = (

@@ -72,6 +72,15 @@ pub struct RunStats {
     pub energy_left_in_bed: f64,
     /// |energy-balance error| at the end / launch energy.
     pub energy_balance_error: f64,
+    /// |change of the work balance| (half-step kinetic energy less the works the integrator
+    /// applied: docs/physics.md, "The booked works") over the run / launch energy: round-off whatever the
+    /// step (`None` for recordings made before the works were booked).
+    pub work_balance_error: Option<f64>,
+    /// What the contacts took from the discrete system (their booked work less the change of
+    /// the energy their springs hold) minus what their laws dissipated (dashpots, sliding,
+    /// less the lever-arm work), over the run / launch energy: the integration's error of the
+    /// contacts, positive when the integration dissipates (`None` before the works were booked).
+    pub contact_integration_error: Option<f64>,
     /// Largest overlap / smaller radius over the run, δ/r (the table's `overlap`; not eq. 1's α).
     pub max_overlap_ratio: f64,
     /// α above the scene's validity threshold.
@@ -180,6 +189,13 @@ fn params(rec: &Recording) -> Result<RunParams, RecordingError> {
         overlap_threshold: n("scene", "stop.overlap_warning_ratio")?,
         outcome: metadata.get("outcome").and_then(|m| m.get("stop_reason")).and_then(|s| StopReason::parse(s)),
     })
+}
+
+/// The half-step kinetic energy (with what sleeping took) less the booked works of an energy
+/// sample, `None` for a recording made before the works were booked (J).
+fn work_balance(e: &samples::EnergySample) -> Option<f64> {
+    let (contact, gravity, half_kick) = (e.contact_work_j?, e.gravity_work_j?, e.half_kick_j?);
+    Some(e.kinetic_j + e.rotational_j + half_kick + e.slept_j - contact - gravity)
 }
 
 /// Analyses the impact recorded in `rec`, reading only the channels it needs.
@@ -313,6 +329,13 @@ pub fn analyse_in_full_with(rec: &Recording, surface: SurfaceDefinition, rejudge
         energy_to_friction: (e1.dissipated_friction_j - e0.dissipated_friction_j) / launch,
         energy_left_in_bed: (active(e1) - projectile_end - (active(e0) - launch)) / launch,
         energy_balance_error: (e1.balance_error_j - e0.balance_error_j).abs() / launch,
+        work_balance_error: work_balance(e1).zip(work_balance(e0)).map(|(b1, b0)| (b1 - b0).abs() / launch),
+        contact_integration_error: e1.contact_work_j.zip(e0.contact_work_j).map(|(w1, w0)| {
+            let taken = -(w1 - w0) - (e1.elastic_j - e0.elastic_j);
+            let dissipated = (e1.dissipated_normal_j - e0.dissipated_normal_j) + (e1.dissipated_friction_j - e0.dissipated_friction_j)
+                - (e1.lever_arm_work_j - e0.lever_arm_work_j);
+            (taken - dissipated) / launch
+        }),
         max_overlap_ratio,
         overlap_beyond_validity: max_overlap_ratio > p.overlap_threshold,
         froude_number: p.speed * p.speed / (p.gravity * p.diameter),
@@ -361,6 +384,12 @@ impl RunStats {
                 self.energy_balance_error
             ),
         );
+        if let (Some(works), Some(contacts)) = (self.work_balance_error, self.contact_integration_error) {
+            line(
+                "integration",
+                format!("the contacts' discrete loss − their laws' dissipation {contacts:+.2e}; booked works against kinetic energy {works:.1e}"),
+            );
+        }
         line(
             "max overlap ratio",
             format!(

@@ -36,6 +36,11 @@ fn num(v: impl std::fmt::Debug) -> String {
     format!("{v:?}")
 }
 
+/// A number, or an empty field when the recording has none.
+fn opt_num(v: Option<f64>) -> String {
+    v.map_or(String::new(), num)
+}
+
 fn int(v: impl std::fmt::Display) -> String {
     v.to_string()
 }
@@ -191,6 +196,9 @@ pub fn table(message: &Decoded) -> Table {
                 "balance_error_j",
                 "max_overlap_ratio",
                 "contact_count",
+                "contact_work_j",
+                "gravity_work_j",
+                "half_kick_j",
             ],
             vec![vec![
                 int(e.step),
@@ -206,6 +214,9 @@ pub fn table(message: &Decoded) -> Table {
                 num(e.balance_error_j),
                 num(e.max_overlap_ratio),
                 int(e.contact_count),
+                opt_num(e.contact_work_j),
+                opt_num(e.gravity_work_j),
+                opt_num(e.half_kick_j),
             ]],
         ),
         Decoded::Checkpoint(c) => (

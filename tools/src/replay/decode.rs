@@ -180,6 +180,9 @@ pub(crate) fn energy(e: &pb::Energy<'_>) -> Energy {
         balance_error_j: e.balance_error_j(),
         max_overlap_ratio: e.max_overlap_ratio(),
         contact_count: e.contact_count(),
+        contact_work_j: e.contact_work_j(),
+        gravity_work_j: e.gravity_work_j(),
+        half_kick_j: e.half_kick_j(),
     }
 }
 

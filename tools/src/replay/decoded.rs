@@ -275,6 +275,13 @@ pub struct Energy {
     pub max_overlap_ratio: f64,
     /// Touching pairs (count).
     pub contact_count: u32,
+    /// Work of the contact forces and torques so far, as the integrator applied them (J;
+    /// `None` in recordings made before it).
+    pub contact_work_j: Option<f64>,
+    /// Work of gravity so far, as the integrator applied it (J; `None` before it).
+    pub gravity_work_j: Option<f64>,
+    /// What the next half kick adds to the kinetic and rotational energy (J; `None` before it).
+    pub half_kick_j: Option<f64>,
 }
 
 /// A tangential spring (`plunge.Spring`).

@@ -548,8 +548,32 @@ class Checkpoint(object):
         o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(58))
         return o == 0
 
+    # Ledger: work of the contact forces and torques since the start, as the integrator applied them; absent in checkpoints written before it (J).
+    # Checkpoint
+    def ContactWorkJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(60))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
+    # Ledger: work of gravity since the start, as the integrator applied it; absent in checkpoints written before it (J).
+    # Checkpoint
+    def GravityWorkJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(62))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
+    # Ledger: what the next half kick adds to the kinetic and rotational energy; absent in checkpoints written before it (J).
+    # Checkpoint
+    def HalfKickJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(64))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
 def CheckpointStart(builder):
-    builder.StartObject(28)
+    builder.StartObject(31)
 
 def Start(builder):
     CheckpointStart(builder)
@@ -811,6 +835,24 @@ def CheckpointStartOpenContactsVector(builder, numElems):
 
 def StartOpenContactsVector(builder, numElems):
     return CheckpointStartOpenContactsVector(builder, numElems)
+
+def CheckpointAddContactWorkJ(builder, contactWorkJ):
+    builder.PrependFloat64Slot(28, contactWorkJ, None)
+
+def AddContactWorkJ(builder, contactWorkJ):
+    CheckpointAddContactWorkJ(builder, contactWorkJ)
+
+def CheckpointAddGravityWorkJ(builder, gravityWorkJ):
+    builder.PrependFloat64Slot(29, gravityWorkJ, None)
+
+def AddGravityWorkJ(builder, gravityWorkJ):
+    CheckpointAddGravityWorkJ(builder, gravityWorkJ)
+
+def CheckpointAddHalfKickJ(builder, halfKickJ):
+    builder.PrependFloat64Slot(30, halfKickJ, None)
+
+def AddHalfKickJ(builder, halfKickJ):
+    CheckpointAddHalfKickJ(builder, halfKickJ)
 
 def CheckpointEnd(builder):
     return builder.EndObject()

@@ -130,8 +130,32 @@ class Energy(object):
             return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
         return 0.0
 
+    # Work done on the discs by the contact forces and torques since the start, as the integrator applied them (F.v dt + T omega dt at the full-step velocities); absent in recordings made before it (J).
+    # Energy
+    def ContactWorkJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(30))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
+    # Work done by gravity since the start, as the integrator applied it; absent in recordings made before it (J).
+    # Energy
+    def GravityWorkJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(32))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
+    # What the next half kick adds to the kinetic and rotational energy with this step's forces: kinetic + rotational + this is the half-step kinetic energy, whose change the two works equal to round-off; absent in recordings made before it (J).
+    # Energy
+    def HalfKickJ(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(34))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float64Flags, o + self._tab.Pos)
+        return None
+
 def EnergyStart(builder):
-    builder.StartObject(13)
+    builder.StartObject(16)
 
 def Start(builder):
     EnergyStart(builder)
@@ -213,6 +237,24 @@ def EnergyAddLeverArmWorkJ(builder, leverArmWorkJ):
 
 def AddLeverArmWorkJ(builder, leverArmWorkJ):
     EnergyAddLeverArmWorkJ(builder, leverArmWorkJ)
+
+def EnergyAddContactWorkJ(builder, contactWorkJ):
+    builder.PrependFloat64Slot(13, contactWorkJ, None)
+
+def AddContactWorkJ(builder, contactWorkJ):
+    EnergyAddContactWorkJ(builder, contactWorkJ)
+
+def EnergyAddGravityWorkJ(builder, gravityWorkJ):
+    builder.PrependFloat64Slot(14, gravityWorkJ, None)
+
+def AddGravityWorkJ(builder, gravityWorkJ):
+    EnergyAddGravityWorkJ(builder, gravityWorkJ)
+
+def EnergyAddHalfKickJ(builder, halfKickJ):
+    builder.PrependFloat64Slot(15, halfKickJ, None)
+
+def AddHalfKickJ(builder, halfKickJ):
+    EnergyAddHalfKickJ(builder, halfKickJ)
 
 def EnergyEnd(builder):
     return builder.EndObject()

@@ -48,6 +48,9 @@ impl<'a> Checkpoint<'a> {
   pub const VT_LEVER_ARM_WORK_J: ::flatbuffers::VOffsetT = 54;
   pub const VT_IMPACT: ::flatbuffers::VOffsetT = 56;
   pub const VT_OPEN_CONTACTS: ::flatbuffers::VOffsetT = 58;
+  pub const VT_CONTACT_WORK_J: ::flatbuffers::VOffsetT = 60;
+  pub const VT_GRAVITY_WORK_J: ::flatbuffers::VOffsetT = 62;
+  pub const VT_HALF_KICK_J: ::flatbuffers::VOffsetT = 64;
 
   #[inline]
   pub unsafe fn init_from_table(table: ::flatbuffers::Table<'a>) -> Self {
@@ -59,6 +62,9 @@ impl<'a> Checkpoint<'a> {
     args: &'args CheckpointArgs<'args>
   ) -> ::flatbuffers::WIPOffset<Checkpoint<'bldr>> {
     let mut builder = CheckpointBuilder::new(_fbb);
+    if let Some(x) = args.half_kick_j { builder.add_half_kick_j(x); }
+    if let Some(x) = args.gravity_work_j { builder.add_gravity_work_j(x); }
+    if let Some(x) = args.contact_work_j { builder.add_contact_work_j(x); }
     builder.add_lever_arm_work_j(args.lever_arm_work_j);
     builder.add_slept_j(args.slept_j);
     builder.add_dissipated_friction_j(args.dissipated_friction_j);
@@ -315,6 +321,30 @@ impl<'a> Checkpoint<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'a, OpenContact>>>(Checkpoint::VT_OPEN_CONTACTS, None)}
   }
+  /// Ledger: work of the contact forces and torques since the start, as the integrator applied them; absent in checkpoints written before it (J).
+  #[inline]
+  pub fn contact_work_j(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Checkpoint::VT_CONTACT_WORK_J, None)}
+  }
+  /// Ledger: work of gravity since the start, as the integrator applied it; absent in checkpoints written before it (J).
+  #[inline]
+  pub fn gravity_work_j(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Checkpoint::VT_GRAVITY_WORK_J, None)}
+  }
+  /// Ledger: what the next half kick adds to the kinetic and rotational energy; absent in checkpoints written before it (J).
+  #[inline]
+  pub fn half_kick_j(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Checkpoint::VT_HALF_KICK_J, None)}
+  }
 }
 
 impl ::flatbuffers::Verifiable for Checkpoint<'_> {
@@ -351,6 +381,9 @@ impl ::flatbuffers::Verifiable for Checkpoint<'_> {
      .visit_field::<f64>("lever_arm_work_j", Self::VT_LEVER_ARM_WORK_J, false)?
      .visit_field::<::flatbuffers::ForwardsUOffset<ImpactMonitors>>("impact", Self::VT_IMPACT, false)?
      .visit_field::<::flatbuffers::ForwardsUOffset<::flatbuffers::Vector<'_, OpenContact>>>("open_contacts", Self::VT_OPEN_CONTACTS, false)?
+     .visit_field::<f64>("contact_work_j", Self::VT_CONTACT_WORK_J, false)?
+     .visit_field::<f64>("gravity_work_j", Self::VT_GRAVITY_WORK_J, false)?
+     .visit_field::<f64>("half_kick_j", Self::VT_HALF_KICK_J, false)?
      .finish();
     Ok(())
   }
@@ -384,6 +417,9 @@ pub struct CheckpointArgs<'a> {
     pub lever_arm_work_j: f64,
     pub impact: Option<::flatbuffers::WIPOffset<ImpactMonitors<'a>>>,
     pub open_contacts: Option<::flatbuffers::WIPOffset<::flatbuffers::Vector<'a, OpenContact>>>,
+    pub contact_work_j: Option<f64>,
+    pub gravity_work_j: Option<f64>,
+    pub half_kick_j: Option<f64>,
 }
 impl<'a> Default for CheckpointArgs<'a> {
   #[inline]
@@ -417,6 +453,9 @@ impl<'a> Default for CheckpointArgs<'a> {
       lever_arm_work_j: 0.0,
       impact: None,
       open_contacts: None,
+      contact_work_j: None,
+      gravity_work_j: None,
+      half_kick_j: None,
     }
   }
 }
@@ -539,6 +578,18 @@ impl<'a: 'b, 'b, A: ::flatbuffers::Allocator + 'a> CheckpointBuilder<'a, 'b, A> 
     self.fbb_.push_slot_always::<::flatbuffers::WIPOffset<_>>(Checkpoint::VT_OPEN_CONTACTS, open_contacts);
   }
   #[inline]
+  pub fn add_contact_work_j(&mut self, contact_work_j: f64) {
+    self.fbb_.push_slot_always::<f64>(Checkpoint::VT_CONTACT_WORK_J, contact_work_j);
+  }
+  #[inline]
+  pub fn add_gravity_work_j(&mut self, gravity_work_j: f64) {
+    self.fbb_.push_slot_always::<f64>(Checkpoint::VT_GRAVITY_WORK_J, gravity_work_j);
+  }
+  #[inline]
+  pub fn add_half_kick_j(&mut self, half_kick_j: f64) {
+    self.fbb_.push_slot_always::<f64>(Checkpoint::VT_HALF_KICK_J, half_kick_j);
+  }
+  #[inline]
   pub fn new(_fbb: &'b mut ::flatbuffers::FlatBufferBuilder<'a, A>) -> CheckpointBuilder<'a, 'b, A> {
     let start = _fbb.start_table();
     CheckpointBuilder {
@@ -584,6 +635,9 @@ impl ::core::fmt::Debug for Checkpoint<'_> {
       ds.field("lever_arm_work_j", &self.lever_arm_work_j());
       ds.field("impact", &self.impact());
       ds.field("open_contacts", &self.open_contacts());
+      ds.field("contact_work_j", &self.contact_work_j());
+      ds.field("gravity_work_j", &self.gravity_work_j());
+      ds.field("half_kick_j", &self.half_kick_j());
       ds.finish()
   }
 }

@@ -33,6 +33,9 @@ impl<'a> Energy<'a> {
   pub const VT_CONTACT_COUNT: ::flatbuffers::VOffsetT = 24;
   pub const VT_SLEPT_J: ::flatbuffers::VOffsetT = 26;
   pub const VT_LEVER_ARM_WORK_J: ::flatbuffers::VOffsetT = 28;
+  pub const VT_CONTACT_WORK_J: ::flatbuffers::VOffsetT = 30;
+  pub const VT_GRAVITY_WORK_J: ::flatbuffers::VOffsetT = 32;
+  pub const VT_HALF_KICK_J: ::flatbuffers::VOffsetT = 34;
 
   #[inline]
   pub unsafe fn init_from_table(table: ::flatbuffers::Table<'a>) -> Self {
@@ -44,6 +47,9 @@ impl<'a> Energy<'a> {
     args: &'args EnergyArgs
   ) -> ::flatbuffers::WIPOffset<Energy<'bldr>> {
     let mut builder = EnergyBuilder::new(_fbb);
+    if let Some(x) = args.half_kick_j { builder.add_half_kick_j(x); }
+    if let Some(x) = args.gravity_work_j { builder.add_gravity_work_j(x); }
+    if let Some(x) = args.contact_work_j { builder.add_contact_work_j(x); }
     builder.add_lever_arm_work_j(args.lever_arm_work_j);
     builder.add_slept_j(args.slept_j);
     builder.add_max_overlap_ratio(args.max_overlap_ratio);
@@ -165,6 +171,30 @@ impl<'a> Energy<'a> {
     // which contains a valid value in this slot
     unsafe { self._tab.get::<f64>(Energy::VT_LEVER_ARM_WORK_J, Some(0.0)).unwrap()}
   }
+  /// Work done on the discs by the contact forces and torques since the start, as the integrator applied them (F.v dt + T omega dt at the full-step velocities); absent in recordings made before it (J).
+  #[inline]
+  pub fn contact_work_j(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Energy::VT_CONTACT_WORK_J, None)}
+  }
+  /// Work done by gravity since the start, as the integrator applied it; absent in recordings made before it (J).
+  #[inline]
+  pub fn gravity_work_j(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Energy::VT_GRAVITY_WORK_J, None)}
+  }
+  /// What the next half kick adds to the kinetic and rotational energy with this step's forces: kinetic + rotational + this is the half-step kinetic energy, whose change the two works equal to round-off; absent in recordings made before it (J).
+  #[inline]
+  pub fn half_kick_j(&self) -> Option<f64> {
+    // Safety:
+    // Created from valid Table for this object
+    // which contains a valid value in this slot
+    unsafe { self._tab.get::<f64>(Energy::VT_HALF_KICK_J, None)}
+  }
 }
 
 impl ::flatbuffers::Verifiable for Energy<'_> {
@@ -186,6 +216,9 @@ impl ::flatbuffers::Verifiable for Energy<'_> {
      .visit_field::<u32>("contact_count", Self::VT_CONTACT_COUNT, false)?
      .visit_field::<f64>("slept_j", Self::VT_SLEPT_J, false)?
      .visit_field::<f64>("lever_arm_work_j", Self::VT_LEVER_ARM_WORK_J, false)?
+     .visit_field::<f64>("contact_work_j", Self::VT_CONTACT_WORK_J, false)?
+     .visit_field::<f64>("gravity_work_j", Self::VT_GRAVITY_WORK_J, false)?
+     .visit_field::<f64>("half_kick_j", Self::VT_HALF_KICK_J, false)?
      .finish();
     Ok(())
   }
@@ -204,6 +237,9 @@ pub struct EnergyArgs {
     pub contact_count: u32,
     pub slept_j: f64,
     pub lever_arm_work_j: f64,
+    pub contact_work_j: Option<f64>,
+    pub gravity_work_j: Option<f64>,
+    pub half_kick_j: Option<f64>,
 }
 impl<'a> Default for EnergyArgs {
   #[inline]
@@ -222,6 +258,9 @@ impl<'a> Default for EnergyArgs {
       contact_count: 0,
       slept_j: 0.0,
       lever_arm_work_j: 0.0,
+      contact_work_j: None,
+      gravity_work_j: None,
+      half_kick_j: None,
     }
   }
 }
@@ -284,6 +323,18 @@ impl<'a: 'b, 'b, A: ::flatbuffers::Allocator + 'a> EnergyBuilder<'a, 'b, A> {
     self.fbb_.push_slot::<f64>(Energy::VT_LEVER_ARM_WORK_J, lever_arm_work_j, 0.0);
   }
   #[inline]
+  pub fn add_contact_work_j(&mut self, contact_work_j: f64) {
+    self.fbb_.push_slot_always::<f64>(Energy::VT_CONTACT_WORK_J, contact_work_j);
+  }
+  #[inline]
+  pub fn add_gravity_work_j(&mut self, gravity_work_j: f64) {
+    self.fbb_.push_slot_always::<f64>(Energy::VT_GRAVITY_WORK_J, gravity_work_j);
+  }
+  #[inline]
+  pub fn add_half_kick_j(&mut self, half_kick_j: f64) {
+    self.fbb_.push_slot_always::<f64>(Energy::VT_HALF_KICK_J, half_kick_j);
+  }
+  #[inline]
   pub fn new(_fbb: &'b mut ::flatbuffers::FlatBufferBuilder<'a, A>) -> EnergyBuilder<'a, 'b, A> {
     let start = _fbb.start_table();
     EnergyBuilder {
@@ -314,6 +365,9 @@ impl ::core::fmt::Debug for Energy<'_> {
       ds.field("contact_count", &self.contact_count());
       ds.field("slept_j", &self.slept_j());
       ds.field("lever_arm_work_j", &self.lever_arm_work_j());
+      ds.field("contact_work_j", &self.contact_work_j());
+      ds.field("gravity_work_j", &self.gravity_work_j());
+      ds.field("half_kick_j", &self.half_kick_j());
       ds.finish()
   }
 }
