@@ -32,6 +32,20 @@ fn run_args<'a>(bed: &'a str, output: &'a str) -> Vec<&'a str> {
     vec!["run", "--scene", "scene.toml", "--bed", bed, "--out-dir", ".", "-o", output]
 }
 
+/// A bed is written as `.mcap` or `.csv`: another name (a recording as `bed.txt`) is refused
+/// before any work, and nothing is written.
+#[test]
+fn a_bed_output_named_neither_mcap_nor_csv_is_refused() {
+    let dir = TempDir::new("bed-extension");
+    dir.write("scene.toml", &scene_toml(|_| {}));
+    for name in ["bed.txt", "bed", "bed.MCAP.gz"] {
+        let out = output("prepare", plunge_cmd(dir.path()).args(["prepare", "--scene", "scene.toml", "-o", name]));
+        refused(&format!("prepare -o {name}"), &out, &[name, ".mcap", ".csv"]);
+        assert!(!dir.join(name).exists() && plunge_format::output::PartialFile::leftovers(&dir.join(name)).is_empty(), "{name} written");
+    }
+    run_ok("prepare -o BED.MCAP", plunge_cmd(dir.path()).args(["prepare", "--scene", "scene.toml", "-o", "BED.MCAP"]));
+}
+
 #[test]
 fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     let dir = scene_and_bed("same-file");

@@ -29,6 +29,7 @@ pub struct PrepareCmd {
 impl PrepareCmd {
     pub fn run(self) -> anyhow::Result<()> {
         let scene = self.scene.load()?;
+        check_bed_extension(&self.output)?;
         PartialFile::check_destination(&self.output)?;
         let bed = prepare_and_write(&scene, &self.output, &self.record, true)?;
         plunge_format::stdoutln!(
@@ -56,6 +57,18 @@ fn interrupted(path: &Path, time_s: f64) -> anyhow::Error {
         signals::name(),
         if is_csv(path) { " (nothing written)" } else { "" }
     )
+}
+
+/// Refuses a bed output named neither `.mcap` nor `.csv`: the extension says which file is
+/// written, and a recording under another name (`bed.txt`) would pass for something else.
+fn check_bed_extension(path: &Path) -> anyhow::Result<()> {
+    let mcap = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    anyhow::ensure!(
+        mcap || is_csv(path),
+        "-o {}: a bed is written as .mcap (the settling recorded, the bed its last checkpoint, with its springs) or .csv (the discs only); name the file with one of them",
+        path.display()
+    );
+    Ok(())
 }
 
 /// True when `path` names a CSV bed file.
