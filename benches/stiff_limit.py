@@ -26,7 +26,7 @@ says no single power law holds. Between rungs: the depth ratio D(4f)/D(f) per sp
 bootstrap CI. Writes docs/stiff-limit/summary.json (layout stiff-limit/1, the issue's), a
 Markdown report and figures.
 
-    benches/stiff_limit.py --tools target/release --out docs/stiff-limit pour=SWEEP_DIR [NAME=DIR …]
+    benches/stiff_limit.py --tools target/release --out docs/stiff-limit pour=SWEEP_DIR[,DIR…] [NAME=DIR …]
 
 Per-run results are cached in SWEEP_DIR/stiff-limit-runs.jsonl (by file, size and mtime).
 """
@@ -285,14 +285,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--tools", default="target/release")
     ap.add_argument("--out", default="docs/stiff-limit")
-    ap.add_argument("sweeps", nargs="+", help="NAME=SWEEP_DIR")
+    ap.add_argument("sweeps", nargs="+", help="NAME=SWEEP_DIR[,SWEEP_DIR…] (the sweeps of one preparation)")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     summary = {"layout": "stiff-limit/1", "preparations": {}}
     report = ["# Stiff-limit study: the numbers (benches/stiff_limit.py)", ""]
     for spec in args.sweeps:
-        name, sweep = spec.split("=", 1)
-        runs = runs_of(args.tools, sweep)
+        name, folders = spec.split("=", 1)
+        # One preparation may come from several sweeps (a ladder and its top rung): DIR,DIR.
+        sweep = folders.split(",")[0]
+        runs = [r for folder in folders.split(",") for r in runs_of(args.tools, folder)]
         cells = cells_of(runs)
         factors = sorted({f for f, _, _ in cells}, key=float)
         diameters = sorted({d for _, d, _ in cells})
