@@ -7,7 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{plunge_cmd, run_ok, small_scene_path, TempDir};
+use common::{plunge_cmd, prepare_small_bed, run_ok, small_scene_path, TempDir};
 use plunge_format::recording::Recording;
 use plunge_tools::analysis::samples::{energy_samples, EnergySample};
 use plunge_tools::analysis::analyse;
@@ -62,8 +62,7 @@ fn the_booked_works_equal_the_kinetic_energy_change_to_round_off_on_the_paper_sc
 fn the_contacts_integration_error_is_first_order_in_the_step() {
     let dir = TempDir::new("ledger-order");
     let small = small_scene_path();
-    let bed = dir.join("bed.mcap");
-    run_ok("prepare", plunge_cmd(dir.path()).arg("prepare").arg("--scene").arg(&small).arg("-o").arg(&bed));
+    let bed = prepare_small_bed(&dir);
     let error = |n: u32| {
         let name = format!("n{n}.mcap");
         run_ok(

@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{plunge_cmd, run_ok, small_scene_path, TempDir};
+use common::{plunge_cmd, prepare_small_bed, run_ok, small_scene_path, TempDir};
 use plunge_format::descent::{StopReason, StopRule};
 use plunge_format::recording::Recording;
 use plunge_tools::analysis::{analyse, analyse_in_full_with, Rejudge, RunStats};
@@ -30,8 +30,7 @@ fn rest(path: &Path) -> RunStats {
 fn the_rest_rule_of_the_simulator_and_of_the_replay_agree() {
     let dir = TempDir::new("stop-rules");
     let small = small_scene_path();
-    let bed = dir.join("bed.mcap");
-    run_ok("prepare", plunge_cmd(dir.path()).arg("prepare").arg("--scene").arg(&small).arg("-o").arg(&bed));
+    let bed = prepare_small_bed(&dir);
     let run = |name: &str, speed: &str, settings: &[&str]| {
         let mut cmd = plunge_cmd(dir.path());
         cmd.arg("run").arg("--scene").arg(&small).arg("--bed").arg(&bed).args(["-v", speed, "-o", name]);
@@ -80,8 +79,7 @@ fn the_rest_rule_of_the_simulator_and_of_the_replay_agree() {
 fn a_run_stopped_by_the_first_descent_and_judged_by_rest_is_a_lower_bound() {
     let dir = TempDir::new("stop-rules-censored");
     let small = small_scene_path();
-    let bed = dir.join("bed.mcap");
-    run_ok("prepare", plunge_cmd(dir.path()).arg("prepare").arg("--scene").arg(&small).arg("-o").arg(&bed));
+    let bed = prepare_small_bed(&dir);
     let name = "first-descent.mcap";
     run_ok(
         "run",

@@ -88,6 +88,13 @@ pub fn small_scene_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/small.toml")
 }
 
+/// `plunge prepare` of the small scene into `dir/bed.mcap`; that path.
+pub fn prepare_small_bed(dir: &TempDir) -> PathBuf {
+    let bed = dir.join("bed.mcap");
+    run_ok("prepare", plunge_cmd(dir.path()).arg("prepare").arg("--scene").arg(small_scene_path()).arg("-o").arg(&bed));
+    bed
+}
+
 /// The small scene's TOML with `edit` applied (tables are created as needed).
 pub fn scene_toml(edit: impl FnOnce(&mut toml::Table)) -> String {
     let path = small_scene_path();
