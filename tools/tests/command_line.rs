@@ -48,6 +48,20 @@ fn a_missing_file_is_named_once_with_its_cause_once() {
 }
 
 #[test]
+fn a_folder_given_to_plunge_stats_is_refused_saying_what_to_give() {
+    let dir = temp_dir("folder-argument");
+    for flags in [&[][..], &["--bed-structure"][..], &["--compare"][..]] {
+        let mut args: Vec<&str> = flags.to_vec();
+        args.push(dir.to_str().expect("path"));
+        let out = run(TOOLS[0], &args);
+        let text = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{flags:?}: {text}");
+        assert!(text.contains("is a folder") && text.contains("/*.mcap"), "{flags:?}: {text}");
+        assert!(out.stdout.is_empty(), "{flags:?}: printed {:?}", String::from_utf8_lossy(&out.stdout));
+    }
+}
+
+#[test]
 fn a_missing_output_folder_is_named_as_given() {
     let dir = temp_dir("no-folder");
     let out_path = dir.join("nowhere/slice.mcap");

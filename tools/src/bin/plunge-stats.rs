@@ -403,6 +403,13 @@ fn report_bed_structures(args: &Args) -> ExitCode {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    // A folder is not read as a file (it was: "reading bytes 0–8: Is a directory", under an
+    // empty table): say what to give instead, before any output.
+    if let Some(dir) = args.files.iter().find(|f| f.is_dir()) {
+        let d = dir.display();
+        plunge_format::stderrln!("error: {d} is a folder, not a recording: give its recordings ({d}/*.mcap; a sweep's: {d}/*/runs/*.mcap)");
+        return ExitCode::FAILURE;
+    }
     if args.bed_structure {
         return report_bed_structures(&args);
     }
