@@ -237,6 +237,8 @@ impl FirstDescent {
     /// Feeds one observation; returns a reason when the run must stop.
     pub fn observe(&mut self, p: ProjectileProbe) -> Option<StopReason> {
         let rest_rule = self.params.rule == StopRule::Rest;
+        // The arrest threshold, and the least upward speed of a rebound (m/s).
+        let threshold = self.params.arrest_velocity_fraction * self.params.impact_speed_m_per_s;
         if self.first_contact_s.is_none() && p.touching {
             self.first_contact_s = Some(p.time_s);
         }
@@ -250,7 +252,7 @@ impl FirstDescent {
             return Some(StopReason::BottomedOut);
         }
         if self.first_contact_s.is_some() && !self.over {
-            if p.vy_m_per_s >= -self.params.arrest_velocity_fraction * self.params.impact_speed_m_per_s {
+            if p.vy_m_per_s >= -threshold {
                 let since = *self.arrest_since_s.get_or_insert(p.time_s);
                 if p.time_s - since >= self.params.arrest_window_s {
                     self.over = true;
@@ -266,7 +268,7 @@ impl FirstDescent {
             // Up at ≥ fraction × impact speed, free of the bed, with the speed to clear its
             // surface by a grain diameter (a free flight rises v²/2g).
             let vy = p.vy_m_per_s;
-            let rising = vy >= self.params.arrest_velocity_fraction * self.params.impact_speed_m_per_s;
+            let rising = vy >= threshold;
             let clears = vy * vy >= 2.0 * self.params.gravity_m_per_s2 * (p.depth_m + self.params.grain_diameter_m);
             if rising && !p.touching && clears {
                 self.exit_speed_m_per_s = Some(p.vy_m_per_s);

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use plunge::record::metadata::flatten;
-use plunge::record::metadata::STOP_REASON;
+use plunge::record::metadata::{outcome_stop_reason, STOP_REASON};
 use plunge::record::read::{checkpoint_headers, checkpoint_of};
 use plunge::run::StopReason;
 use plunge::record::Recorder;
@@ -91,7 +91,7 @@ pub fn continue_run(
         .parse()?;
     let options = recorded_options(run).with_context(|| format!("{name}: cannot record the continuation as the run was recorded"))?;
     let end = metadata.get(OUTCOME).and_then(|o| o.get("steps")).and_then(|s| s.parse::<u64>().ok());
-    let interrupted = metadata.get(OUTCOME).and_then(|o| o.get(STOP_REASON)).is_some_and(|r| r == StopReason::Interrupted.name());
+    let interrupted = outcome_stop_reason(&metadata) == Some(StopReason::Interrupted);
     let chosen = match (step, end) {
         // A run stopped by a signal wrote a checkpoint at the stop, beside that step's
         // end-of-run messages; the periodic checkpoint before it continues the run as if

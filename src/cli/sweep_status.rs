@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plunge::run::sweep::{distinct_beds, failure_note, SweepJob};
 use plunge_format::output::PartialFile;
-use plunge::record::metadata::{OUTCOME, STOP_REASON};
+use plunge::record::metadata::{outcome_stop_reason, OUTCOME, STOP_REASON};
 use plunge::record::read::read_bed;
 use plunge::run::StopReason;
 use plunge::record::metadata::flatten;
@@ -46,11 +46,9 @@ pub fn job_scene(job: &SweepJob) -> anyhow::Result<Scene> {
 /// a run that ended by a stop rule (a half-written or interrupted run is redone); its metadata.
 fn finished(path: &Path) -> Option<Metadata> {
     let rec = Recording::open(path).ok()?;
-    let ended = |o: &std::collections::BTreeMap<String, String>| {
-        o.get(STOP_REASON).and_then(|r| StopReason::parse(r)).is_some_and(|r| r != StopReason::Interrupted)
-    };
     let metadata = rec.metadata().ok()?;
-    (rec.is_finished() && metadata.get(OUTCOME).is_some_and(ended)).then_some(metadata)
+    let ended = outcome_stop_reason(&metadata).is_some_and(|r| r != StopReason::Interrupted);
+    (rec.is_finished() && ended).then_some(metadata)
 }
 
 /// Why a finished recording is not `job`'s run (the sweep file or its scene changed since it
@@ -88,7 +86,7 @@ fn not_of_job(metadata: &Metadata, job: &SweepJob) -> Option<String> {
 pub fn interrupted_attempt(job: &SweepJob) -> bool {
     let Ok(rec) = Recording::open(&job.output) else { return false };
     let Ok(metadata) = rec.metadata() else { return false };
-    let interrupted = metadata.get(OUTCOME).and_then(|o| o.get(STOP_REASON)).is_some_and(|r| r == StopReason::Interrupted.name());
+    let interrupted = outcome_stop_reason(&metadata) == Some(StopReason::Interrupted);
     rec.is_finished() && interrupted && not_of_job(&metadata, job).is_none()
 }
 

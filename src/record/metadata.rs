@@ -58,6 +58,12 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 pub const OUTCOME: &str = "outcome";
 /// Key of [`OUTCOME`] naming the stop reason.
 pub const STOP_REASON: &str = "stop_reason";
+/// The impact stop reason the [`OUTCOME`] record of `metadata` (record name → key → value)
+/// names; `None` without an outcome or for a name outside the set (a preparation's `settled`).
+pub fn outcome_stop_reason(metadata: &BTreeMap<String, BTreeMap<String, String>>) -> Option<plunge_format::descent::StopReason> {
+    metadata.get(OUTCOME).and_then(|o| o.get(STOP_REASON)).and_then(|r| plunge_format::descent::StopReason::parse(r))
+}
+
 /// [`STOP_REASON`] of a bed preparation that settled.
 pub const SETTLED: &str = "settled";
 /// Key of [`OUTCOME`]: the step of a settled bed's last (its bed) checkpoint.

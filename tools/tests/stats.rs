@@ -790,6 +790,22 @@ fn grouped_statistics_match_a_hand_computation() {
 }
 
 #[test]
+fn runs_the_rest_rule_ended_at_rest_or_on_a_rebound_are_measured_depths() {
+    let runs = power_law_runs(0.0);
+    let mut judged = runs.clone();
+    for r in judged.iter_mut() {
+        r.stop_reason = if r.seed % 2 == 0 { StopReason::AtRest } else { StopReason::Rebounded };
+    }
+    let (plain, judged): (Vec<&RunStats>, Vec<&RunStats>) = (runs.iter().collect(), judged.iter().collect());
+    let (a, b) = (group_stats("g", &plain, &FitOptions::default()), group_stats("g", &judged, &FitOptions::default()));
+    for (p, q) in a.points.iter().zip(&b.points) {
+        assert_eq!((q.arrested, q.not_arrested, q.mean_is_lower_bound, q.in_fit), (p.arrested, 0, false, true), "{} m/s", q.impact_speed_m_per_s);
+        assert_eq!(q.mean_max_depth_m, p.mean_max_depth_m);
+    }
+    assert_eq!(a.fit.map(|f| f.exponent), b.fit.map(|f| f.exponent));
+}
+
+#[test]
 fn censored_runs_make_a_mean_a_lower_bound_kept_out_of_the_fit() {
     let runs = power_law_runs(0.0);
     // The 40 m/s run of seed 11 hit the time cap at a tenth of its depth, and the 20 m/s run of
