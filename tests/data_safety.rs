@@ -311,16 +311,5 @@ fn a_run_takes_its_beds_seed_and_refuses_another_scenes_bed() {
     // The paper scene (2050 discs in a 50 mm box) on the small scene's bed (60 in 10 mm).
     let out = output("paper on small bed", plunge_cmd(dir.path()).args(["run", "--bed", "bed.mcap", "--out-dir", ".", "-o", "paper.mcap"]));
     refused("the paper scene on the small scene's bed", &out, &["bed.mcap", "not this scene's bed", "bed.count", "60", "2050"]);
-    // Issue 35: a bed of another preparation (a preparation friction of 0.3) is not the plain
-    // scene's bed: the run was accepted and filed under the plain preparation.
-    run_ok(
-        "prepare loose",
-        plunge_cmd(dir.path()).args(["prepare", "--scene", "scene.toml", "--set", "settle.bed_bed_friction_coefficient=0.3", "-o", "loose.mcap"]),
-    );
-    let out = output("plain scene on the loose bed", plunge_cmd(dir.path()).args(["run", "--scene", "scene.toml", "--bed", "loose.mcap", "--out-dir", ".", "-o", "l.mcap"]));
-    refused("the plain scene on a bed of another preparation", &out, &["loose.mcap", "not this scene's bed", "settle.bed_bed_friction_coefficient", "0.3"]);
-    run_ok(
-        "the loose scene on its bed",
-        plunge_cmd(dir.path()).args(["run", "--scene", "scene.toml", "--set", "settle.bed_bed_friction_coefficient=0.3", "--bed", "loose.mcap", "--out-dir", ".", "-o", "ll.mcap", "--time-cap-s", "2e-4"]),
-    );
+    // A bed of another preparation is taken with its preparation: tests/bed_provenance.rs.
 }

@@ -130,6 +130,31 @@ pub mod metadata {
     /// [`SCENE_SEED`] (its `key=value` lines in key order): runs with the same value are one
     /// experiment at other speeds and seeds.
     pub const SCENE_SHA256: &str = "scene_sha256";
+    /// The record of a recording's bed: where it came from ([`BED_SOURCE`]), the preparation
+    /// that settled it (its scene's preparation keys, each after [`BED_PREPARATION_PREFIX`])
+    /// and its structure (`structure.packing_fraction`, …, as `plunge-stats --bed-structure`
+    /// computes it). Recordings made before session 24 have none: their bed's preparation is
+    /// unknown beyond their own scene.
+    pub const BED: &str = "bed";
+    /// Key of [`BED`]: [`BED_SOURCE_PREPARED`], [`BED_SOURCE_RECORDING`] or [`BED_SOURCE_CSV`].
+    pub const BED_SOURCE: &str = "source";
+    /// [`BED_SOURCE`] of a bed recording: the bed is the one this recording settled.
+    pub const BED_SOURCE_PREPARED: &str = "prepared";
+    /// [`BED_SOURCE`] of a run on a bed recording (`plunge prepare`'s): its preparation is
+    /// recorded beside the run's scene.
+    pub const BED_SOURCE_RECORDING: &str = "recording";
+    /// [`BED_SOURCE`] of a run on a CSV bed: its discs, with no preparation plunge knows (the
+    /// run scene's `settle.*` keys did not make it).
+    pub const BED_SOURCE_CSV: &str = "csv";
+    /// Key of [`BED`] of a run on a CSV bed: "true" when the bed's disc count and sizes were
+    /// taken as they are (`plunge run --bed-defines-bed`), the scene's `bed.count`,
+    /// `bed.diameter_m` and `bed.diameter_spread` set from them.
+    pub const BED_DEFINES_BED: &str = "defines_bed";
+    /// Prefix in [`BED`] of the bed recording's preparation keys (`preparation.settle.protocol`).
+    pub const BED_PREPARATION_PREFIX: &str = "preparation.";
+    /// Scene keys of the preparation alone: the settling protocol and its options, which shape
+    /// the bed but do nothing in the impact. A run's bed brings its own (a CSV bed none).
+    pub const PREPARATION_ONLY_PREFIX: &str = "settle.";
     /// The record every slice (`plunge-slice`) carries: it is a part of another recording
     /// (its time range, decimation, whether every topic was kept and whether it was recovered
     /// from a damaged file).

@@ -4,6 +4,7 @@
 pub mod agitation;
 pub mod bounds;
 pub mod csv;
+pub mod fit;
 pub mod lattice;
 pub mod order;
 pub mod overlap;

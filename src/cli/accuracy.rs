@@ -474,7 +474,7 @@ impl AccuracyCmd {
                     if !path.exists() {
                         prepare_bed(&scene, &path, cache.as_ref())?;
                     }
-                    Ok(load_bed(&scene, Some(&path), &beds_dir)?.0)
+                    Ok(load_bed(&scene, Some(&path), &beds_dir, false)?.state)
                 };
                 prepare().map_err(|e| plunge_format::command_line::error_text(&e))
             });

@@ -57,7 +57,7 @@ impl StepSink for EventsOnly {
 impl BenchCmd {
     pub fn run(self) -> anyhow::Result<()> {
         let scene = self.scene.load()?;
-        let (bed, _) = super::run::load_bed(&scene, Some(&self.bed), Path::new("."))?;
+        let bed = super::run::load_bed(&scene, Some(&self.bed), Path::new("."), false)?.state;
         let dir = std::env::temp_dir().join(format!("plunge-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
         let kernels: Vec<Kernel> = self

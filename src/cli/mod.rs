@@ -2,6 +2,7 @@
 
 mod accuracy;
 mod bed_cache;
+mod bed_record;
 mod bench;
 mod pool;
 mod prepare;

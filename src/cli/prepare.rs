@@ -117,6 +117,7 @@ pub fn prepare_and_write(scene: &Scene, path: &Path, record: &RecordArgs, verbos
             Ok(bed) => {
                 let outcome = settled_bed_outcome(bed.world.step, bed.time_s, bed.kinetic_energy_per_disc_j);
                 recorder.metadata(OUTCOME, outcome)?;
+                recorder.metadata(plunge_schemas::metadata::BED, super::bed_record::of_prepared(&bed.state().discs, scene.container.width_m))?;
                 recorder.finish(&bed.world, dt)?;
                 bed
             }

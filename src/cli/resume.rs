@@ -10,7 +10,7 @@ use plunge::run::StopReason;
 use plunge::record::Recorder;
 use plunge::run::Impact;
 use plunge::scene::Scene;
-use plunge_schemas::metadata::{CONTINUED_FROM_FILE, CONTINUED_FROM_STEP, OUTCOME, RESUMED_AT_STEP, RUN, SCENE};
+use plunge_schemas::metadata::{BED, CONTINUED_FROM_FILE, CONTINUED_FROM_STEP, OUTCOME, RESUMED_AT_STEP, RUN, SCENE};
 use plunge_schemas::topics;
 use plunge_format::number::number;
 use plunge_format::output::refuse_same_file;
@@ -122,7 +122,9 @@ pub fn continue_run(
     run.insert(CONTINUED_FROM_STEP.into(), step.to_string());
     run.insert(CONTINUED_FROM_FILE.into(), name.clone());
     let scene_record = metadata.get(SCENE).cloned().unwrap_or_else(|| flatten(&scene));
-    let records = vec![(SCENE.to_string(), scene_record), (RUN.to_string(), run)];
+    let mut records = vec![(SCENE.to_string(), scene_record), (RUN.to_string(), run)];
+    // What the parent recorded of its bed (recordings before session 24 have no such record).
+    records.extend(metadata.get(BED).map(|bed| (BED.to_string(), bed.clone())));
     let dt = scene.time.dt_s;
     let mut recorder = create_recorder_with(output, &scene, options, dt, Some(projectile_context(&impact)), records)?;
     copy_first_part(&recording, step, &mut recorder).with_context(|| format!("{name}: copying its messages up to step {step}"))?;

@@ -1,5 +1,6 @@
 //! `plunge run`: one impact on a bed, recorded to MCAP.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -12,8 +13,11 @@ use plunge::record::{LogLevel, ProjectileContext, Recorder, RecorderOptions};
 use plunge::run::ImpactSink;
 use plunge::run::names::{bed_file_name, impact_file_name};
 use plunge::run::{Impact, RunSummary, StopReason};
+use plunge::scene::file::SceneFile;
 use plunge::scene::Scene;
+use plunge_schemas::metadata::PREPARATION_ONLY_PREFIX;
 
+use super::bed_record;
 use super::prepare::{is_csv, prepare_and_write};
 use super::progress::{run_with_rows, ProgressArgs};
 use super::record_args::{create_recorder, run_metadata, RecordArgs};
@@ -29,6 +33,12 @@ pub struct RunCmd {
     /// CSV. Default: prepare the scene's bed into OUT_DIR/bed-seed<SEED>.mcap.
     #[arg(long)]
     bed: Option<PathBuf>,
+    /// Take a CSV bed's discs as they are: the scene's `bed.count`, `bed.diameter_m` and
+    /// `bed.diameter_spread` are set from them (recorded so, with `bed.defines_bed = true`).
+    /// Default: a CSV bed must be the scene's bed (its count, radii, box and floor), else it is
+    /// refused naming the first difference.
+    #[arg(long)]
+    bed_defines_bed: bool,
     /// Folder for the outputs.
     #[arg(long, default_value = ".")]
     out_dir: PathBuf,
@@ -48,9 +58,10 @@ pub struct RunCmd {
 }
 
 /// Scene keys a bed must share with the scene it is used in: the grains, the box, gravity, the
-/// materials and the preparation (`settle.*`: a run on a bed of another preparation would be
-/// filed under the run scene's preparation, in the wrong experiment). Conventions and the
-/// impact step may differ: the same bed under another contact convention is a legitimate study.
+/// materials and the preparation (`settle.*`, which a run takes from its bed: a run on a bed of
+/// another preparation was filed under the run scene's preparation, in the wrong experiment).
+/// Conventions and the impact step may differ: the same bed under another contact convention
+/// is a legitimate study.
 const BED_KEYS: [&str; 7] = ["bed.", "box.", "thickness_m", "gravity_m_per_s2", "contact.bed_bed.", "contact.wall.", "settle."];
 
 /// Keys under [`BED_KEYS`] that follow from others compared there (the settling step's dt and
@@ -58,10 +69,12 @@ const BED_KEYS: [&str; 7] = ["bed.", "box.", "thickness_m", "gravity_m_per_s2", 
 /// counts the projectile's pairs): not the bed's to differ in.
 const BED_KEYS_DERIVED: [&str; 3] = ["settle.step.dt_s", "settle.step.stability_limit_s", "settle.step.unstable"];
 
-/// The scene with the seed of the bed recording `bed` (a run's seed names its packing; another
-/// `--seed` is refused), after checking that the bed is this scene's: the first key of
-/// [`BED_KEYS`] whose value differs is named. Keys an older bed does not record are skipped;
-/// `None` for a bed without a recorded seed.
+/// The scene with the seed and the preparation of the bed recording `bed` (a run's seed names
+/// its packing, another `--seed` is refused; a run takes its bed's `[settle]` as its bed's
+/// scene file states it, so that it is filed under the preparation its bed had), after
+/// checking that the bed is this scene's: the first key of [`BED_KEYS`] whose value still
+/// differs is named. Keys an older bed does not record are skipped; `None` for a bed without a
+/// recorded seed.
 fn scene_on_bed(scene_args: &SceneArgs, bed: &Path) -> anyhow::Result<Option<Scene>> {
     let of_bed = plunge::record::read::bed_scene(bed)?;
     let Some(seed) = of_bed.get("seed").and_then(|s| s.parse::<u64>().ok()) else {
@@ -70,16 +83,26 @@ fn scene_on_bed(scene_args: &SceneArgs, bed: &Path) -> anyhow::Result<Option<Sce
     if let Some(given) = scene_args.choice.seed.filter(|s| *s != seed) {
         anyhow::bail!("--seed {given}: the bed {} was poured with seed {seed}, which is the run's seed (drop --seed)", bed.display());
     }
-    let scene = SceneArgs { choice: SceneChoice { seed: Some(seed), ..scene_args.choice.clone() }, ..scene_args.clone() }.load()?;
-    let of_scene = flatten(&scene);
-    let compared = |k: &str| BED_KEYS.iter().any(|p| k.starts_with(p)) && !BED_KEYS_DERIVED.contains(&k);
-    for (key, bed_value) in of_bed.iter().filter(|(k, _)| compared(k)) {
-        if let Some(scene_value) = of_scene.get(key).filter(|v| *v != bed_value) {
-            anyhow::bail!(
-                "the bed {} is not this scene's bed: {key} is {bed_value} in the bed and {scene_value} in the scene",
-                bed.display()
-            );
-        }
+    let on_bed = SceneArgs { choice: SceneChoice { seed: Some(seed), ..scene_args.choice.clone() }, ..scene_args.clone() };
+    let first_difference = |scene: &Scene| {
+        let of_scene = flatten(scene);
+        of_bed.iter().filter(|(k, _)| bed_key(k)).find_map(|(key, bed_value)| {
+            of_scene.get(key).filter(|v| *v != bed_value).map(|scene_value| (key.clone(), bed_value.clone(), scene_value.clone()))
+        })
+    };
+    let mut scene = on_bed.load()?;
+    if let Some((key, bed_value, scene_value)) = first_difference(&scene).filter(|(key, ..)| key.starts_with(PREPARATION_ONLY_PREFIX)) {
+        let recording = plunge_format::recording::Recording::open(bed)?;
+        let text = recording.attachment("scene.toml")?.with_context(|| format!("the bed {} has no scene.toml attachment", bed.display()))?;
+        let file: SceneFile = toml::from_str(&String::from_utf8_lossy(&text)).with_context(|| format!("the bed {}'s scene.toml", bed.display()))?;
+        scene = on_bed.load_on_preparation(file.settle)?;
+        plunge_format::stderrln!(
+            "the run takes the preparation of its bed {} ({key} is {bed_value} there, {scene_value} in the scene): recorded so",
+            bed.display()
+        );
+    }
+    if let Some((key, bed_value, scene_value)) = first_difference(&scene) {
+        anyhow::bail!("the bed {} is not this scene's bed: {key} is {bed_value} in the bed and {scene_value} in the scene", bed.display());
     }
     Ok(Some(scene))
 }
@@ -89,8 +112,14 @@ impl RunCmd {
         // The scene and the flags are validated before any bed is read.
         let progress = self.progress.interval()?;
         let mut scene = self.scene.load()?;
-        if let Some(bed) = self.bed.as_deref().filter(|b| !is_csv(b)) {
-            scene = scene_on_bed(&self.scene, bed)?.unwrap_or(scene);
+        match self.bed.as_deref() {
+            Some(bed) if is_csv(bed) && self.bed_defines_bed => scene = scene_of_csv_bed(&self.scene, bed)?,
+            Some(bed) if self.bed_defines_bed => {
+                anyhow::bail!("--bed-defines-bed is for CSV beds: the bed recording {} is its own scene's bed", bed.display())
+            }
+            None if self.bed_defines_bed => anyhow::bail!("--bed-defines-bed needs a CSV bed (--bed FILE.csv)"),
+            Some(bed) if !is_csv(bed) => scene = scene_on_bed(&self.scene, bed)?.unwrap_or(scene),
+            _ => {}
         }
         std::fs::create_dir_all(&self.out_dir)
             .with_context(|| format!("cannot create {}", self.out_dir.display()))?;
@@ -111,25 +140,37 @@ impl RunCmd {
                 ),
             }
         }
-        let (bed, bed_path) = load_bed(&scene, self.bed.as_deref(), &self.out_dir)?;
+        let bed = load_bed(&scene, self.bed.as_deref(), &self.out_dir, self.bed_defines_bed)?;
         if !self.no_record {
             // The bed just prepared may be the output under another spelling.
-            refuse_same_file(&bed_path, "bed", &path)?;
+            refuse_same_file(&bed.path, "bed", &path)?;
         }
         plunge_format::stderrln!("{}", step_line("impact step", &scene.time));
         plunge_format::stderrln!(
             "impact at {} m/s on {} discs, time cap {} s…",
             scene.projectile.impact_speed_m_per_s,
-            bed.discs.len(),
+            bed.state.discs.len(),
             scene.stop.time_cap_s
         );
-        let mut impact = Impact::launch(&scene, &bed);
+        let mut impact = Impact::launch(&scene, &bed.state);
         if self.no_record {
             let summary = run_with_rows(&mut impact, &mut (), progress)?;
             return report(&summary, &scene, self.json);
         }
-        record_impact(&scene, impact, &path, &self.record, &bed_path, self.json, progress)
+        record_impact(&scene, impact, &path, &self.record, &bed, self.json, progress)
     }
+}
+
+/// The scene with the disc count and sizes of the CSV bed at `path` (`--bed-defines-bed`),
+/// set as `--set` would set them, so that they are validated and recorded as the scene's.
+fn scene_of_csv_bed(scene_args: &SceneArgs, path: &Path) -> anyhow::Result<Scene> {
+    let file = std::fs::File::open(path).with_context(|| format!("cannot open bed {}", path.display()))?;
+    // Masses do not matter here: the bed is read again with the scene's density.
+    let discs = plunge::bed::csv::read(std::io::BufReader::new(file), 1.0, 1.0).with_context(|| format!("bed {}", path.display()))?;
+    let (count, radius_m, spread) = plunge::bed::fit::described_by(&discs);
+    let mut choice = scene_args.choice.clone();
+    choice.set.extend([format!("bed.count={count}"), format!("bed.diameter_m={}", 2.0 * radius_m), format!("bed.diameter_spread={spread}")]);
+    SceneArgs { choice, ..scene_args.clone() }.load().with_context(|| format!("--bed-defines-bed: the scene of the bed {}", path.display()))
 }
 
 /// Where `run` prepares the bed of `scene` when none is given.
@@ -147,11 +188,11 @@ pub fn record_impact(
     impact: Impact,
     path: &Path,
     record: &RecordArgs,
-    bed_path: &Path,
+    bed: &LoadedBed,
     json: bool,
     progress: Option<Duration>,
 ) -> anyhow::Result<std::process::ExitCode> {
-    let online = record_run(scene, impact, path, record.options(RecorderOptions::impact())?, bed_path, progress)?;
+    let online = record_run(scene, impact, path, record.options(RecorderOptions::impact())?, bed, progress)?;
     report_recorded(scene, &online, path, json)
 }
 
@@ -180,14 +221,15 @@ pub fn record_run(
     impact: Impact,
     path: &Path,
     options: RecorderOptions,
-    bed_path: &Path,
+    bed: &LoadedBed,
     progress: Option<Duration>,
 ) -> anyhow::Result<RunSummary> {
     let dt = scene.time.dt_s;
-    let mut run = run_metadata("impact", scene, &scene.time, Some(bed_path), &options);
+    let mut run = run_metadata("impact", scene, &scene.time, Some(&bed.path), &options);
     run.insert(SURFACE_KEY.into(), impact.surface_m.to_string());
     run.insert(plunge_schemas::metadata::BED_CONTENT_SHA256.into(), plunge::run::identity::launch_bed_sha256(&impact.world, impact.projectile));
     let mut recorder = create_recorder(path, scene, options, dt, Some(projectile_context(&impact)), run)?;
+    recorder.metadata(plunge_schemas::metadata::BED, bed.record.clone())?;
     recorder.start(&impact.world, dt)?;
     recorder.observed(impact.world.step, || impact.monitors())?;
     run_recorded(scene, impact, recorder, progress)
@@ -280,9 +322,27 @@ fn overlap_warning(max_overlap_ratio: f64, scene: &Scene) -> String {
     )
 }
 
-/// The bed of a run: from `bed` (MCAP checkpoint or CSV), or prepared into `out_dir`.
-pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path) -> anyhow::Result<(BedState, PathBuf)> {
-    match bed {
+/// The bed of a run, where it came from and what a run on it records of it.
+pub struct LoadedBed {
+    /// Its discs and springs.
+    pub state: BedState,
+    /// Its file (given, or prepared by the run).
+    pub path: PathBuf,
+    /// The `bed` metadata record a run on it records (`bed_record`).
+    pub record: BTreeMap<String, String>,
+}
+
+/// Whether a scene key is one a bed must share with the scene it is used in ([`BED_KEYS`]).
+fn bed_key(key: &str) -> bool {
+    BED_KEYS.iter().any(|p| key.starts_with(p)) && !BED_KEYS_DERIVED.contains(&key)
+}
+
+/// The bed of a run: from `bed` (MCAP checkpoint or CSV), or prepared into `out_dir`. A CSV bed
+/// must be the scene's bed ([`plunge::bed::fit`]); `defines_bed` says the scene was made
+/// from it (`--bed-defines-bed`), which its record says.
+pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, defines_bed: bool) -> anyhow::Result<LoadedBed> {
+    let width_m = scene.container.width_m;
+    let (state, path) = match bed {
         Some(path) if is_csv(path) => {
             let file = std::fs::File::open(path).with_context(|| format!("cannot open bed {}", path.display()))?;
             let (discs, lines) = plunge::bed::csv::read_numbered(
@@ -298,21 +358,32 @@ pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path) -> anyhow::Re
                 .with_context(|| format!("bed {}", path.display()))?;
             plunge::bed::overlap::check(&discs, &scene.walls(), Some(&lines))
                 .with_context(|| format!("bed {}", path.display()))?;
-            Ok((BedState { discs, springs: Vec::new() }, path.to_path_buf()))
+            let described = plunge::bed::fit::Described {
+                count: scene.bed.count,
+                radius_m: scene.bed.radius_m,
+                diameter_spread: scene.bed.diameter_spread,
+                width_m,
+            };
+            plunge::bed::fit::check(&discs, &described, Some(&lines)).with_context(|| format!("bed {}", path.display()))?;
+            let record = bed_record::of_csv(&discs, width_m, defines_bed);
+            return Ok(LoadedBed { state: BedState { discs, springs: Vec::new() }, path: path.to_path_buf(), record });
         }
         Some(path) => {
             let checkpoint = read_bed(path)?;
             let p = &checkpoint.particles;
             let discs = (0..p.len()).map(|i| p.disc(i)).collect();
-            Ok((BedState { discs, springs: checkpoint.springs }, path.to_path_buf()))
+            (BedState { discs, springs: checkpoint.springs }, path.to_path_buf())
         }
         None => {
             // The bed is recorded as `plunge prepare` records one: the run's recording flags
             // (--frame-interval-s 0, say) are the run's, not its bed's.
             let path = default_bed_path(out_dir, scene);
-            Ok((prepare_and_write(scene, &path, &RecordArgs::default(), true)?.state(), path))
+            (prepare_and_write(scene, &path, &RecordArgs::default(), true)?.state(), path)
         }
-    }
+    };
+    let bed_scene = plunge::record::read::bed_scene(&path)?;
+    let record = bed_record::of_recording(&bed_scene, bed_key, &state.discs, width_m);
+    Ok(LoadedBed { state, path, record })
 }
 
 fn print_summary(s: &RunSummary, scene: &Scene) {

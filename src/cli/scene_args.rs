@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use plunge::scene::file::{ProjectileFile, SceneFile, StopFile};
+use plunge::scene::file::{ProjectileFile, SceneFile, SettleFile, StopFile};
 use plunge::scene::settings::{self, Setting};
 use plunge::scene::Scene;
 
@@ -64,19 +64,28 @@ pub struct SceneArgs {
 impl SceneArgs {
     /// The validated scene with the flags applied.
     pub fn load(&self) -> anyhow::Result<Scene> {
-        self.choice.load_with(Some(&self.impact))
+        self.choice.load_with(Some(&self.impact), None)
+    }
+
+    /// The validated scene with the flags applied and the preparation (`[settle]`) of a bed's
+    /// scene file in place of its own: a run takes its bed's preparation as it takes its seed.
+    pub fn load_on_preparation(&self, settle: Option<SettleFile>) -> anyhow::Result<Scene> {
+        self.choice.load_with(Some(&self.impact), Some(settle))
     }
 }
 
 impl SceneChoice {
     /// The validated scene with the seed applied.
     pub fn load(&self) -> anyhow::Result<Scene> {
-        self.load_with(None)
+        self.load_with(None, None)
     }
 
-    fn load_with(&self, impact: Option<&ImpactOverrides>) -> anyhow::Result<Scene> {
+    fn load_with(&self, impact: Option<&ImpactOverrides>, preparation: Option<Option<SettleFile>>) -> anyhow::Result<Scene> {
         let settings = parse_settings(&self.set)?;
         let mut file = settings::apply(SceneFile::read(self.scene.as_deref())?, &settings)?;
+        if let Some(settle) = preparation {
+            file.settle = settle;
+        }
         if let Some(seed) = self.seed {
             file.seed = Some(seed);
         }

@@ -126,14 +126,14 @@ fn run_job(job: &SweepJob, cache: Option<&BedCache>) -> anyhow::Result<bool> {
         return Ok(true);
     }
     let scene = job_scene(job)?;
-    let (bed, bed_path) = load_bed(&scene, Some(&job.bed), Path::new("."))?;
+    let bed = load_bed(&scene, Some(&job.bed), Path::new("."), false)?;
     if let Some(dir) = job.output.parent() {
         std::fs::create_dir_all(dir)?;
     }
     // No analysis here: plunge-stats reads the recordings afterwards.
     // No progress rows: a pool runs several jobs at once, and the manifest tracks them.
     let start = std::time::SystemTime::now();
-    let summary = record_run(&scene, Impact::launch(&scene, &bed), &job.output, job.recording.options(), &bed_path, None)?;
+    let summary = record_run(&scene, Impact::launch(&scene, &bed.state), &job.output, job.recording.options(), &bed, None)?;
     not_stopped(summary.stop_reason)?;
     // Earlier attempts' cut files are superseded by the whole recording.
     PartialFile::remove_stale_leftovers(&job.output, start);

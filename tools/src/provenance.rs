@@ -5,7 +5,10 @@
 
 use std::collections::BTreeMap;
 
-use plunge_schemas::metadata::{BED_CONTENT_SHA256, ERROR, OUTCOME, RESUMED_AT_STEP, RUN, SCENE, SCENE_IMPACT_SPEED, SCENE_SEED, SLICE, SLICE_RECOVERED};
+use plunge_schemas::metadata::{
+    BED, BED_CONTENT_SHA256, BED_PREPARATION_PREFIX, BED_SOURCE, BED_SOURCE_CSV, BED_SOURCE_RECORDING, ERROR, OUTCOME, PREPARATION_ONLY_PREFIX, RESUMED_AT_STEP, RUN, SCENE,
+    SCENE_IMPACT_SPEED, SCENE_SEED, SLICE, SLICE_RECOVERED,
+};
 
 use plunge_format::descent::StopReason;
 
@@ -55,13 +58,63 @@ pub fn unsettled_bed(metadata: &Metadata) -> Option<String> {
     }
 }
 
-/// What makes two recordings the same impact: the bed at launch (its content hash,
-/// `run.bed_content_sha256`; for recordings made before it, the bed file's SHA-256) and every
-/// scene value (the speed and seed among them). `None` without a bed hash.
+/// The pseudo scene key [`scene_as_run`] names a run's bed source with: `recording` (a bed
+/// `plunge prepare` settled, whose preparation the scene's `settle.*` keys are) or `csv`.
+pub const SCENE_BED_SOURCE: &str = "bed.source";
+
+/// Where a run's bed came from: its `bed` record's source, or for a recording made before that
+/// record, `csv` when its bed file was a CSV and `recording` otherwise.
+fn bed_source(metadata: &Metadata) -> &str {
+    if let Some(source) = metadata.get(BED).and_then(|b| b.get(BED_SOURCE)) {
+        return source;
+    }
+    let csv_file = metadata.get(RUN).and_then(|r| r.get("bed_file")).is_some_and(|f| f.to_ascii_lowercase().ends_with(".csv"));
+    if csv_file { BED_SOURCE_CSV } else { BED_SOURCE_RECORDING }
+}
+
+/// Whether the recording says what prepared its bed (its `bed` record; recordings made before
+/// session 24 have none: their bed's preparation is their own scene's claim, unchecked for
+/// runs made before such beds were refused).
+pub fn bed_preparation_recorded(metadata: &Metadata) -> bool {
+    metadata.contains_key(BED)
+}
+
+/// The scene of a run as run: the run's own `scene` record for everything the impact does, and
+/// the bed's for its preparation — the preparation-only keys (`settle.*`) are those the bed
+/// recording was settled with (its `bed` record), and a CSV bed, which no preparation of
+/// plunge's made, has none, only [`SCENE_BED_SOURCE`] = `csv`. Experiments, groups and
+/// identity are formed from it, so that a run's own `settle.*` keys never file it under a
+/// preparation its bed did not have.
+pub fn scene_as_run(metadata: &Metadata) -> BTreeMap<String, String> {
+    let mut scene = metadata.get(SCENE).cloned().unwrap_or_default();
+    let source = bed_source(metadata);
+    if source == BED_SOURCE_CSV || metadata.contains_key(BED) {
+        scene.retain(|k, _| !k.starts_with(PREPARATION_ONLY_PREFIX));
+    }
+    if let Some(bed) = metadata.get(BED) {
+        for (key, value) in bed {
+            if let Some(key) = key.strip_prefix(BED_PREPARATION_PREFIX).filter(|k| k.starts_with(PREPARATION_ONLY_PREFIX)) {
+                scene.insert(key.to_string(), value.clone());
+            }
+        }
+    }
+    scene.insert(SCENE_BED_SOURCE.into(), source.into());
+    scene
+}
+
+/// What makes two recordings the same impact: what it starts from — the bed at launch (its
+/// content hash, `run.bed_content_sha256`, discs and springs to the bit; for recordings made
+/// before it, the bed file's SHA-256) — and what it does: every value of the scene as run
+/// except those that only label or made the bed (the seed, the preparation's `settle.*` keys,
+/// the bed's source), which the bed's content already fixes. So two runs on one CSV bed are one
+/// impact whatever seeds they say; a run on a CSV export of a bed recording is the same impact
+/// as one on the recording only if the export starts from the same state — a CSV carries no
+/// springs and no angles, so a settled bed's export is another bed. `None` without a bed hash.
 pub fn content_key(metadata: &Metadata) -> Option<String> {
     let run = metadata.get(RUN)?;
     let bed = run.get(BED_CONTENT_SHA256).or_else(|| run.get("bed_sha256"))?;
-    let scene = metadata.get(SCENE).map(|s| s.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(";"));
+    let labels = |k: &str| k == SCENE_SEED || k == SCENE_BED_SOURCE || k.starts_with(PREPARATION_ONLY_PREFIX);
+    let scene = metadata.get(SCENE).map(|s| s.iter().filter(|(k, _)| !labels(k)).map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(";"));
     Some(format!("{bed}|{}", scene.unwrap_or_default()))
 }
 
@@ -222,9 +275,7 @@ pub fn scene_difference(first: &Metadata, second: &Metadata, allowed: &[String])
 /// Every key in which the `scene` records of two runs differ, as [`scene_difference`] counts
 /// differences, the bed protocol first and the others in key order.
 pub fn scene_differences(first: &Metadata, second: &Metadata, allowed: &[String]) -> Vec<SceneDifference> {
-    let empty = BTreeMap::new();
-    let a = first.get(SCENE).unwrap_or(&empty);
-    let b = second.get(SCENE).unwrap_or(&empty);
+    let (a, b) = (&scene_as_run(first), &scene_as_run(second));
     let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
     // The bed protocol first: it is what makes the lattice's own keys matter.
     keys.sort_by(|x, y| (*x != "settle.protocol").cmp(&(*y != "settle.protocol")).then(x.cmp(y)));
@@ -240,7 +291,7 @@ pub fn scene_differences(first: &Metadata, second: &Metadata, allowed: &[String]
 /// A `scene` key's value in a recording's metadata (with the value recordings made before
 /// the key existed had), or `absent`.
 pub fn scene_value_of(metadata: &Metadata, key: &str) -> String {
-    metadata.get(SCENE).map_or_else(|| "absent".to_string(), |scene| scene_value_or_absent(scene, key))
+    scene_value_or_absent(&scene_as_run(metadata), key)
 }
 
 fn scene_value_or_absent(scene: &BTreeMap<String, String>, key: &str) -> String {
@@ -293,6 +344,70 @@ mod tests {
         assert_ne!(content_key(&run("ab", "35")), content_key(&run("ab", "36")));
         assert_ne!(content_key(&run("ab", "35")), content_key(&run("cd", "35")));
         assert_eq!(content_key(&metadata(&[(RUN, &[])])), None);
+    }
+
+    /// The identity rule's table of cases: what one impact is, and what never merges.
+    #[test]
+    fn identity_is_what_the_impact_starts_from_and_does() {
+        let base: &[(&str, &str)] = &[
+            ("seed", "1"),
+            ("projectile.impact_speed_m_per_s", "20"),
+            ("projectile.radius_m", "0.0015"),
+            ("contact.bed_bed.normal_stiffness_n_per_m", "1241.9"),
+            ("time.dt_s", "5e-8"),
+            ("settle.protocol", "pour"),
+        ];
+        let run = |bed: &str, changes: &[(&str, &str)], source: Option<&str>| {
+            let mut scene: BTreeMap<&str, &str> = base.iter().copied().collect();
+            scene.extend(changes.iter().copied());
+            let scene: Vec<(&str, &str)> = scene.into_iter().collect();
+            let mut records: Vec<(&str, &[(&str, &str)])> = vec![(RUN, &[]), (SCENE, &scene)];
+            let bed_record: Vec<(&str, &str)> = source.map(|s| vec![(BED_SOURCE, s)]).unwrap_or_default();
+            if source.is_some() {
+                records.push((BED, &bed_record));
+            }
+            let mut m = metadata(&records);
+            m.get_mut(RUN).expect("run").insert(BED_CONTENT_SHA256.into(), bed.into());
+            content_key(&m).expect("a key")
+        };
+        let one = run("ab", &[], Some("csv"));
+        let same: [(&str, String); 4] = [
+            ("another seed (a CSV bed's is a label)", run("ab", &[("seed", "7")], Some("csv"))),
+            ("another claimed preparation of the same bed", run("ab", &[("settle.protocol", "lattice_drop")], Some("csv"))),
+            ("the same starting state from a bed recording", run("ab", &[], Some("recording"))),
+            ("a recording made before the bed record", run("ab", &[], None)),
+        ];
+        for (case, key) in same {
+            assert_eq!(key, one, "{case}: the same impact");
+        }
+        let different: [(&str, String); 5] = [
+            ("another bed (another preparation, or the springs a CSV lacks)", run("cd", &[], Some("csv"))),
+            ("another speed", run("ab", &[("projectile.impact_speed_m_per_s", "35")], Some("csv"))),
+            ("another projectile", run("ab", &[("projectile.radius_m", "0.002")], Some("csv"))),
+            ("another contact", run("ab", &[("contact.bed_bed.normal_stiffness_n_per_m", "4967.6")], Some("csv"))),
+            ("another step", run("ab", &[("time.dt_s", "2.5e-8")], Some("csv"))),
+        ];
+        for (case, key) in different {
+            assert_ne!(key, one, "{case}: another impact");
+        }
+    }
+
+    /// The scene as run: the preparation's keys are the bed's; a CSV bed has none.
+    #[test]
+    fn the_scene_as_run_takes_the_preparation_from_the_bed() {
+        let scene: &[(&str, &str)] = &[("settle.protocol", "pour"), ("bed.count", "60")];
+        let on = |bed: &[(&str, &str)], bed_file: &str| scene_as_run(&metadata(&[(SCENE, scene), (BED, bed), (RUN, &[("bed_file", bed_file)])]));
+        let recording = on(&[(BED_SOURCE, BED_SOURCE_RECORDING), ("preparation.settle.protocol", "lattice_drop"), ("preparation.bed.count", "60")], "b.mcap");
+        assert_eq!(recording.get("settle.protocol").map(String::as_str), Some("lattice_drop"));
+        assert_eq!(recording.get(SCENE_BED_SOURCE).map(String::as_str), Some("recording"));
+        let csv = on(&[(BED_SOURCE, BED_SOURCE_CSV)], "b.csv");
+        assert_eq!((csv.get("settle.protocol"), csv.get("bed.count").map(String::as_str)), (None, Some("60")));
+        // Before the bed record: a CSV bed file is known by its name, a recording keeps its scene.
+        let old_csv = scene_as_run(&metadata(&[(SCENE, scene), (RUN, &[("bed_file", "old.CSV")])]));
+        assert_eq!((old_csv.get("settle.protocol"), old_csv.get(SCENE_BED_SOURCE).map(String::as_str)), (None, Some("csv")));
+        let old = scene_as_run(&metadata(&[(SCENE, scene), (RUN, &[("bed_file", "old.mcap")])]));
+        assert_eq!(old.get("settle.protocol").map(String::as_str), Some("pour"));
+        assert!(!bed_preparation_recorded(&metadata(&[(SCENE, scene)])));
     }
 
     fn scene(keys: &[(&str, &str)]) -> Metadata {

@@ -43,6 +43,47 @@ pub struct BedStructure {
     pub crystalline_fraction: f64,
 }
 
+/// The prefix of the structure's keys in a recording's `bed` metadata record
+/// (`structure.packing_fraction`, …; `plunge_schemas::metadata::BED`).
+pub const RECORDED_PREFIX: &str = "structure.";
+
+impl BedStructure {
+    /// Its fields as metadata keys ([`RECORDED_PREFIX`] + field name) and values in
+    /// round-trip form, as plunge records them with the bed.
+    pub fn metadata_keys(&self) -> Vec<(String, String)> {
+        let fields = serde_json::to_value(self).ok().and_then(|v| v.as_object().cloned()).unwrap_or_default();
+        fields.into_iter().map(|(name, value)| (format!("{RECORDED_PREFIX}{name}"), value.to_string())).collect()
+    }
+
+    /// The structure recorded in a metadata record by [`BedStructure::metadata_keys`]; `None`
+    /// when the record holds none, an error naming the key when one is missing or no number.
+    pub fn from_metadata(record: &std::collections::BTreeMap<String, String>) -> Option<Result<BedStructure, String>> {
+        if !record.keys().any(|k| k.starts_with(RECORDED_PREFIX)) {
+            return None;
+        }
+        let number = |name: &str| -> Result<f64, String> {
+            let key = format!("{RECORDED_PREFIX}{name}");
+            let text = record.get(&key).ok_or_else(|| format!("{key} is missing"))?;
+            text.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{key} = {text:?} is not a finite number"))
+        };
+        let parsed = (|| {
+            let window_discs = number("window_discs")?;
+            if window_discs < 1.0 || window_discs.fract() != 0.0 {
+                return Err(format!("{RECORDED_PREFIX}window_discs = {window_discs} is not a count ≥ 1"));
+            }
+            Ok(BedStructure {
+                window_discs: window_discs as usize,
+                packing_fraction: number("packing_fraction")?,
+                coordination_number: number("coordination_number")?,
+                rattler_fraction: number("rattler_fraction")?,
+                mean_psi6: number("mean_psi6")?,
+                crystalline_fraction: number("crystalline_fraction")?,
+            })
+        })();
+        Some(parsed)
+    }
+}
+
 /// The structure of the discs `(x_m[i], y_m[i], radius_m[i])` for the `i` with `counts(i)`,
 /// in a box from x = 0 to `width_m` with its floor at y = 0; `None` if the window holds no disc.
 pub fn bed_structure(x_m: &[f32], y_m: &[f32], radius_m: &[f32], width_m: f64, counts: impl Fn(usize) -> bool) -> Option<BedStructure> {
@@ -78,10 +119,17 @@ pub fn bed_structure(x_m: &[f32], y_m: &[f32], radius_m: &[f32], width_m: f64, c
         })
         .sum();
     let (mut contacts, mut rattlers, mut psi6_sum, mut crystalline) = (0usize, 0usize, 0.0, 0usize);
+    let largest_radius = discs.iter().map(|d| d.2).fold(0.0, f64::max);
     for &k in &inside {
         let (xk, yk, rk) = discs[k];
         let (mut touching, mut re, mut im, mut bonds) = (0usize, 0.0, 0.0, 0usize);
-        for (m, &(xm, ym, rm)) in discs.iter().enumerate() {
+        // The discs are sorted by x: only those within the farthest neighbour's reach in x
+        // can be neighbours (the others add nothing, so the sums are the same bits as over
+        // every disc), which makes a 100 000-disc bed a matter of seconds, not hours.
+        let reach = NEIGHBOUR_CUTOFF * (rk + largest_radius);
+        let first = discs.partition_point(|d| d.0 < xk - reach);
+        let end = discs.partition_point(|d| d.0 <= xk + reach);
+        for (m, &(xm, ym, rm)) in discs.iter().enumerate().take(end).skip(first) {
             if m == k {
                 continue;
             }

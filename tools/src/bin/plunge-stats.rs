@@ -184,8 +184,11 @@ fn csv_row(r: &RunStats) -> String {
 fn group_value(key: &str, stats: &RunStats, rec: &Recording) -> anyhow::Result<String> {
     if let Some((record, name)) = key.split_once('.') {
         let metadata = rec.metadata()?;
-        return metadata
-            .get(record)
+        // A scene key is the scene as run: the preparation's keys are the bed's.
+        let scene = (record == plunge_schemas::metadata::SCENE).then(|| provenance::scene_as_run(&metadata));
+        return scene
+            .as_ref()
+            .or_else(|| metadata.get(record))
             .and_then(|m| m.get(name))
             .cloned()
             .ok_or_else(|| anyhow::anyhow!("{}: no metadata {key} to group by", rec.path()));
@@ -357,6 +360,35 @@ fn print_report(out: &str) -> bool {
     }
 }
 
+/// Whether a recording's metadata holds its bed's structure (its `bed` record's `structure.*`).
+fn recorded_structure(metadata: &provenance::Metadata) -> bool {
+    metadata.get(plunge_schemas::metadata::BED).is_some_and(|b| b.keys().any(|k| k.starts_with(structure::RECORDED_PREFIX)))
+}
+
+/// What `--bed-structure` says of a recording's bed beside its numbers.
+struct BedOrigin {
+    /// `prepared` (a bed recording), `recording` or `csv` (a run's bed), or `unknown`
+    /// (a run recorded before runs recorded their bed's preparation).
+    bed: &'static str,
+    /// `recorded` (read from the recording's `bed` record) or `computed` (from its frames).
+    structure_from: &'static str,
+}
+
+impl BedOrigin {
+    fn of(metadata: &provenance::Metadata, recorded: bool) -> BedOrigin {
+        use plunge_schemas::metadata::{BED, BED_SOURCE, BED_SOURCE_CSV, BED_SOURCE_PREPARED, BED_SOURCE_RECORDING};
+        let kind = metadata.get("run").and_then(|m| m.get("kind")).map(String::as_str);
+        let source = metadata.get(BED).and_then(|b| b.get(BED_SOURCE)).map(String::as_str);
+        let bed = match (kind, source) {
+            (Some("prepare"), _) => BED_SOURCE_PREPARED,
+            (_, Some(s)) if s == BED_SOURCE_CSV => BED_SOURCE_CSV,
+            (_, Some(s)) if s == BED_SOURCE_RECORDING => BED_SOURCE_RECORDING,
+            _ => "unknown",
+        };
+        BedOrigin { bed, structure_from: if recorded { "recorded" } else { "computed" } }
+    }
+}
+
 /// `--bed-structure`: one row (or JSON object) per recording; exit status 1 if one failed.
 fn report_bed_structures(args: &Args) -> ExitCode {
     let mut rows = Vec::new();
@@ -368,9 +400,16 @@ fn report_bed_structures(args: &Args) -> ExitCode {
                 anyhow::bail!("not a settled bed: {why}");
             }
             let seed = metadata.get("scene").and_then(|m| m.get("seed")).cloned().unwrap_or_default();
-            Ok((seed, structure::of_recording(&rec)?))
+            // The structure recorded with the bed (when it was prepared, or when a run
+            // took it), else computed from the recording's frames.
+            let recorded = metadata.get(plunge_schemas::metadata::BED).and_then(structure::BedStructure::from_metadata);
+            let structure = match recorded {
+                Some(parsed) => parsed.map_err(|e| anyhow::anyhow!("metadata record bed: {e}"))?,
+                None => structure::of_recording(&rec)?,
+            };
+            Ok((seed, structure, BedOrigin::of(&metadata, recorded_structure(&metadata))))
         }) {
-            Ok((seed, b)) => rows.push((file.display().to_string(), seed, b)),
+            Ok((seed, b, origin)) => rows.push((file.display().to_string(), seed, b, origin)),
             Err(e) => {
                 plunge_format::stderrln!("error: {}: {}", file.display(), plunge_format::command_line::error_text(&e));
                 failed += 1;
@@ -379,15 +418,23 @@ fn report_bed_structures(args: &Args) -> ExitCode {
     }
     let mut out = String::new();
     if args.json {
-        let beds: Vec<_> = rows.iter().map(|(file, seed, b)| serde_json::json!({ "file": file, "seed": seed, "structure": b })).collect();
+        let beds: Vec<_> = rows
+            .iter()
+            .map(|(file, seed, b, o)| serde_json::json!({ "file": file, "seed": seed, "bed": o.bed, "structure_from": o.structure_from, "structure": b }))
+            .collect();
         outln!(out, "{}", serde_json::json!({ "beds": beds }));
     } else {
-        outln!(out, "{:<40} {:>5} {:>7} {:>8} {:>6} {:>9} {:>6} {:>12}", "file", "seed", "discs", "phi", "Z", "rattlers", "psi6", "crystalline");
-        for (file, seed, b) in &rows {
+        outln!(
+            out,
+            "{:<40} {:>5} {:>7} {:>8} {:>6} {:>9} {:>6} {:>12}  {:<9} {}",
+            "file", "seed", "discs", "phi", "Z", "rattlers", "psi6", "crystalline", "structure", "bed"
+        );
+        for (file, seed, b, o) in &rows {
             outln!(
                 out,
-                "{file:<40} {seed:>5} {:>7} {:>8.4} {:>6.3} {:>9.3} {:>6.3} {:>12.3}",
-                b.window_discs, b.packing_fraction, b.coordination_number, b.rattler_fraction, b.mean_psi6, b.crystalline_fraction
+                "{file:<40} {seed:>5} {:>7} {:>8.4} {:>6.3} {:>9.3} {:>6.3} {:>12.3}  {:<9} {}",
+                b.window_discs, b.packing_fraction, b.coordination_number, b.rattler_fraction, b.mean_psi6, b.crystalline_fraction,
+                o.structure_from, o.bed
             );
         }
     }
