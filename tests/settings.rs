@@ -152,3 +152,47 @@ fn a_bad_vary_table_is_refused_before_anything_runs() {
         assert!(!dir.join("out").join("manifest.jsonl").exists(), "{vary}: a manifest was written");
     }
 }
+
+/// Issue 35 item 7: two steps × two projectile sizes × two speeds on one bed. `--compare` forms
+/// one experiment per step (the step separates experiments; it merged them), and the
+/// projectile's size is a group within each (its own fit), each size's exponent compared with
+/// the baseline's at the same size.
+#[test]
+fn compare_separates_steps_and_groups_projectile_sizes_within_an_experiment() {
+    let dir = TempDir::new("compare-steps-sizes");
+    let small = small_scene_path().display().to_string();
+    let sweep = dir.write(
+        "steps.toml",
+        &format!(
+            "scene = {small:?}\nimpact_speeds_m_per_s = [10, 20]\nprojectile_diameters_m = [0.002, 0.003]\nseeds = [1]\n[vary]\n\"time.steps_per_contact\" = [50, 100]\n"
+        ),
+    );
+    let out = dir.join("out");
+    run_ok("sweep", plunge_cmd(dir.path()).arg("sweep").arg(&sweep).arg("--out").arg(&out).args(["--set", "stop.time_cap_s=0.001"]));
+    let mut runs: Vec<PathBuf> = Vec::new();
+    for combination in ["time.steps_per_contact=50", "time.steps_per_contact=100"] {
+        let folder = out.join(combination).join("runs");
+        let mut found: Vec<PathBuf> = std::fs::read_dir(&folder).unwrap().map(|e| e.unwrap().path()).collect();
+        found.sort();
+        assert_eq!(found.len(), 4, "{found:?}");
+        runs.extend(found);
+    }
+    let stats = PathBuf::from(env!("CARGO_BIN_EXE_plunge")).with_file_name("plunge-stats");
+    let report = run_ok("compare", std::process::Command::new(stats).arg("--compare").arg("--json").args(&runs));
+    let json: serde_json::Value = serde_json::from_slice(&report.stdout).expect("JSON");
+    let experiments = json["experiments"].as_array().expect("experiments");
+    assert_eq!(experiments.len(), 2, "one experiment per step: {json}");
+    for (e, n) in experiments.iter().zip(["50.0", "100.0"]) {
+        assert_eq!(e["differs_in"]["time.steps_per_contact"], n, "{e}");
+        assert_eq!(e["runs"].as_array().expect("runs").len(), 4, "both sizes in the experiment: {e}");
+    }
+    let groups: Vec<&str> = json["groups"].as_array().expect("groups").iter().map(|g| g["group"].as_str().expect("label")).collect();
+    assert_eq!(groups, ["A, D = 0.002 m", "A, D = 0.003 m", "B, D = 0.002 m", "B, D = 0.003 m"]);
+    let pairs: Vec<(&str, &str)> = json["exponent_differences"]
+        .as_array()
+        .expect("differences")
+        .iter()
+        .map(|d| (d["experiment"].as_str().expect("experiment"), d["baseline"].as_str().expect("baseline")))
+        .collect();
+    assert_eq!(pairs, [("B, D = 0.002 m", "A, D = 0.002 m"), ("B, D = 0.003 m", "A, D = 0.003 m")], "{json}");
+}

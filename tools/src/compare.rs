@@ -1,6 +1,8 @@
-//! Experiments side by side (`plunge-stats --compare`): runs grouped by their scene (all of it
-//! but the impact speed and the seed, as [`provenance::scene_differences`] counts differences),
-//! each experiment named A, B, … in the order of its first run. A is the baseline: every other
+//! Experiments side by side (`plunge-stats --compare`): runs grouped by their scene as run (all
+//! of it but the impact speed, the seed and the projectile's size, as
+//! [`provenance::scene_differences`] counts differences), each experiment named A, B, … in the
+//! order of its first run. The projectile's size is a sweep axis, a group within an experiment
+//! (each size its own series and fit), not an experiment. A is the baseline: every other
 //! experiment is labelled by its values of the scene keys in which it differs from A, and A by
 //! its own values of all those keys.
 
@@ -46,13 +48,17 @@ impl Experiment {
     }
 }
 
+/// The scene key of a sweep axis that groups runs within an experiment: the projectile's size.
+pub const WITHIN_EXPERIMENT: &str = "projectile.radius_m";
+
 /// The experiments of runs with these metadata, in the order of their first runs.
 pub fn experiments(metadata: &[Metadata]) -> Vec<Experiment> {
+    let within = [WITHIN_EXPERIMENT.to_string()];
     // The first run of each experiment stands for it.
     let mut firsts: Vec<usize> = Vec::new();
     let mut runs: Vec<Vec<usize>> = Vec::new();
     for (i, m) in metadata.iter().enumerate() {
-        match firsts.iter().position(|&first| provenance::scene_difference(&metadata[first], m, &[]).is_none()) {
+        match firsts.iter().position(|&first| provenance::scene_difference(&metadata[first], m, &within).is_none()) {
             Some(k) => runs[k].push(i),
             None => {
                 firsts.push(i);
@@ -64,7 +70,7 @@ pub fn experiments(metadata: &[Metadata]) -> Vec<Experiment> {
     // of all of them.
     let mut differs: Vec<BTreeMap<String, String>> = firsts
         .iter()
-        .map(|&first| provenance::scene_differences(&metadata[firsts[0]], &metadata[first], &[]).into_iter().map(|d| (d.key, d.second)).collect())
+        .map(|&first| provenance::scene_differences(&metadata[firsts[0]], &metadata[first], &within).into_iter().map(|d| (d.key, d.second)).collect())
         .collect();
     let keys: BTreeSet<String> = differs.iter().flat_map(|d| d.keys().cloned()).collect();
     differs[0] = keys.into_iter().map(|key| {
@@ -152,6 +158,9 @@ mod tests {
         assert_eq!(found[1].legend_name(), "B\nbed_bed.normal_damping_n_s_per_m = 0.04\nbed_bed.normal_stiffness_n_per_m = 4967.78");
         assert_eq!(found[2].description(), "stop.time_cap_s = 0.02");
         assert_eq!(experiments(&runs[..1])[0].description(), "(the only experiment)");
+        // Another projectile size is a group within the experiment, not an experiment.
+        let sized = [with(&[]), with(&[("projectile.radius_m", "0.002")]), with(&[("projectile.radius_m", "0.002"), stiff[0]])];
+        assert_eq!(experiments(&sized).iter().map(|e| e.runs.clone()).collect::<Vec<_>>(), [vec![0, 1], vec![2]]);
     }
 
     #[test]

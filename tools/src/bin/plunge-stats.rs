@@ -77,10 +77,11 @@ struct Args {
     /// naming the first differing scene key.
     #[arg(long)]
     allow_mixed: bool,
-    /// Compare experiments side by side: runs grouped by their scene (all of it but the impact
-    /// speed and the seed), named A, B, … in the order of their first files and labelled by
-    /// the scene keys in which they differ; one series each in the tables and figures, and
-    /// each exponent's difference from A's with its 95 % bootstrap CI over beds (paired by
+    /// Compare experiments side by side: runs grouped by their scene as run (all of it but the
+    /// impact speed, the seed and the projectile size), named A, B, … in the order of their
+    /// first files and labelled by the scene keys in which they differ; one series each in the
+    /// tables and figures (one per projectile size when there are several), and each
+    /// exponent's difference from A's (at the same size) with its 95 % bootstrap CI over beds (paired by
     /// bed seed when both experiments ran on the same seeds).
     #[arg(long, conflicts_with_all = ["group_by", "allow_mixed"])]
     compare: bool,
@@ -537,15 +538,39 @@ fn main() -> ExitCode {
         }
     }
     let experiments = args.compare.then(|| experiments(&scenes));
-    // Each group's label and runs, in the order the report shows them.
+    // Each group's label and runs, in the order the report shows them; in --compare, the
+    // baseline group each is compared with.
+    let mut baseline_of: Vec<Option<usize>> = Vec::new();
+    // In --compare, each group's experiment and projectile size, when there is more than one.
+    let mut group_origin: Vec<(usize, Option<String>)> = Vec::new();
     let grouping: Vec<(String, Vec<&RunStats>)> = match &experiments {
         Some(experiments) => {
-            for e in experiments {
-                for &i in &e.runs {
-                    runs[i].0.clone_from(&e.name);
+            // An experiment's projectile sizes are its groups (runs[i].0 is the diameter, the
+            // default --group-by), named after it when the runs have more than one size.
+            let mut sizes: Vec<String> = runs.iter().map(|(d, _)| d.clone()).collect();
+            sizes.sort_by(|a, b| a.parse::<f64>().unwrap_or(f64::NAN).total_cmp(&b.parse::<f64>().unwrap_or(f64::NAN)));
+            sizes.dedup();
+            let label = |e: &Experiment, size: &str| if sizes.len() > 1 { format!("{}, D = {size} m", e.name) } else { e.name.clone() };
+            let mut grouping = Vec::new();
+            for (k, e) in experiments.iter().enumerate() {
+                for size in &sizes {
+                    let members: Vec<usize> = e.runs.iter().copied().filter(|&i| runs[i].0 == *size).collect();
+                    if members.is_empty() {
+                        continue;
+                    }
+                    let baseline = grouping.iter().position(|(name, d, _): &(String, String, Vec<usize>)| *name == experiments[0].name && d == size);
+                    baseline_of.push(baseline.filter(|_| k > 0));
+                    group_origin.push((k, (sizes.len() > 1).then(|| size.clone())));
+                    grouping.push((e.name.clone(), size.clone(), members));
                 }
             }
-            experiments.iter().map(|e| (e.name.clone(), e.runs.iter().map(|&i| &runs[i].1).collect())).collect()
+            for (name, size, members) in &grouping {
+                let e = experiments.iter().find(|e| e.name == *name).expect("an experiment of its own");
+                for &i in members {
+                    runs[i].0 = label(e, size);
+                }
+            }
+            grouping.iter().map(|(_, _, members)| (runs[members[0]].0.clone(), members.iter().map(|&i| &runs[i].1).collect())).collect()
         }
         None => {
             let mut labels: Vec<String> = runs.iter().map(|(g, _)| g.clone()).collect();
@@ -574,16 +599,16 @@ fn main() -> ExitCode {
             group_stats(label, members, &args.fit_options())
         })
         .collect();
-    let differences: Vec<NamedDifference<'_>> = match grouping.split_first() {
-        Some(((baseline, baseline_runs), others)) if args.compare => others
-            .iter()
-            .filter_map(|(experiment, members)| {
-                let difference = exponent_difference(baseline_runs, members, &args.fit_options())?;
-                Some(NamedDifference { experiment, baseline, difference })
-            })
-            .collect(),
-        _ => Vec::new(),
-    };
+    // Each group of another experiment against the baseline's group of its projectile size.
+    let differences: Vec<NamedDifference<'_>> = grouping
+        .iter()
+        .zip(&baseline_of)
+        .filter_map(|((experiment, members), baseline)| {
+            let (baseline, baseline_runs) = &grouping[(*baseline)?];
+            let difference = exponent_difference(baseline_runs, members, &args.fit_options())?;
+            Some(NamedDifference { experiment, baseline, difference })
+        })
+        .collect();
     let mut out = String::new();
     if args.json {
         let all: Vec<&RunStats> = runs.iter().map(|(_, r)| r).collect();
@@ -616,14 +641,16 @@ fn main() -> ExitCode {
         let extension = args.format.extension();
         let (fig2, fig3) = (format!("fig2-depth-vs-speed.{extension}"), format!("fig3-depth-vs-speed-loglog.{extension}"));
         let names: Vec<String> = match &experiments {
-            Some(experiments) => experiments
+            Some(experiments) => group_origin
                 .iter()
-                .map(|e| {
-                    let against = differences.iter().find(|d| d.experiment == e.name).map(|d| {
+                .zip(&groups)
+                .map(|((k, size), g)| {
+                    let against = differences.iter().find(|d| d.experiment == g.group).map(|d| {
                         let ci = d.difference.ci95.map_or(String::new(), |i| format!(" [{:+.2}, {:+.2}]", i.low, i.high));
                         format!("\nb − b({}) = {:+.3}{ci}", d.baseline, d.difference.difference)
                     });
-                    e.legend_name() + &against.unwrap_or_default()
+                    let size = size.as_ref().map_or(String::new(), |d| format!("\nD = {d} m"));
+                    experiments[*k].legend_name() + &size + &against.unwrap_or_default()
                 })
                 .collect(),
             None => groups.iter().map(|g| plunge_tools::plot::group_label(&args.group_by, &g.group)).collect(),
