@@ -41,6 +41,10 @@ replay=$bin/plunge-replay
 "$replay" "$recordings/scaled.mcap" --at-s 2e-4 > "$recordings/scaled-bed-at.csv" 2>/dev/null
 "$venv/bin/python" tests/python/numpy_reader.py "$recordings/scaled.mcap" "$recordings/scaled-projectile.csv" \
   "$recordings/scaled-energy.csv" "$recordings/scaled-bed-at.csv" 2e-4
+# frame_at answers by plunge-replay --at-s's rule (the same frame, or both refuse), on a run with
+# periodic frames and on a sweep's run (frames at its start and end only).
+"$plunge" sweep fixtures/sweeps/small.toml --out "$recordings/sweep" --set stop.time_cap_s=5e-4 >/dev/null 2>&1
+"$venv/bin/python" tests/python/frame_rule.py "$replay" "$recordings/run.mcap" "$recordings/sweep/runs/run-seed1-v10mps.mcap"
 # /contacts/forces (recorded on request) through the package, against plunge-replay and against
 # the projectile's recorded contact force.
 "$plunge" run --scene fixtures/scenes/small.toml --bed "$recordings/bed.mcap" --out-dir "$recordings" \

@@ -8,11 +8,14 @@ import numpy as np
 from mcap.reader import make_reader
 
 from plunge_mcap import records
+from plunge_mcap.errors import NoFrameAt, PlungeMcapError  # noqa: F401 (PlungeMcapError re-exported)
 from plunge_mcap.metadata import Value, typed_records
 from plunge_mcap.schema.Energy import Energy
 from plunge_mcap.schema.ProjectileState import ProjectileState
 
 _INTEGER_FIELDS = {"contact_count"}
+#: Slack on a frame's time (s), as plunge-replay's (log times are rounded to 1 ns).
+_TIME_TOLERANCE_S = 1e-12
 
 
 class Recording:
@@ -95,13 +98,53 @@ class Recording:
             if self._inside(frame.time_s, start_s, end_s):
                 yield frame
 
-    def frame_at(self, time_s: float) -> records.Frame:
-        """The frame at or just before simulated time `time_s` (s), as `plunge-replay --at-s`
-        finds it: only the chunks up to that time are read, from the last one back."""
-        for message in self._messages("/particles/state", None, time_s, reverse=True):
-            if records.frame_time_s(message) <= time_s:
-                return records.frame(message)
-        raise ValueError(f"{self.path}: no /particles/state frame at or before {time_s} s")
+    def frame_at(self, time_s: float, nearest: bool = False) -> records.Frame:
+        """The bed at simulated time `time_s` (s), by `plunge-replay --at-s`'s rule: the frame at
+        or just before it, provided the time lies inside the recording and within the
+        recording's frame interval (`run.frame_interval_s`; a frame every step: `run.dt_s`; a
+        sweep run's start and end frames: only their own times) of that frame. Otherwise
+        `NoFrameAt`, naming the frames on either side, unless `nearest`, which takes the nearest
+        frame. Reads the chunks up to the time, from the last one back, and the next frame."""
+        if not math.isfinite(time_s):
+            raise NoFrameAt(f"{self.path}: time {time_s} s is not finite")
+        before = next((m for m in self._messages("/particles/state", None, time_s, reverse=True) if records.frame_time_s(m) <= time_s + _TIME_TOLERANCE_S), None)
+        after = next((m for m in self._messages("/particles/state", time_s, None) if records.frame_time_s(m) > time_s + _TIME_TOLERANCE_S), None)
+        if before is None and after is None:
+            raise NoFrameAt(f"{self.path}: no /particles/state frame in the recording")
+        t = records.frame_time_s
+        show = lambda m: f"{t(m)!r} s (step {records.frame(m).step})"  # noqa: E731
+        if nearest:
+            if before is None or (after is not None and t(after) - time_s < time_s - t(before)):
+                return records.frame(after)
+            return records.frame(before)
+        if before is None:
+            raise NoFrameAt(f"{self.path}: t = {time_s!r} s is before the first /particles/state frame, at {show(after)} (nearest=True takes it)")
+        if after is None:
+            if time_s > t(before) + _TIME_TOLERANCE_S:
+                raise NoFrameAt(f"{self.path}: t = {time_s!r} s is beyond the recording: its last /particles/state frame is at {show(before)} (nearest=True takes it)")
+            return records.frame(before)
+        gap = self._frame_interval_s(t(after) - t(before))
+        if time_s - t(before) > gap + _TIME_TOLERANCE_S:
+            raise NoFrameAt(
+                f"{self.path}: no /particles/state frame within {gap!r} s (the recording's frame interval) of t = {time_s!r} s: "
+                f"the frames on either side are at {show(before)} and {show(after)} (nearest=True takes the nearer)"
+            )
+        return records.frame(before)
+
+    def _frame_interval_s(self, between_s: float) -> float:
+        """How far after a frame a time may be and still be answered by it (s), as plunge-replay
+        reads it: `run.frame_interval_s`; a frame every step (0): `run.dt_s`; no periodic frames
+        (inf): 0; a file without the key: the interval between the two frames around the time."""
+        run = self.metadata.get("run", {})
+        interval = run.get("frame_interval_s")
+        if not isinstance(interval, (int, float)) or isinstance(interval, bool):
+            return between_s
+        if math.isinf(interval):
+            return 0.0
+        if interval > 0:
+            return float(interval)
+        dt = run.get("dt_s")
+        return float(dt) if isinstance(dt, (int, float)) and not isinstance(dt, bool) else between_s
 
     def contact_forces(self, start_s: Optional[float] = None, end_s: Optional[float] = None) -> Iterator[records.ContactForces]:
         """Every /contacts/forces message in the window (none unless recorded)."""

@@ -107,7 +107,7 @@ struct Args {
     /// beyond the recording, or farther after its frame than the recording's frame interval
     /// (a sweep's runs record frames at the start and the end only), exits 1 naming the frames
     /// on either side, unless --nearest.
-    #[arg(long = "at-s", visible_alias = "at", value_name = "T", conflicts_with_all = STREAM_ONLY, conflicts_with = "picture")]
+    #[arg(long = "at-s", visible_alias = "at", value_name = "T", allow_hyphen_values = true, conflicts_with_all = STREAM_ONLY, conflicts_with = "picture")]
     at: Option<f64>,
     /// With --at-s: answer with the frame nearest to T, however far.
     #[arg(long, requires = "at")]
