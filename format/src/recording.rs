@@ -120,7 +120,10 @@ impl Recording {
     /// hold them are read (the ones with the earliest start and the latest end time).
     pub fn first_and_last(&self, topic: &str) -> Result<(RecordedMessage, RecordedMessage), RecordingError> {
         let missing = || RecordingError::Missing { path: self.path().to_string(), what: format!("no {topic} message") };
-        let messages = match self.file.summary() {
+        // Without message indexes (another writer's choice, or indexes lost) the chunks say
+        // nothing of their channels: every message is read.
+        let message_indexes = self.file.summary().is_some_and(|s| s.chunk_indexes.iter().any(|c| !c.message_index_offsets.is_empty()));
+        let messages = match self.file.summary().filter(|_| message_indexes) {
             Some(summary) => {
                 let id = summary.channels.iter().find(|(_, c)| c.topic == topic).map(|(id, _)| *id).ok_or_else(missing)?;
                 let holding: Vec<&mcap::records::ChunkIndex> =

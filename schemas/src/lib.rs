@@ -120,6 +120,11 @@ pub mod metadata {
     pub const OUTCOME: &str = "outcome";
     /// Key of [`OUTCOME`] of a run that failed: the error.
     pub const ERROR: &str = "error";
+    /// Key of [`OUTCOME`]: why the run stopped (an impact's stop reason; a preparation's
+    /// [`PREPARATION_STOP_REASONS`]).
+    pub const STOP_REASON: &str = "stop_reason";
+    /// [`STOP_REASON`]s a bed preparation records: it settled, or a signal stopped it.
+    pub const PREPARATION_STOP_REASONS: [&str; 2] = ["settled", "interrupted"];
     /// The validated scene, flattened.
     pub const SCENE: &str = "scene";
     /// Key of [`SCENE`]: the impact speed (m/s), which differs between the runs of one sweep.

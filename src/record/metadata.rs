@@ -57,7 +57,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 /// Name of the metadata record saying how a run or a bed preparation ended.
 pub const OUTCOME: &str = "outcome";
 /// Key of [`OUTCOME`] naming the stop reason.
-pub const STOP_REASON: &str = "stop_reason";
+pub const STOP_REASON: &str = plunge_schemas::metadata::STOP_REASON;
 /// The impact stop reason the [`OUTCOME`] record of `metadata` (record name → key → value)
 /// names; `None` without an outcome or for a name outside the set (a preparation's `settled`).
 pub fn outcome_stop_reason(metadata: &BTreeMap<String, BTreeMap<String, String>>) -> Option<plunge_format::descent::StopReason> {
@@ -65,7 +65,7 @@ pub fn outcome_stop_reason(metadata: &BTreeMap<String, BTreeMap<String, String>>
 }
 
 /// [`STOP_REASON`] of a bed preparation that settled.
-pub const SETTLED: &str = "settled";
+pub const SETTLED: &str = plunge_schemas::metadata::PREPARATION_STOP_REASONS[0];
 /// Key of [`OUTCOME`]: the step of a settled bed's last (its bed) checkpoint.
 pub const SETTLED_STEP: &str = "settled_step";
 

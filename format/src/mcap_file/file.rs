@@ -9,6 +9,7 @@ use mcap::{Message, Summary};
 use super::error::{ReplayError, Result};
 use super::file_bytes::FileBytes;
 use super::filter::MessageFilter;
+use super::consistency;
 use super::integrity::{self, Damage};
 use super::ordered::OrderedMessages;
 
@@ -90,6 +91,9 @@ impl McapFile {
             match bytes.summary().map_err(|e| damaged(format!("summary unreadable: {e}")))? {
                 Some(s) if !s.chunk_indexes.is_empty() => {
                     integrity::check_chunk_layout(&s, data_end).map_err(damaged)?;
+                    if crcs_required {
+                        s.channels.values().try_for_each(|c| consistency::check_channel(c)).map_err(damaged)?;
+                    }
                     Some(s)
                 }
                 Some(_) => {
@@ -118,6 +122,9 @@ impl McapFile {
         };
         let mut file = Self { name, layout, finished, crcs_required, metadata: BTreeMap::new(), notes };
         file.metadata = file.read_metadata()?;
+        if file.crcs_required {
+            consistency::check_agreement(&file)?;
+        }
         Ok(file)
     }
 
@@ -142,7 +149,8 @@ impl McapFile {
         }
     }
 
-    fn damaged(&self, reason: Damage) -> ReplayError {
+    /// The error of damage `reason` in this file, naming it.
+    pub(crate) fn damaged(&self, reason: Damage) -> ReplayError {
         ReplayError::Unavailable { path: self.name.clone(), reason }
     }
 
@@ -150,13 +158,26 @@ impl McapFile {
     /// order, the chunk checked first ([`integrity::indexed_chunk_messages`]).
     pub(crate) fn chunk_messages(&self, index: &ChunkIndex) -> Result<Vec<Message<'static>>> {
         let (bytes, summary) = self.indexed()?;
-        integrity::indexed_chunk_messages(bytes, index, &summary.channels, self.crcs_required).map_err(|e| self.damaged(e))
+        let messages = integrity::indexed_chunk_messages(bytes, index, &summary.channels, self.crcs_required).map_err(|e| self.damaged(e))?;
+        messages.iter().try_for_each(|m| self.check_message(m))?;
+        Ok(messages)
     }
 
     /// The message at `offset` of the decompressed chunk that `index` points to.
     pub fn chunk_message_at(&self, index: &ChunkIndex, offset: u64) -> Result<Message<'static>> {
         let (bytes, summary) = self.indexed()?;
-        integrity::indexed_chunk_message_at(bytes, index, offset, &summary.channels, self.crcs_required).map_err(|e| self.damaged(e))
+        let message = integrity::indexed_chunk_message_at(bytes, index, offset, &summary.channels, self.crcs_required).map_err(|e| self.damaged(e))?;
+        self.check_message(&message)?;
+        Ok(message)
+    }
+
+    /// Refuses, in a file plunge wrote, a message that contradicts its channel or its own
+    /// payload ([`consistency::check_message`]).
+    pub(crate) fn check_message(&self, message: &Message<'_>) -> Result<()> {
+        if !self.crcs_required {
+            return Ok(());
+        }
+        consistency::check_message(message, self.viewer_time_scale()).map_err(|e| self.damaged(e))
     }
 
     /// The message index entries of channel `channel_id` in the chunk that `index` points to.
@@ -165,7 +186,8 @@ impl McapFile {
         integrity::message_index_entries(bytes, index, channel_id).map_err(|e| self.damaged(e))
     }
 
-    /// Whether every CRC of the file must be there (plunge wrote it).
+    /// Whether every CRC of the file must be there (plunge wrote it), and its other rules hold
+    /// (`consistency`).
     pub(crate) fn crcs_required(&self) -> bool {
         self.crcs_required
     }
@@ -258,6 +280,15 @@ impl McapFile {
         OrderedMessages::new(self, filter.clone())
     }
 
+    /// Refuses, in a file plunge wrote (which writes each record once), a metadata record whose
+    /// name an earlier one already has: which of the two to believe is not the reader's guess.
+    fn refuse_second_record(&self, seen: &MetadataRecords, name: &str, at: u64) -> Result<()> {
+        if self.crcs_required && seen.contains_key(name) {
+            return Err(self.damaged(format!("metadata record `{name}` at byte {at} is the second of that name: the file contradicts itself")));
+        }
+        Ok(())
+    }
+
     fn read_metadata(&mut self) -> Result<MetadataRecords> {
         let mut out = BTreeMap::new();
         let bytes = match &self.layout {
@@ -271,6 +302,7 @@ impl McapFile {
                     let m = mcap::read::metadata(&record, &at_start).map_err(|e| {
                         self.damaged(format!("metadata record `{}` at byte {}: {}", index.name, index.offset, super::mcap_error_text(&e)))
                     })?;
+                    self.refuse_second_record(&out, &m.name, index.offset)?;
                     out.insert(m.name, m.metadata);
                 }
                 return Ok(out);
@@ -284,6 +316,7 @@ impl McapFile {
             match record {
                 Ok(r) if r.opcode == mcap::records::op::METADATA => match mcap::parse_record(r.opcode, r.body) {
                     Ok(Record::Metadata(m)) => {
+                        self.refuse_second_record(&out, &m.name, r.at as u64)?;
                         out.insert(m.name, m.metadata);
                     }
                     Ok(_) | Err(_) => {

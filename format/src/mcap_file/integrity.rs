@@ -155,8 +155,9 @@ fn indexed_chunk_contents(bytes: &FileBytes, index: &ChunkIndex, crcs_required: 
 }
 
 /// Checks that the messages of the chunk that `index` points to are what the index claims:
-/// log times within its time range and the channels of its message indexes.
-fn check_messages_against_index(index: &ChunkIndex, messages: &[Message<'static>]) -> Result<(), Damage> {
+/// log times within its time range and, for all of the chunk's messages (`whole_chunk`), the
+/// channels of its message indexes; for one message of it, a channel among them.
+fn check_messages_against_index(index: &ChunkIndex, messages: &[Message<'static>], whole_chunk: bool) -> Result<(), Damage> {
     let at = index.chunk_start_offset;
     if let Some(m) = messages.iter().find(|m| m.log_time < index.message_start_time || m.log_time > index.message_end_time) {
         return Err(format!(
@@ -167,7 +168,7 @@ fn check_messages_against_index(index: &ChunkIndex, messages: &[Message<'static>
     if !index.message_index_offsets.is_empty() {
         let held: std::collections::BTreeSet<u16> = messages.iter().map(|m| m.channel.id).collect();
         let indexed: std::collections::BTreeSet<u16> = index.message_index_offsets.keys().copied().collect();
-        if held != indexed {
+        if (whole_chunk && held != indexed) || !held.is_subset(&indexed) {
             return Err(format!(
                 "chunk at byte {at}: holds messages of channels {held:?}, its index lists channels {indexed:?}: the summary is damaged"
             ));
@@ -226,7 +227,7 @@ pub fn indexed_chunk_messages(
     let mut channels = channels.clone();
     let messages =
         records_into_messages(&plain, &mut channels, None).map_err(|e| format!("chunk at byte {}: {e}", index.chunk_start_offset))?;
-    check_messages_against_index(index, &messages)?;
+    check_messages_against_index(index, &messages, true)?;
     Ok(messages)
 }
 
@@ -249,7 +250,7 @@ pub fn indexed_chunk_message_at(
     let mut messages = Vec::new();
     let mut channels = channels.clone();
     add_record(opcode, body, &mut channels, None, &mut messages).map_err(|e| format!("chunk at byte {at}: {e}"))?;
-    check_messages_against_index(index, &messages)?;
+    check_messages_against_index(index, &messages, false)?;
     messages.pop().ok_or_else(not_a_message)
 }
 

@@ -4,6 +4,7 @@
 //! ([`integrity`]), so a damaged file is reported where it is damaged and never read as
 //! changed data.
 
+mod consistency;
 mod error;
 mod file;
 mod file_bytes;

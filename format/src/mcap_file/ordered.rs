@@ -9,6 +9,7 @@ use mcap::Message;
 
 use super::error::{ReplayError, Result};
 use super::file::McapFile;
+use super::consistency;
 use super::filter::MessageFilter;
 use super::integrity;
 
@@ -56,6 +57,8 @@ pub struct OrderedMessages<'a> {
     source: Source<'a>,
     chunks_read: usize,
     done: bool,
+    /// Each channel's last sequence number, in a file plunge wrote.
+    sequences: consistency::SequenceOrder,
 }
 
 impl<'a> OrderedMessages<'a> {
@@ -86,7 +89,7 @@ impl<'a> OrderedMessages<'a> {
             }
             None => Source::Linear { loaded: None, error: None },
         };
-        Self { file, filter, source, chunks_read: 0, done: false }
+        Self { file, filter, source, chunks_read: 0, done: false, sequences: consistency::SequenceOrder::default() }
     }
 
     /// Chunks decompressed so far (indexed files only; 0 for a file read linearly).
@@ -145,6 +148,12 @@ impl<'a> OrderedMessages<'a> {
             *loaded = Some(messages.into_iter());
         }
         match loaded.as_mut().and_then(Iterator::next) {
+            Some(m) if file.crcs_required() => Some(
+                consistency::check_channel(&m.channel)
+                    .map_err(|reason| ReplayError::Unavailable { path: file.name().to_string(), reason })
+                    .and_then(|()| file.check_message(&m))
+                    .map(|()| m),
+            ),
             Some(m) => Some(Ok(m)),
             None => error.take().map(Err),
         }
@@ -194,10 +203,15 @@ impl<'a> Iterator for OrderedMessages<'a> {
         if self.done {
             return None;
         }
-        let item = match self.source {
+        let mut item = match self.source {
             Source::Indexed { .. } => self.next_indexed(),
             Source::Linear { .. } => self.next_linear(),
         };
+        if let (Some(Ok(m)), true) = (&item, self.file.crcs_required()) {
+            if let Err(reason) = self.sequences.check(m) {
+                item = Some(Err(ReplayError::Unavailable { path: self.file.name().to_string(), reason }));
+            }
+        }
         if matches!(item, None | Some(Err(_))) {
             self.done = true;
         }

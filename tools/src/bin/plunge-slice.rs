@@ -94,6 +94,17 @@ impl Args {
     }
 }
 
+/// Refuses an input that the other tools refuse: read once through plunge-format's reader
+/// (its CRCs, chunk layout, metadata and every message with its checks), so that a slice is
+/// never the one tool that accepts a file contradicting itself. `--recover` salvages instead.
+fn refuse_what_the_readers_refuse(input: &std::path::Path) -> anyhow::Result<()> {
+    let recording = plunge_format::recording::Recording::open(input)?;
+    for message in recording.every_message() {
+        message?;
+    }
+    Ok(())
+}
+
 fn run(args: &Args) -> anyhow::Result<SliceReport> {
     let options = args.options()?;
     // A missing folder or an output that is no regular file is named as the user gave it.
@@ -114,6 +125,9 @@ fn run(args: &Args) -> anyhow::Result<SliceReport> {
         // What was written is no slice of the input; a failure to remove it changes nothing.
         let _ = fs::remove_file(partial.partial());
     };
+    // The slicer's own checks first (they name the damage its way); then what the other
+    // tools refuse, before the slice is committed.
+    let written = written.and_then(|report| if args.recover { Ok(report) } else { refuse_what_the_readers_refuse(&args.input).map(|()| report) });
     let report = match written {
         Ok(report) => report,
         Err(e) => {

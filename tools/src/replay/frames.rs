@@ -77,6 +77,18 @@ impl<'a> FrameCatalogue<'a> {
             Locator::Indexed { chunk, entry } => (*t, *chunk, entry.offset),
             Locator::Linear { ordinal } => (*t, 0, *ordinal as u64),
         });
+        // plunge records at most one frame a step: two at one log time are a duplicated or
+        // overlapping run of messages (as the stream's sequence check finds them).
+        if let Some(pair) = entries.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(ReplayError::Unavailable {
+                path: file.name().to_string(),
+                reason: format!(
+                    "two {} messages at log time {} ns: a duplicated or overlapping run of messages, the file contradicts itself",
+                    topics::PARTICLES_STATE,
+                    pair[0].0
+                ),
+            });
+        }
         Ok(Some(entries))
     }
 
