@@ -41,6 +41,11 @@ replay=$bin/plunge-replay
 "$replay" "$recordings/scaled.mcap" --at-s 2e-4 > "$recordings/scaled-bed-at.csv" 2>/dev/null
 "$venv/bin/python" tests/python/numpy_reader.py "$recordings/scaled.mcap" "$recordings/scaled-projectile.csv" \
   "$recordings/scaled-energy.csv" "$recordings/scaled-bed-at.csv" 2e-4
+# The tools' corpus of self-contradicting files (every CRC and index rewritten) through the
+# Python reader: each refused with DamagedFile naming the file; faithful rewrites read as the
+# golden run.
+PLUNGE_CONTRADICTIONS_OUT="$recordings/contradictions" cargo test --quiet --profile ci -p plunge-tools --test contradictions >/dev/null
+"$venv/bin/python" tests/python/contradictions.py "$recordings/contradictions" fixtures/golden/run.mcap
 # frame_at answers by plunge-replay --at-s's rule (the same frame, or both refuse), on a run with
 # periodic frames and on a sweep's run (frames at its start and end only).
 "$plunge" sweep fixtures/sweeps/small.toml --out "$recordings/sweep" --set stop.time_cap_s=5e-4 >/dev/null 2>&1

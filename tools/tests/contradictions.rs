@@ -12,7 +12,8 @@
 //!
 //! The same rewrite without an edit, and with its message indexes left out (the chunks whole),
 //! reads as the golden run does: the rewriter is faithful, and missing indexes fall back to
-//! reading the chunks.
+//! reading the chunks. With `PLUNGE_CONTRADICTIONS_OUT=DIR` the corpus is also written to DIR
+//! for the Python reader's check (tests/python/contradictions.py, from tests/run.sh).
 
 use std::borrow::Cow;
 use std::io::Cursor;
@@ -245,5 +246,17 @@ fn files_that_contradict_themselves_are_refused_by_every_tool_naming_the_record(
         }
     }
     assert!(failures.is_empty(), "{} of {} cases × 4 tools not refused by name:\n{}", failures.len(), cases.len(), failures.join("\n"));
+    // The same corpus for the Python reader (tests/run.sh, tests/python/contradictions.py):
+    // each case, and the faithful rewrites the Python reader must read as the golden run.
+    if let Some(out) = std::env::var_os("PLUNGE_CONTRADICTIONS_OUT") {
+        let out = PathBuf::from(out);
+        std::fs::create_dir_all(&out).expect("corpus folder");
+        for (name, bytes, phrase) in &cases {
+            std::fs::write(out.join(format!("{name}.mcap")), bytes).expect("write");
+            std::fs::write(out.join(format!("{name}.phrase")), phrase).expect("write");
+        }
+        std::fs::write(out.join("faithful-rewrite.mcap"), write(&content(&golden()), true)).expect("write");
+        std::fs::write(out.join("faithful-no-message-indexes.mcap"), write(&content(&golden()), false)).expect("write");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,7 +9,7 @@ generated from the schemas (schemas/fbs/plunge) are in `plunge_mcap.schema`.
 
 import importlib.metadata
 
-from plunge_mcap.errors import NoFrameAt, PlungeMcapError
+from plunge_mcap.errors import DamagedFile, NoFrameAt, PlungeMcapError
 from plunge_mcap.metadata import typed
 from plunge_mcap.records import (
     CHECKPOINT_COLUMNS, CONTACT_EVENT_COLUMNS, CONTACT_FORCE_COLUMNS, ENERGY_FIELDS, FRAME_COLUMNS, IMPACT_MONITOR_FIELDS,
@@ -25,5 +25,5 @@ except importlib.metadata.PackageNotFoundError:  # imported from the source tree
 __all__ = [
     "Recording", "Frame", "ContactForces", "Checkpoint", "LogEntry", "typed", "PROJECTILE_FIELDS", "ENERGY_FIELDS",
     "FRAME_COLUMNS", "CONTACT_FORCE_COLUMNS", "CONTACT_EVENT_COLUMNS", "CHECKPOINT_COLUMNS", "LEDGER_FIELDS",
-    "IMPACT_MONITOR_FIELDS", "PlungeMcapError", "NoFrameAt", "__version__",
+    "IMPACT_MONITOR_FIELDS", "PlungeMcapError", "DamagedFile", "NoFrameAt", "__version__",
 ]

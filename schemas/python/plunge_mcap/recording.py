@@ -7,7 +7,8 @@ from typing import Dict, Iterator, List, Optional
 import numpy as np
 from mcap.reader import make_reader
 
-from plunge_mcap import records
+from plunge_mcap import consistency, records
+from plunge_mcap.errors import DamagedFile
 from plunge_mcap.errors import NoFrameAt, PlungeMcapError  # noqa: F401 (PlungeMcapError re-exported)
 from plunge_mcap.metadata import Value, typed_records
 from plunge_mcap.schema.Energy import Energy
@@ -31,22 +32,43 @@ class Recording:
             reader = make_reader(f)
             summary = reader.get_summary()
             if summary is None:
-                raise ValueError(f"{self.path}: no summary (an unfinished file? `plunge-slice --recover` mends it)")
+                raise DamagedFile(f"{self.path}: no summary (an unfinished file? `plunge-slice --recover` mends it)")
+            # A file plunge wrote keeps plunge's rules (plunge_mcap.consistency); another
+            # writer's is read as MCAP allows.
+            self._plunge = consistency.written_by_plunge(reader.get_header())
             self.topics: List[str] = sorted({c.topic for c in summary.channels.values()})
             #: Every metadata record as written (text).
-            self.metadata_text: Dict[str, Dict[str, str]] = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            self.metadata_text: Dict[str, Dict[str, str]] = {}
+            for m in reader.iter_metadata():
+                if self._plunge and m.name in self.metadata_text:
+                    raise DamagedFile(f"{self.path}: metadata record `{m.name}` is the second of that name: the file contradicts itself")
+                self.metadata_text[m.name] = dict(m.metadata)
+            if self._plunge:
+                for channel in summary.channels.values():
+                    schema = summary.schemas.get(channel.schema_id)
+                    consistency.check_channel(self.path, channel, schema.name if schema else None)
         #: Every metadata record, values typed (numbers, flags, lists; hashes and paths as text).
         self.metadata: Dict[str, Dict[str, Value]] = typed_records(self.metadata_text)
         scale = self.metadata.get("run", {}).get("viewer_time_scale", 1.0)
         #: Log time (ns) per simulated second.
         self._ns_per_s = 1e9 * (scale if isinstance(scale, (int, float)) and scale > 0 else 1.0)
+        if self._plunge:
+            consistency.check_outcome(self.path, self.metadata_text)
+            first = lambda topic: next(iter(self._messages(topic)), None)  # noqa: E731
+            consistency.check_scene_against_data(self.path, self.metadata_text, first("/projectile/state"), first("/particles/state"))
 
     def _messages(self, topic: str, start_s: Optional[float] = None, end_s: Optional[float] = None, reverse: bool = False):
         """Messages of `topic` whose log times can hold simulated times in the window."""
         start = None if start_s is None else max(0, math.floor(start_s * self._ns_per_s))
         end = None if end_s is None else max(0, math.ceil(end_s * self._ns_per_s) + 1)
+        last_sequence: Dict[int, int] = {}
         with open(self._file, "rb") as f:
-            for _, _, message in make_reader(f).iter_messages(topics=[topic], start_time=start, end_time=end, log_time_order=True, reverse=reverse):
+            messages = make_reader(f).iter_messages(topics=[topic], start_time=start, end_time=end, log_time_order=True, reverse=reverse)
+            for schema, channel, message in messages:
+                if self._plunge:
+                    # Sequences increase in log-time order: read backwards, each message's
+                    # own checks only.
+                    consistency.check_message(self.path, channel.topic, schema.name if schema else None, message, self._ns_per_s, {} if reverse else last_sequence)
                 yield message
 
     @staticmethod
