@@ -46,6 +46,9 @@ replay=$bin/plunge-replay
 # golden run.
 PLUNGE_CONTRADICTIONS_OUT="$recordings/contradictions" cargo test --quiet --profile ci -p plunge-tools --test contradictions >/dev/null
 "$venv/bin/python" tests/python/contradictions.py "$recordings/contradictions" fixtures/golden/run.mcap
+# 500 seeded single-bit flips and 60 cuts of the golden run through the package: each read as
+# the intact file or refused with the package's own error, never changed numbers.
+"$venv/bin/python" tests/python/bit_flips.py fixtures/golden/run.mcap 500 60 2026
 # frame_at answers by plunge-replay --at-s's rule (the same frame, or both refuse), on a run with
 # periodic frames and on a sweep's run (frames at its start and end only).
 "$plunge" sweep fixtures/sweeps/small.toml --out "$recordings/sweep" --set stop.time_cap_s=5e-4 >/dev/null 2>&1

@@ -110,3 +110,29 @@ def check_scene_against_data(path, metadata_text, first_projectile, first_frame)
                 f"{path}: metadata scene.bed.count = {scene['bed.count']}, but the first /particles/state frame "
                 f"(message {first_frame.sequence}) holds {discs} discs: the file contradicts itself"
             )
+
+
+def check_section_crcs(path, file_name):
+    """The data-section and summary-section CRCs of a finished file (MCAP specification: the
+    data-end record, 13 bytes, ends the data section just before the summary; the footer, 29
+    bytes, and the magic end the file), so one flipped byte anywhere is refused before a value
+    is read. A CRC of 0 is damage in a file plunge wrote (it always computes them)."""
+    import struct
+    import zlib
+
+    with open(file_name, "rb") as f:
+        data = f.read()
+    if len(data) < 8 + 29 + 8 or data[-37] != 0x02:
+        raise DamagedFile(f"{path}: no footer record at its end: not a finished recording")
+    summary_start, _, summary_crc = struct.unpack_from("<QQI", data, len(data) - 8 - 20)
+    data_end = (summary_start if summary_start else len(data) - 37) - 13
+    if data_end < 8 or data[data_end] != 0x0F:
+        raise DamagedFile(f"{path}: no data-end record at byte {data_end}: the file is damaged")
+    (data_crc,) = struct.unpack_from("<I", data, data_end + 9)
+    sections = [("data section", 0, data_end, data_crc)]
+    if summary_start:
+        sections.append(("summary section", summary_start, len(data) - 8 - 4, summary_crc))
+    for name, start, end, stored in sections:
+        computed = zlib.crc32(data[start:end])
+        if stored != computed:
+            raise DamagedFile(f"{path}: {name} (bytes {start}–{end}) fails its CRC (stored {stored:08X}, computed {computed:08X}): the file is damaged")

@@ -1,5 +1,6 @@
 """`Recording`: a plunge recording read on demand, through its summary and chunk indexes."""
 
+import contextlib
 import math
 import os
 from typing import Dict, Iterator, List, Optional
@@ -8,8 +9,7 @@ import numpy as np
 from mcap.reader import make_reader
 
 from plunge_mcap import consistency, records
-from plunge_mcap.errors import DamagedFile
-from plunge_mcap.errors import NoFrameAt, PlungeMcapError  # noqa: F401 (PlungeMcapError re-exported)
+from plunge_mcap.errors import DamagedFile, NoFrameAt, PlungeMcapError
 from plunge_mcap.metadata import Value, typed_records
 from plunge_mcap.schema.Energy import Energy
 from plunge_mcap.schema.ProjectileState import ProjectileState
@@ -17,6 +17,18 @@ from plunge_mcap.schema.ProjectileState import ProjectileState
 _INTEGER_FIELDS = {"contact_count"}
 #: Slack on a frame's time (s), as plunge-replay's (log times are rounded to 1 ns).
 _TIME_TOLERANCE_S = 1e-12
+
+
+@contextlib.contextmanager
+def _as_damage(path):
+    """The package's errors pass; any other failure of reading the file (the mcap package's,
+    an I/O error, a payload that does not decode) is the package's DamagedFile, naming it."""
+    try:
+        yield
+    except PlungeMcapError:
+        raise
+    except (Exception, MemoryError) as e:  # noqa: BLE001 (one hierarchy for the caller)
+        raise DamagedFile(f"{path}: {type(e).__name__}: {e}") from e
 
 
 class Recording:
@@ -28,14 +40,20 @@ class Recording:
         #: The path as given (in messages); the file is reopened by its absolute path.
         self.path = str(path)
         self._file = os.path.abspath(self.path)
+        with _as_damage(self.path):
+            self._open()
+
+    def _open(self):
         with open(self._file, "rb") as f:
-            reader = make_reader(f)
+            reader = make_reader(f, validate_crcs=True)
             summary = reader.get_summary()
             if summary is None:
                 raise DamagedFile(f"{self.path}: no summary (an unfinished file? `plunge-slice --recover` mends it)")
             # A file plunge wrote keeps plunge's rules (plunge_mcap.consistency); another
             # writer's is read as MCAP allows.
             self._plunge = consistency.written_by_plunge(reader.get_header())
+            if self._plunge:
+                consistency.check_section_crcs(self.path, self._file)
             self.topics: List[str] = sorted({c.topic for c in summary.channels.values()})
             #: Every metadata record as written (text).
             self.metadata_text: Dict[str, Dict[str, str]] = {}
@@ -62,8 +80,8 @@ class Recording:
         start = None if start_s is None else max(0, math.floor(start_s * self._ns_per_s))
         end = None if end_s is None else max(0, math.ceil(end_s * self._ns_per_s) + 1)
         last_sequence: Dict[int, int] = {}
-        with open(self._file, "rb") as f:
-            messages = make_reader(f).iter_messages(topics=[topic], start_time=start, end_time=end, log_time_order=True, reverse=reverse)
+        with _as_damage(self.path), open(self._file, "rb") as f:
+            messages = make_reader(f, validate_crcs=True).iter_messages(topics=[topic], start_time=start, end_time=end, log_time_order=True, reverse=reverse)
             for schema, channel, message in messages:
                 if self._plunge:
                     # Sequences increase in log-time order: read backwards, each message's
