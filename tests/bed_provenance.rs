@@ -157,4 +157,32 @@ fn the_recorded_bed_structure_is_the_structure_of_the_recorded_bed() {
     let origins: Vec<(&str, &str)> =
         json["beds"].as_array().expect("beds").iter().map(|b| (b["structure_from"].as_str().expect("from"), b["bed"].as_str().expect("bed"))).collect();
     assert_eq!(origins, [("recorded", "prepared"), ("recorded", "recording"), ("recorded", "csv")]);
+    // The same as CSV, the numbers in round-trip form.
+    let csv = run_ok("--bed-structure --csv", stats_cmd().current_dir(dir.path()).args(["--bed-structure", "--csv", "bed.mcap", "csv-run.mcap"]));
+    let text = String::from_utf8_lossy(&csv.stdout).into_owned();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "file,seed,window_discs,packing_fraction,coordination_number,rattler_fraction,mean_psi6,crystalline_fraction,structure_from,bed");
+    let phi: f64 = lines[1].split(',').nth(3).expect("phi").parse().expect("a number");
+    assert_eq!(phi, json["beds"][0]["structure"]["packing_fraction"].as_f64().expect("phi"));
+    assert!(lines[2].ends_with(",recorded,csv"), "{}", lines[2]);
+}
+
+/// plunge-stats' readable report holds the table only: the drag-fit warnings (the small
+/// scene's descents leave ≈ 30 % unexplained) go to stderr, as every warning does; the CSV
+/// names each run's group (with --compare, its experiment).
+#[test]
+fn warnings_stay_out_of_the_report_and_the_csv_names_the_group() {
+    let dir = TempDir::new("report-warnings");
+    run_ok("prepare", &mut small(&dir, "prepare", &["-o", "bed.mcap"]));
+    let mut args = vec!["--bed", "bed.mcap", "-o", "run.mcap"];
+    args.extend(SHORT_RUN);
+    run_ok("run", &mut small(&dir, "run", &args));
+    let out = run_ok("plunge-stats", stats_cmd().current_dir(dir.path()).arg("run.mcap"));
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(stderr.contains("warning: run.mcap: eq. 1"), "{stderr}");
+    assert!(!stdout.contains("warning"), "{stdout}");
+    let csv = run_ok("--compare --csv", stats_cmd().current_dir(dir.path()).args(["--compare", "--csv", "run.mcap"]));
+    let text = String::from_utf8_lossy(&csv.stdout).into_owned();
+    let (header, row) = (text.lines().next().expect("header"), text.lines().nth(1).expect("row"));
+    assert!(header.ends_with(",group") && row.ends_with(",A"), "{header}\n{row}");
 }

@@ -313,3 +313,26 @@ fn a_run_takes_its_beds_seed_and_refuses_another_scenes_bed() {
     refused("the paper scene on the small scene's bed", &out, &["bed.mcap", "not this scene's bed", "bed.count", "60", "2050"]);
     // A bed of another preparation is taken with its preparation: tests/bed_provenance.rs.
 }
+
+/// Issue 36: `run` without `--bed` prepares into OUT_DIR/bed-seed<N>.mcap; a bed of another
+/// scene there is refused, not replaced; this scene's is prepared anew (the same bed).
+#[test]
+fn run_without_a_bed_never_replaces_another_scenes_bed() {
+    let dir = TempDir::new("default-bed");
+    dir.write("scene.toml", &scene_toml(|_| {}));
+    let run = |args: &[&str]| output("run", plunge_cmd(dir.path()).args(["run", "--out-dir", ".", "--time-cap-s", "2e-4"]).args(args));
+    let first = run(&["--scene", "scene.toml", "-o", "a.mcap"]);
+    assert!(first.status.success(), "{}", describe("run", &first));
+    let bed = std::fs::read(dir.join("bed-seed1.mcap")).expect("the bed it prepared");
+    // The paper scene (no --scene) would prepare its own bed onto the small scene's.
+    let out = run(&["-o", "b.mcap"]);
+    refused("the paper scene onto the small scene's bed", &out, &["bed-seed1.mcap", "another scene's bed", "bed.count", "--bed"]);
+    assert_eq!(std::fs::read(dir.join("bed-seed1.mcap")).expect("the bed"), bed, "the small scene's bed is untouched");
+    assert!(!dir.join("b.mcap").exists());
+    dir.write("bed-seed1.mcap.txt", "x");
+    std::fs::copy(dir.join("bed-seed1.mcap.txt"), dir.join("bed-seed1.mcap")).expect("a file that is no bed");
+    refused("a file that is no bed", &run(&["--scene", "scene.toml", "-o", "c.mcap"]), &["bed-seed1.mcap", "no bed recording"]);
+    std::fs::remove_file(dir.join("bed-seed1.mcap")).expect("remove");
+    let again = run(&["--scene", "scene.toml", "-o", "d.mcap"]);
+    assert!(again.status.success(), "{}", describe("run", &again));
+}

@@ -127,7 +127,9 @@ impl RunCmd {
             PathBuf::from(impact_file_name(scene.seed, None, None, scene.projectile.impact_speed_m_per_s))
         }));
         if self.bed.is_none() {
-            PartialFile::check_destination(&default_bed_path(&self.out_dir, &scene))?;
+            let bed_path = default_bed_path(&self.out_dir, &scene);
+            PartialFile::check_destination(&bed_path)?;
+            refuse_to_replace_another_bed(&bed_path, &scene)?;
         }
         if !self.no_record {
             PartialFile::check_destination(&path)?;
@@ -171,6 +173,29 @@ fn scene_of_csv_bed(scene_args: &SceneArgs, path: &Path) -> anyhow::Result<Scene
     let mut choice = scene_args.choice.clone();
     choice.set.extend([format!("bed.count={count}"), format!("bed.diameter_m={}", 2.0 * radius_m), format!("bed.diameter_spread={spread}")]);
     SceneArgs { choice, ..scene_args.clone() }.load().with_context(|| format!("--bed-defines-bed: the scene of the bed {}", path.display()))
+}
+
+/// Refuses to prepare the bed of `scene` onto `path` when a file there is not a bed of this
+/// scene's preparation (another scene's bed, or no bed recording): `run` without `--bed`
+/// replaced it, whatever it was. A bed of this scene is prepared anew (the same bed: the
+/// preparation is deterministic).
+fn refuse_to_replace_another_bed(path: &Path, scene: &Scene) -> anyhow::Result<()> {
+    if !path.exists() {
+        return Ok(());
+    }
+    let keep = "give it with --bed, move it, or choose another --out-dir";
+    let of_bed = plunge::record::read::bed_scene(path)
+        .map_err(|e| anyhow::anyhow!("{} exists and is no bed recording to prepare anew ({e}): {keep}", path.display()))?;
+    let of_scene = flatten(scene);
+    let differing = of_bed.iter().filter(|(k, _)| bed_key(k) || *k == "seed").find(|(k, v)| of_scene.get(*k).is_some_and(|s| s != *v));
+    if let Some((key, bed_value)) = differing {
+        anyhow::bail!(
+            "{} is another scene's bed ({key} is {bed_value} there, {} in this scene): preparing this scene's bed would replace it; {keep}",
+            path.display(),
+            of_scene[key]
+        );
+    }
+    Ok(())
 }
 
 /// Where `run` prepares the bed of `scene` when none is given.

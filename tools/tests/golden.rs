@@ -596,7 +596,7 @@ fn replay_and_slice_share_one_topic_grammar() {
 }
 
 /// `plunge-replay --format xyz` writes every `/particles/state` frame as extended XYZ with the
-/// recorded values (f32, exact) and the box from the scene.
+/// recorded values (f32, exact), each disc's type and the box from the scene.
 #[test]
 fn xyz_export_holds_every_frame_with_its_recorded_values() {
     let (xyz, _) = run_tool(REPLAY, &[golden_run().as_os_str(), "--format".as_ref(), "xyz".as_ref()]);
@@ -609,10 +609,13 @@ fn xyz_export_holds_every_frame_with_its_recorded_values() {
         let ids = data["id"].as_array().expect("ids");
         assert_eq!(lines.next().map(str::to_string), Some(ids.len().to_string()), "frame {k}: disc count");
         let comment = lines.next().expect("comment line");
-        assert!(comment.starts_with("Lattice=\"0.01 0 0 0 0.02 0 0 0 0.001\" Properties=id:I:1:radius:R:1:pos:R:3:velo:R:3:omega:R:3"), "{comment}");
+        assert!(comment.starts_with("Lattice=\"0.01 0 0 0 0.02 0 0 0 0.001\" Properties=id:I:1:type:S:1:radius:R:1:pos:R:3:velo:R:3:omega:R:3"), "{comment}");
         assert!(comment.contains(&format!("Time={} step={}", data["time_s"].as_f64().expect("time_s"), data["step"])), "{comment}");
         for (i, id) in ids.iter().enumerate() {
-            let columns: Vec<f64> = lines.next().expect("disc line").split(' ').map(|c| c.parse::<f32>().expect("number") as f64).collect();
+            let line: Vec<&str> = lines.next().expect("disc line").split(' ').collect();
+            // The projectile, an impact's last disc, is typed so for OVITO's particle types.
+            assert_eq!(line[1], if i + 1 == ids.len() { "projectile" } else { "bed" }, "frame {k}, disc {i}: type");
+            let columns: Vec<f64> = line.iter().enumerate().filter(|(c, _)| *c != 1).map(|(_, c)| c.parse::<f32>().expect("number") as f64).collect();
             let recorded = |name: &str| data[name][i].as_f64().expect("a recorded value");
             let expected = [id.as_f64().expect("id"), recorded("radius_m"), recorded("x_m"), recorded("y_m"), 0.0, recorded("vx_m_per_s"), recorded("vy_m_per_s"), 0.0, 0.0, 0.0, recorded("omega_rad_per_s")];
             assert_eq!(columns, expected, "frame {k}, disc {i}");

@@ -70,7 +70,8 @@ struct Args {
     /// Report the structure of each recording's bed instead of its impact: packing fraction,
     /// coordination number, rattlers and crystallinity (|ψ₆|) away from walls and top
     /// (docs/physics.md); of a bed recording its settled bed, of an impact its bed at launch.
-    #[arg(long)]
+    /// Readable, `--csv` or `--json`; the figures and the impact's options do not apply.
+    #[arg(long, conflicts_with_all = ["plot", "run_plots", "compare", "stop_rule"])]
     bed_structure: bool,
     /// Analyse together runs whose scenes differ in more than the grouping key, the impact
     /// speed and the seed (another bed size, box, contact law, step, …). Default: refused,
@@ -141,14 +142,25 @@ macro_rules! outln {
     };
 }
 
-const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual,drag_poor_fit,poncelet_alpha_per_m,poncelet_gamma_m_per_s2,poncelet_relative_residual,first_descent_max_depth_m,stop_rule,exit_speed_m_per_s";
+const CSV_COLUMNS: &str = "file,impact_speed_m_per_s,projectile_diameter_m,projectile_density_kg_per_m3,seed,max_depth_m,max_depth_over_grain_diameter,final_depth_m,time_of_max_depth_s,stop_reason,peak_deceleration_m_per_s2,crater_width_m,energy_to_normal_damping,energy_to_friction,energy_left_in_bed,energy_balance_error,max_overlap_ratio,froude_number,contact_number,drag_alpha_per_m,drag_beta_per_s,drag_gamma_m_per_s2,drag_relative_residual,drag_poor_fit,poncelet_alpha_per_m,poncelet_gamma_m_per_s2,poncelet_relative_residual,first_descent_max_depth_m,stop_rule,exit_speed_m_per_s,group";
 
-fn csv_row(r: &RunStats) -> String {
+/// A CSV field: quoted (RFC 4180) when it holds a comma, a quote or a line end.
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
+/// One run's CSV row; `group` is its group (with --compare its experiment, and projectile
+/// size when there are several: `A, D = 0.003 m`).
+fn csv_row(r: &RunStats, group: &str) -> String {
     let drag = r.drag.map_or([f64::NAN; 4], |d| [d.alpha_per_m, d.beta_per_s, d.gamma_m_per_s2, d.relative_residual]);
     let poncelet = r.drag.map_or([f64::NAN; 3], |d| [d.poncelet.alpha_per_m, d.poncelet.gamma_m_per_s2, d.poncelet.relative_residual]);
     format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        r.file,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        csv_field(&r.file),
         r.impact_speed_m_per_s,
         r.projectile_diameter_m,
         r.projectile_density_kg_per_m3,
@@ -177,7 +189,8 @@ fn csv_row(r: &RunStats) -> String {
         poncelet[2],
         r.first_descent_max_depth_m,
         r.stop_rule.name(),
-        r.exit_speed_m_per_s.map_or(String::new(), |v| v.to_string())
+        r.exit_speed_m_per_s.map_or(String::new(), |v| v.to_string()),
+        csv_field(group)
     )
 }
 
@@ -279,16 +292,6 @@ fn print_table(out: &mut String, runs: &[(String, RunStats)], groups: &[GroupSta
             r.max_overlap_ratio,
             r.energy_balance_error
         );
-    }
-    for (_, r) in runs {
-        if let Some(d) = r.drag.filter(|d| d.poor_fit) {
-            outln!(out, 
-                "warning: {}: eq. 1 (α, β, γ ≥ 0) leaves {:.0} % of the deceleration unexplained (Poncelet αv² + γ: {:.0} %): the drag law does not describe this descent",
-                r.file,
-                d.relative_residual * 100.0,
-                d.poncelet.relative_residual * 100.0
-            );
-        }
     }
     for g in groups {
         outln!(out, "\n{group_by} = {}", g.group);
@@ -424,6 +427,23 @@ fn report_bed_structures(args: &Args) -> ExitCode {
             .map(|(file, seed, b, o)| serde_json::json!({ "file": file, "seed": seed, "bed": o.bed, "structure_from": o.structure_from, "structure": b }))
             .collect();
         outln!(out, "{}", serde_json::json!({ "beds": beds }));
+    } else if args.csv {
+        outln!(out, "file,seed,window_discs,packing_fraction,coordination_number,rattler_fraction,mean_psi6,crystalline_fraction,structure_from,bed");
+        for (file, seed, b, o) in &rows {
+            outln!(
+                out,
+                "{},{seed},{},{},{},{},{},{},{},{}",
+                csv_field(file),
+                b.window_discs,
+                b.packing_fraction,
+                b.coordination_number,
+                b.rattler_fraction,
+                b.mean_psi6,
+                b.crystalline_fraction,
+                o.structure_from,
+                o.bed
+            );
+        }
     } else {
         outln!(
             out,
@@ -609,6 +629,17 @@ fn main() -> ExitCode {
             Some(NamedDifference { experiment, baseline, difference })
         })
         .collect();
+    // Warnings on stderr, whatever the output's form (they were inside the readable table).
+    for (_, r) in &runs {
+        if let Some(d) = r.drag.filter(|d| d.poor_fit) {
+            plunge_format::stderrln!(
+                "warning: {}: eq. 1 (α, β, γ ≥ 0) leaves {:.0} % of the deceleration unexplained (Poncelet αv² + γ: {:.0} %): the drag law does not describe this descent",
+                r.file,
+                d.relative_residual * 100.0,
+                d.poncelet.relative_residual * 100.0
+            );
+        }
+    }
     let mut out = String::new();
     if args.json {
         let all: Vec<&RunStats> = runs.iter().map(|(_, r)| r).collect();
@@ -624,8 +655,8 @@ fn main() -> ExitCode {
         outln!(out, "{json}");
     } else if args.csv {
         outln!(out, "{CSV_COLUMNS}");
-        for (_, r) in &runs {
-            outln!(out, "{}", csv_row(r));
+        for (group, r) in &runs {
+            outln!(out, "{}", csv_row(r, group));
         }
     } else {
         if let Some(experiments) = &experiments {

@@ -82,6 +82,11 @@ pub fn stream(file: &McapFile, filter: &MessageFilter, options: StreamOptions, o
         height_m: b.height_m.unwrap_or(0.0),
         thickness_m: file.metadata_f64("scene", "thickness_m").unwrap_or(0.0),
     });
+    // An impact recording's projectile is its last disc, numbered after the bed's.
+    let projectile_id = (file.metadata_value("run", "kind") == Some("impact"))
+        .then(|| file.metadata_f64("scene", "bed.count"))
+        .flatten()
+        .map(|count| count as u32);
     let io = |source| ReplayError::Io { path: "output".into(), source };
     let mut pacer = Pacer::new(options.pace, file.viewer_time_scale());
     let mut csv = CsvWriter::new();
@@ -96,7 +101,7 @@ pub fn stream(file: &McapFile, filter: &MessageFilter, options: StreamOptions, o
             OutputFormat::JsonLines => write_json_line(out, &decoded).map_err(io)?,
             OutputFormat::Csv => csv.write(out, &decoded)?,
             OutputFormat::Xyz => match &decoded.message {
-                Decoded::ParticleFrame(frame) => write_xyz_frame(out, frame, cell).map_err(io)?,
+                Decoded::ParticleFrame(frame) => write_xyz_frame(out, frame, cell, projectile_id).map_err(io)?,
                 _ => {
                     return Err(ReplayError::Unavailable {
                         path: file.name().to_string(),

@@ -3,8 +3,8 @@
 //!
 //! Each frame is the disc count, a comment line of `key=value` pairs (`Lattice` — the box,
 //! its thickness as the third vector —, `Properties`, `Time` in s, `step`, `pbc`), then one
-//! line per disc: `id radius_m x_m y_m 0 vx vy 0 0 0 ω` (positions and velocities as 3-vectors
-//! in the plane z = 0, the angular velocity about z). Values are the recorded f32 numbers in
+//! line per disc: `id type radius_m x_m y_m 0 vx vy 0 0 0 ω` (`type` `projectile` or `bed`;
+//! positions and velocities as 3-vectors in the plane z = 0, the angular velocity about z). Values are the recorded f32 numbers in
 //! their shortest exact form (positional from 10⁻³ to 10⁶, with an exponent outside).
 
 use std::io::Write;
@@ -13,9 +13,14 @@ use super::decoded::ParticleFrame;
 use plunge_format::number::number_f32;
 
 /// The columns of every frame, in extended XYZ's `name:type:count` form; OVITO maps `id`,
-/// `radius`, `pos`, `velo` and `omega` to its particle identifier, radius, position, velocity
-/// and angular velocity.
-pub const PROPERTIES: &str = "id:I:1:radius:R:1:pos:R:3:velo:R:3:omega:R:3";
+/// `type`, `radius`, `pos`, `velo` and `omega` to its particle identifier, (named) particle
+/// type, radius, position, velocity and angular velocity.
+pub const PROPERTIES: &str = "id:I:1:type:S:1:radius:R:1:pos:R:3:velo:R:3:omega:R:3";
+
+/// The `type` of the projectile's line; every other disc is [`BED_TYPE`].
+pub const PROJECTILE_TYPE: &str = "projectile";
+/// The `type` of a bed disc's line.
+pub const BED_TYPE: &str = "bed";
 
 /// The box of the frames: width, height and thickness (m), for the `Lattice` key.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,8 +33,9 @@ pub struct XyzCell {
     pub thickness_m: f64,
 }
 
-/// Writes `frame` as one extended XYZ frame.
-pub fn write_xyz_frame(out: &mut impl Write, frame: &ParticleFrame, cell: Option<XyzCell>) -> std::io::Result<()> {
+/// Writes `frame` as one extended XYZ frame; the disc whose id is `projectile_id` (an impact
+/// recording's last) is typed `projectile`, the others `bed`.
+pub fn write_xyz_frame(out: &mut impl Write, frame: &ParticleFrame, cell: Option<XyzCell>, projectile_id: Option<u32>) -> std::io::Result<()> {
     writeln!(out, "{}", frame.id.len())?;
     if let Some(c) = cell {
         write!(out, "Lattice=\"{} 0 0 0 {} 0 0 0 {}\" ", c.width_m, c.height_m, c.thickness_m)?;
@@ -39,8 +45,9 @@ pub fn write_xyz_frame(out: &mut impl Write, frame: &ParticleFrame, cell: Option
         let n = |column: &[f32]| number_f32(column[k]);
         writeln!(
             out,
-            "{} {} {} {} 0 {} {} 0 0 0 {}",
+            "{} {} {} {} {} 0 {} {} 0 0 0 {}",
             frame.id[k],
+            if Some(frame.id[k]) == projectile_id { PROJECTILE_TYPE } else { BED_TYPE },
             n(&frame.radius_m),
             n(&frame.x_m),
             n(&frame.y_m),
@@ -71,14 +78,14 @@ mod tests {
             radius_m: vec![0.0005, 0.0015],
         };
         let mut out = Vec::new();
-        write_xyz_frame(&mut out, &frame, Some(XyzCell { width_m: 0.05, height_m: 0.08, thickness_m: 0.001 })).expect("write");
+        write_xyz_frame(&mut out, &frame, Some(XyzCell { width_m: 0.05, height_m: 0.08, thickness_m: 0.001 }), Some(4)).expect("write");
         let text = String::from_utf8(out).expect("utf-8");
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 4);
         assert_eq!(lines[0], "2");
         assert_eq!(lines[1], format!("Lattice=\"0.05 0 0 0 0.08 0 0 0 0.001\" Properties={PROPERTIES} Time=0.00025 step=7 pbc=\"F F F\""));
-        assert_eq!(lines[2], "0 5e-4 0.001 0.002 0 0 3.25 0 0 0 10");
-        assert_eq!(lines[3], "4 0.0015 0.0025 0.1 0 -1.5 0 0 0 0 -0.5");
+        assert_eq!(lines[2], "0 bed 5e-4 0.001 0.002 0 0 3.25 0 0 0 10");
+        assert_eq!(lines[3], "4 projectile 0.0015 0.0025 0.1 0 -1.5 0 0 0 0 -0.5");
         // As many columns as the properties declare.
         let columns: usize = PROPERTIES.split(':').skip(2).step_by(3).map(|n| n.parse::<usize>().expect("count")).sum();
         assert!(lines[2..].iter().all(|l| l.split(' ').count() == columns));
