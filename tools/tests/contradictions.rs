@@ -205,12 +205,18 @@ fn second_frame_time(path: &Path) -> String {
     row.split(',').nth(column).expect("time").to_string()
 }
 
+/// The golden run copied into the corpus folder as `name`, and the time `--at-s` asks for.
+fn golden_copy(dir: &Path, name: &str) -> (PathBuf, String) {
+    let path = dir.join(name);
+    std::fs::write(&path, golden()).expect("write");
+    let at_s = second_frame_time(&path);
+    (path, at_s)
+}
+
 #[test]
 fn a_faithful_rewrite_reads_as_the_original_even_without_message_indexes() {
     let dir = folder();
-    let original = dir.join("original.mcap");
-    std::fs::write(&original, golden()).expect("write");
-    let at_s = second_frame_time(&original);
+    let (original, at_s) = golden_copy(&dir, "original.mcap");
     let reference = every_tool(&original, &at_s);
     for (name, indexes) in [("rewritten", true), ("no-message-indexes", false)] {
         let path = dir.join(format!("{name}.mcap"));
@@ -229,9 +235,7 @@ fn a_faithful_rewrite_reads_as_the_original_even_without_message_indexes() {
 #[test]
 fn files_that_contradict_themselves_are_refused_by_every_tool_naming_the_record() {
     let dir = folder();
-    let original = dir.join("original-for-at.mcap");
-    std::fs::write(&original, golden()).expect("write");
-    let at_s = second_frame_time(&original);
+    let (_, at_s) = golden_copy(&dir, "original-for-at.mcap");
     let mut failures = Vec::new();
     let cases = corpus();
     for (name, bytes, phrase) in &cases {
