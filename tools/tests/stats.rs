@@ -984,7 +984,8 @@ fn crater_width_is_the_dip_around_the_impact_point() {
     f.insert(1, bed_frame(0.5 * t_end, &|_| 10.0 * GRAIN_D_M, SURFACE_M));
     fixture.frames = f;
     let s = fixture.analyse();
-    assert_close("crater width", s.crater_width_m, 5.0 * GRAIN_D_M, 1e-12);
+    // The edges are found by bisection to a millionth of a grain diameter.
+    assert_close("crater width", s.crater_width_m, 5.0 * GRAIN_D_M, 1e-5);
 
     // A column emptied entirely counts as sunk: widen the crater by one on the left. (Its
     // discs are moved out of the box rather than removed: frames keep their disc count.)
@@ -997,7 +998,7 @@ fn crater_width_is_the_dip_around_the_impact_point() {
         }
     }
     fixture.frames = f;
-    assert_close("crater width", fixture.analyse().crater_width_m, 6.0 * GRAIN_D_M, 1e-12);
+    assert_close("crater width", fixture.analyse().crater_width_m, 6.0 * GRAIN_D_M, 1e-5);
 
     // An untouched bed has no crater.
     let (fixture, _) = poncelet_fixture(Scene::new(V0, 5), 1e-5, &mut |_| 1.0);
