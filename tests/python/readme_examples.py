@@ -38,6 +38,9 @@ times = [f.time_s for f in rec.frames()]
 before = max(t for t in times if t <= 2e-4)
 assert rec.frame_at(2e-4).time_s == before, (rec.frame_at(2e-4).time_s, before)
 assert all(f.time_s >= 1e-4 for f in rec.frames(start_s=1e-4))
+entries = rec.log()
+assert all(e.level in {"unknown", "debug", "info", "warning", "error", "fatal"} and isinstance(e.level_number, int) for e in entries), entries
+assert any(e.level == "warning" and "overlap" in e.message for e in entries), "the run's overlap warning, by name"
 checkpoints = list(rec.checkpoints())
 assert len(checkpoints) >= 2 and all(cp.impact is not None for cp in checkpoints), "impact checkpoints carry their monitors"
 assert checkpoints[0].step == 0 and checkpoints[0].bodies["x_m"].dtype == np.float64

@@ -209,7 +209,8 @@ class Recording:
             t_s = message.log_time / self._ns_per_s
             if self._inside(t_s, start_s, end_s):
                 log = Log.GetRootAs(message.data, 0)
-                entries.append(records.LogEntry(log_time_ns=message.log_time, level=log.Level(), message=log.Message().decode()))
+                level = log.Level()
+                entries.append(records.LogEntry(log_time_ns=message.log_time, level=records.log_level_name(level), level_number=level, message=log.Message().decode()))
         return entries
 
     def dataframe(self, topic: str, start_s: Optional[float] = None, end_s: Optional[float] = None):

@@ -152,11 +152,21 @@ class Checkpoint:
 
 @dataclass(frozen=True)
 class LogEntry:
-    """One /log message (foxglove.Log): its log time, level (1 debug … 5 fatal) and text."""
+    """One /log message (foxglove.Log): its log time, level by name (`debug`, `info`,
+    `warning`, `error`, `fatal`; `unknown`) and as foxglove.LogLevel's number, and its text."""
 
     log_time_ns: int
-    level: int
+    level: str
+    level_number: int
     message: str
+
+
+def log_level_name(number: int) -> str:
+    """foxglove.LogLevel's name of `number`, lower case (`unknown` for a number outside it)."""
+    from foxglove_schemas_flatbuffer.LogLevel import LogLevel
+
+    names = {v: k.lower() for k, v in vars(LogLevel).items() if not k.startswith("_") and isinstance(v, int)}
+    return names.get(number, "unknown")
 
 
 def frame(message) -> Frame:
