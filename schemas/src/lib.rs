@@ -98,6 +98,12 @@ pub mod topics {
 pub mod viewer {
     /// Colour of the projectile (RGB, each in [0, 1]): orange, outside every speed scale.
     pub const PROJECTILE_RGB: [f64; 3] = [1.0, 0.55, 0.0];
+
+    /// The FlatBuffers verifier's options for a `foxglove.SceneUpdate`: a large bed has many
+    /// small tables (6 per sphere), beyond the verifier's default limit.
+    pub fn scene_update_verifier_options() -> flatbuffers::VerifierOptions {
+        flatbuffers::VerifierOptions { max_tables: 1 << 28, ..flatbuffers::VerifierOptions::default() }
+    }
 }
 
 /// Names of the metadata records and keys that say what a recording is, shared by the

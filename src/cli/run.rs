@@ -84,12 +84,7 @@ fn scene_on_bed(scene_args: &SceneArgs, bed: &Path) -> anyhow::Result<Option<Sce
         anyhow::bail!("--seed {given}: the bed {} was poured with seed {seed}, which is the run's seed (drop --seed)", bed.display());
     }
     let on_bed = SceneArgs { choice: SceneChoice { seed: Some(seed), ..scene_args.choice.clone() }, ..scene_args.clone() };
-    let first_difference = |scene: &Scene| {
-        let of_scene = flatten(scene);
-        of_bed.iter().filter(|(k, _)| bed_key(k)).find_map(|(key, bed_value)| {
-            of_scene.get(key).filter(|v| *v != bed_value).map(|scene_value| (key.clone(), bed_value.clone(), scene_value.clone()))
-        })
-    };
+    let first_difference = |scene: &Scene| first_bed_difference(&of_bed, scene, &[]);
     let mut scene = on_bed.load()?;
     if let Some((key, bed_value, scene_value)) = first_difference(&scene).filter(|(key, ..)| key.starts_with(PREPARATION_ONLY_PREFIX)) {
         let recording = plunge_format::recording::Recording::open(bed)?;
@@ -186,16 +181,23 @@ fn refuse_to_replace_another_bed(path: &Path, scene: &Scene) -> anyhow::Result<(
     let keep = "give it with --bed, move it, or choose another --out-dir";
     let of_bed = plunge::record::read::bed_scene(path)
         .map_err(|e| anyhow::anyhow!("{} exists and is no bed recording to prepare anew ({e}): {keep}", path.display()))?;
-    let of_scene = flatten(scene);
-    let differing = of_bed.iter().filter(|(k, _)| bed_key(k) || *k == "seed").find(|(k, v)| of_scene.get(*k).is_some_and(|s| s != *v));
-    if let Some((key, bed_value)) = differing {
+    if let Some((key, bed_value, scene_value)) = first_bed_difference(&of_bed, scene, &["seed"]) {
         anyhow::bail!(
-            "{} is another scene's bed ({key} is {bed_value} there, {} in this scene): preparing this scene's bed would replace it; {keep}",
-            path.display(),
-            of_scene[key]
+            "{} is another scene's bed ({key} is {bed_value} there, {scene_value} in this scene): preparing this scene's bed would replace it; {keep}",
+            path.display()
         );
     }
     Ok(())
+}
+
+/// The first key a bed shares with its scene ([`bed_key`], and the keys `also`) whose value
+/// in the bed's flattened scene `of_bed` is not `scene`'s: the key, the bed's value and the
+/// scene's. Keys the scene does not have (an older bed's) are skipped.
+fn first_bed_difference(of_bed: &BTreeMap<String, String>, scene: &Scene, also: &[&str]) -> Option<(String, String, String)> {
+    let of_scene = flatten(scene);
+    of_bed.iter().filter(|(k, _)| bed_key(k) || also.contains(&k.as_str())).find_map(|(key, bed_value)| {
+        of_scene.get(key).filter(|v| *v != bed_value).map(|scene_value| (key.clone(), bed_value.clone(), scene_value.clone()))
+    })
 }
 
 /// Where `run` prepares the bed of `scene` when none is given.
@@ -367,7 +369,7 @@ fn bed_key(key: &str) -> bool {
 /// from it (`--bed-defines-bed`), which its record says.
 pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, defines_bed: bool) -> anyhow::Result<LoadedBed> {
     let width_m = scene.container.width_m;
-    let (state, path) = match bed {
+    let (state, path, of_bed) = match bed {
         Some(path) if is_csv(path) => {
             let file = std::fs::File::open(path).with_context(|| format!("cannot open bed {}", path.display()))?;
             let (discs, lines) = plunge::bed::csv::read_numbered(
@@ -397,17 +399,16 @@ pub fn load_bed(scene: &Scene, bed: Option<&Path>, out_dir: &Path, defines_bed: 
             let checkpoint = read_bed(path)?;
             let p = &checkpoint.particles;
             let discs = (0..p.len()).map(|i| p.disc(i)).collect();
-            (BedState { discs, springs: checkpoint.springs }, path.to_path_buf())
+            (BedState { discs, springs: checkpoint.springs }, path.to_path_buf(), plunge::record::read::bed_scene(path)?)
         }
         None => {
             // The bed is recorded as `plunge prepare` records one: the run's recording flags
-            // (--frame-interval-s 0, say) are the run's, not its bed's.
+            // (--frame-interval-s 0, say) are the run's, not its bed's. Its scene is this one.
             let path = default_bed_path(out_dir, scene);
-            (prepare_and_write(scene, &path, &RecordArgs::default(), true)?.state(), path)
+            (prepare_and_write(scene, &path, &RecordArgs::default(), true)?.state(), path, flatten(scene))
         }
     };
-    let bed_scene = plunge::record::read::bed_scene(&path)?;
-    let record = bed_record::of_recording(&bed_scene, bed_key, &state.discs, width_m);
+    let record = bed_record::of_recording(&of_bed, bed_key, &state.discs, width_m);
     Ok(LoadedBed { state, path, record })
 }
 

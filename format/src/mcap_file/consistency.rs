@@ -18,7 +18,6 @@
 
 use std::collections::HashMap;
 
-use flatbuffers::VerifierOptions;
 use mcap::{Channel, Message};
 use plunge_schemas::foxglove as fg;
 use plunge_schemas::plunge as pb;
@@ -54,9 +53,7 @@ fn payload_time_s(schema: &str, data: &[u8]) -> Result<Option<f64>, flatbuffers:
         "plunge.Energy" => Some(pb::root_as_energy(data)?.time_s()),
         "plunge.Checkpoint" => Some(pb::root_as_checkpoint(data)?.time_s()),
         "foxglove.SceneUpdate" => {
-            // A large bed has many small tables (6 per sphere): the verifier's limit raised.
-            let opts = VerifierOptions { max_tables: 1 << 28, ..VerifierOptions::default() };
-            fg::root_as_scene_update_with_opts(&opts, data)?;
+            fg::root_as_scene_update_with_opts(&plunge_schemas::viewer::scene_update_verifier_options(), data)?;
             None
         }
         "foxglove.FrameTransform" => {

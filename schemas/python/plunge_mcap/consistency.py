@@ -8,6 +8,8 @@ the record. Python's FlatBuffers has no verifier: a payload of another schema is
 time, or by failing to decode."""
 
 import math
+import struct
+import zlib
 
 from plunge_mcap.errors import DamagedFile
 from plunge_mcap.schema.Checkpoint import Checkpoint
@@ -117,9 +119,6 @@ def check_section_crcs(path, file_name):
     data-end record, 13 bytes, ends the data section just before the summary; the footer, 29
     bytes, and the magic end the file), so one flipped byte anywhere is refused before a value
     is read. A CRC of 0 is damage in a file plunge wrote (it always computes them)."""
-    import struct
-    import zlib
-
     with open(file_name, "rb") as f:
         data = f.read()
     if len(data) < 8 + 29 + 8 or data[-37] != 0x02:
@@ -132,7 +131,8 @@ def check_section_crcs(path, file_name):
     sections = [("data section", 0, data_end, data_crc)]
     if summary_start:
         sections.append(("summary section", summary_start, len(data) - 8 - 4, summary_crc))
+    view = memoryview(data)  # sections without a copy of each
     for name, start, end, stored in sections:
-        computed = zlib.crc32(data[start:end])
+        computed = zlib.crc32(view[start:end])
         if stored != computed:
             raise DamagedFile(f"{path}: {name} (bytes {start}–{end}) fails its CRC (stored {stored:08X}, computed {computed:08X}): the file is damaged")

@@ -27,7 +27,7 @@ def _as_damage(path):
         yield
     except PlungeMcapError:
         raise
-    except (Exception, MemoryError) as e:  # noqa: BLE001 (one hierarchy for the caller)
+    except Exception as e:  # noqa: BLE001 (one hierarchy for the caller; MemoryError is one too)
         raise DamagedFile(f"{path}: {type(e).__name__}: {e}") from e
 
 

@@ -364,11 +364,6 @@ fn print_report(out: &str) -> bool {
     }
 }
 
-/// Whether a recording's metadata holds its bed's structure (its `bed` record's `structure.*`).
-fn recorded_structure(metadata: &provenance::Metadata) -> bool {
-    metadata.get(plunge_schemas::metadata::BED).is_some_and(|b| b.keys().any(|k| k.starts_with(structure::RECORDED_PREFIX)))
-}
-
 /// What `--bed-structure` says of a recording's bed beside its numbers.
 struct BedOrigin {
     /// `prepared` (a bed recording), `recording` or `csv` (a run's bed), or `unknown`
@@ -407,11 +402,12 @@ fn report_bed_structures(args: &Args) -> ExitCode {
             // The structure recorded with the bed (when it was prepared, or when a run
             // took it), else computed from the recording's frames.
             let recorded = metadata.get(plunge_schemas::metadata::BED).and_then(structure::BedStructure::from_metadata);
+            let origin = BedOrigin::of(&metadata, recorded.is_some());
             let structure = match recorded {
                 Some(parsed) => parsed.map_err(|e| anyhow::anyhow!("metadata record bed: {e}"))?,
                 None => structure::of_recording(&rec)?,
             };
-            Ok((seed, structure, BedOrigin::of(&metadata, recorded_structure(&metadata))))
+            Ok((seed, structure, origin))
         }) {
             Ok((seed, b, origin)) => rows.push((file.display().to_string(), seed, b, origin)),
             Err(e) => {
@@ -570,27 +566,27 @@ fn main() -> ExitCode {
             let mut sizes: Vec<String> = runs.iter().map(|(d, _)| d.clone()).collect();
             sizes.sort_by(|a, b| a.parse::<f64>().unwrap_or(f64::NAN).total_cmp(&b.parse::<f64>().unwrap_or(f64::NAN)));
             sizes.dedup();
-            let label = |e: &Experiment, size: &str| if sizes.len() > 1 { format!("{}, D = {size} m", e.name) } else { e.name.clone() };
-            let mut grouping = Vec::new();
+            // The cells (experiment, size, its runs) in report order: the baseline's first.
+            let mut cells: Vec<(usize, &String, Vec<usize>)> = Vec::new();
             for (k, e) in experiments.iter().enumerate() {
                 for size in &sizes {
                     let members: Vec<usize> = e.runs.iter().copied().filter(|&i| runs[i].0 == *size).collect();
-                    if members.is_empty() {
-                        continue;
+                    if !members.is_empty() {
+                        cells.push((k, size, members));
                     }
-                    let baseline = grouping.iter().position(|(name, d, _): &(String, String, Vec<usize>)| *name == experiments[0].name && d == size);
-                    baseline_of.push(baseline.filter(|_| k > 0));
-                    group_origin.push((k, (sizes.len() > 1).then(|| size.clone())));
-                    grouping.push((e.name.clone(), size.clone(), members));
                 }
             }
-            for (name, size, members) in &grouping {
-                let e = experiments.iter().find(|e| e.name == *name).expect("an experiment of its own");
+            let several = sizes.len() > 1;
+            for (k, size, members) in &cells {
+                let name = &experiments[*k].name;
+                let label = if several { format!("{name}, D = {size} m") } else { name.clone() };
                 for &i in members {
-                    runs[i].0 = label(e, size);
+                    runs[i].0.clone_from(&label);
                 }
+                baseline_of.push(cells.iter().position(|(b, d, _)| *b == 0 && d == size).filter(|_| *k > 0));
+                group_origin.push((*k, several.then(|| (*size).clone())));
             }
-            grouping.iter().map(|(_, _, members)| (runs[members[0]].0.clone(), members.iter().map(|&i| &runs[i].1).collect())).collect()
+            cells.iter().map(|(_, _, members)| (runs[members[0]].0.clone(), members.iter().map(|&i| &runs[i].1).collect())).collect()
         }
         None => {
             let mut labels: Vec<String> = runs.iter().map(|(g, _)| g.clone()).collect();

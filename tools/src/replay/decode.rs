@@ -1,6 +1,6 @@
 //! FlatBuffers payload → [`Decoded`], dispatched on the channel's schema name.
 
-use flatbuffers::{Follow, Vector, VerifierOptions};
+use flatbuffers::{Follow, Vector};
 use plunge_schemas::{foxglove as fg, plunge as pb, MESSAGE_ENCODING};
 
 use super::decoded::{
@@ -53,8 +53,7 @@ pub fn decode_payload(message: &mcap::Message<'_>, options: DecodeOptions) -> Re
         "plunge.Energy" => Decoded::Energy(energy(&pb::root_as_energy(data).map_err(bad)?)),
         "plunge.Checkpoint" => Decoded::Checkpoint(checkpoint(&pb::root_as_checkpoint(data).map_err(bad)?)),
         "foxglove.SceneUpdate" => {
-            // A large bed has many small tables (6 per sphere): raise the verifier's limit.
-            let opts = VerifierOptions { max_tables: 1 << 28, ..VerifierOptions::default() };
+            let opts = plunge_schemas::viewer::scene_update_verifier_options();
             let update = fg::root_as_scene_update_with_opts(&opts, data).map_err(bad)?;
             Decoded::SceneUpdate(scene_update(&update, options.full_scene))
         }
